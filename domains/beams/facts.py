@@ -1,0 +1,128 @@
+"""The beam task as ASP facts for each layer, and its initial states.
+
+Pure functions of the model, geometry and location graph: every fact is a tuple
+(predicate, argument, ...) that the solver turns into an atom.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+from planners.result import Fluent
+
+from .locations import AREA_LINKS, AREAS, ASSEMBLY_AREA, INPUT_AREA, INTERMEDIATE_AREA, LocationGraph, LocationKind, area_distance
+from .model import Assembly, FitKind
+
+ROBOT = "rob0"
+
+
+def sequencing_facts(assembly: Assembly) -> list[Fluent]:
+    """beam/1, base/1, fits_into/2, fits_through/2: the abstract domain's instance."""
+    facts: list[Fluent] = [("beam", b) for b in assembly.components]
+    facts.append(("base", assembly.base))
+    for c in assembly.connections:
+        facts.append((c.kind.value, c.male_beam, c.female_beam))
+    return facts
+
+
+def coarse_facts(assembly: Assembly) -> list[Fluent]:
+    facts = sequencing_facts(assembly)
+    facts.append(("robot", ROBOT))
+    facts += [("place", p) for p in AREAS]
+    facts += [("next_to", a, b) for a, b in AREA_LINKS]
+    facts += [("distance", a, b, area_distance(a, b)) for a in AREAS for b in AREAS]
+    for c in assembly.connections:
+        facts += [("peg", c.peg), ("peg_for", c.peg, c.male_beam, c.female_beam)]
+    return facts
+
+
+def coarse_initial_state(assembly: Assembly) -> frozenset[Fluent]:
+    state: set[Fluent] = {("loc", ROBOT, INTERMEDIATE_AREA), ("in_assembly", assembly.base),
+                          ("loc", assembly.base, ASSEMBLY_AREA)}
+    for thing in (*assembly.movable, *assembly.pegs):
+        state.add(("loc", thing, INPUT_AREA))
+    return frozenset(state)
+
+
+def fine_initial_state(assembly: Assembly, graph: LocationGraph) -> frozenset[Fluent]:
+    state: set[Fluent] = {("loc_f", ROBOT, f"above_{INTERMEDIATE_AREA}"), ("in_assembly", assembly.base),
+                          ("loc_f", assembly.base, graph.of(assembly.base, LocationKind.TARGET))}  # type: ignore[arg-type]
+    for thing in (*assembly.movable, *assembly.pegs):
+        state.add(("loc_f", thing, graph.of(thing, LocationKind.INPUT)))  # type: ignore[arg-type]
+    return frozenset(state)
+
+
+def subgoals(assembly: Assembly, sequence: Iterable[str]) -> list[tuple[Fluent, ...]]:
+    """One coarse goal per abstract step: the beam in, and pegged to every earlier beam."""
+    placed = {assembly.base}
+    goals = []
+    for beam in sequence:
+        goal: list[Fluent] = [("in_assembly", beam)]
+        for c in assembly.connections_of(beam):
+            if c.beam_of_other_side(beam) in placed:
+                goal.append(("fastened", c.male_beam, c.female_beam, c.peg))
+        placed.add(beam)
+        goals.append(tuple(goal))
+    return goals
+
+
+def full_goal(assembly: Assembly) -> tuple[Fluent, ...]:
+    goal: list[Fluent] = [("in_assembly", b) for b in assembly.movable]
+    goal += [("fastened", c.male_beam, c.female_beam, c.peg) for c in assembly.connections]
+    return tuple(goal)
+
+
+def fine_static_facts(assembly: Assembly, things: Iterable[str], needs_rotation: Iterable[str],
+                      task: bool) -> list[Fluent]:
+    """Joints and mates of the zoomed beams; with ``task`` also what sequencing reads."""
+    things = set(things)
+    beams = [b for b in assembly.beams if b.name in things]
+    facts: list[Fluent] = [("robot", ROBOT)]
+    facts += [("joint_of", j.name, b.name) for b in beams for j in b.joints]
+    if not task:
+        return facts
+    facts += sequencing_facts(assembly)
+    kinds = {FitKind.INTO: "into", FitKind.THROUGH: "through"}
+    for c in assembly.connections:
+        if c.male_beam in things:
+            facts.append(("mate", c.male_beam, c.male_joint, c.female_beam, c.female_joint, kinds[c.kind]))
+        if c.female_beam in things:
+            facts.append(("mate", c.female_beam, c.female_joint, c.male_beam, c.male_joint, kinds[c.kind]))
+    facts += [("needs_rotation", b) for b in needs_rotation if b in things]
+    return facts
+
+
+def fine_object_facts(assembly: Assembly, graph: LocationGraph, things: Iterable[str],
+                      locations: set[str]) -> list[Fluent]:
+    """Facts about the zoomed things and locations."""
+    facts: list[Fluent] = []
+    pegs = {c.peg: c for c in assembly.connections}
+    roles = {LocationKind.APPROACH: "approach_of", LocationKind.TARGET: "target_of",
+             LocationKind.THROUGH: "through_of", LocationKind.PREROTATE: "prerotate_of"}
+    tables = [l.name for l in graph.locations if l.kind is LocationKind.TABLE and l.name in locations]
+    for thing in things:
+        if thing in pegs:
+            c = pegs[thing]
+            part = thing
+            facts += [("peg", thing), ("peg_joints", thing, c.male_joint, c.female_joint)]
+        else:
+            part = graph.grasp_links[thing]
+        facts += [("part_of", part, thing), ("graspable", part)]
+        for loc in graph.locations:
+            if loc.owner != thing or loc.name not in locations:
+                continue
+            if loc.kind in roles:
+                facts.append((roles[loc.kind], thing, loc.name))
+            if loc.kind in (LocationKind.INPUT, LocationKind.TARGET):
+                facts.append(("may_rest", part, loc.name))
+        facts += [("may_rest", part, t) for t in tables]
+    for name in sorted(locations):
+        loc = graph.by_name[name]
+        facts += [("location", name), ("in_area", name, loc.area)]
+        if loc.non_placement:
+            facts.append(("non_placement", name))
+        if loc.reached_only_by_assembly:
+            facts.append(("assembly_only", name))
+    facts += [("next_to_f", a, b) for a, b in sorted(graph.next_to) if a in locations and b in locations]
+    facts += [("near_to", n, l) for n, l in sorted(graph.near_to) if n in locations and l in locations]
+    return facts

@@ -1,0 +1,74 @@
+"""Rigid transforms (SE3) as frozen values; translations in metres."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Pose:
+    """A rigid transform: ``rotation`` row-major 3x3, ``translation`` in metres."""
+
+    rotation: tuple[float, ...] = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
+    translation: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+    @staticmethod
+    def from_matrix(matrix: np.ndarray) -> Pose:
+        m = np.asarray(matrix, dtype=float)
+        return Pose(tuple(float(v) for v in m[:3, :3].reshape(9)),
+                    (float(m[0, 3]), float(m[1, 3]), float(m[2, 3])))
+
+    @staticmethod
+    def from_axes(x: np.ndarray, z: np.ndarray, origin: np.ndarray) -> Pose:
+        """Frame with unit ``x`` and ``z`` axes (y = z × x) at ``origin`` (metres)."""
+        x = np.asarray(x, float) / np.linalg.norm(x)
+        z = np.asarray(z, float) / np.linalg.norm(z)
+        y = np.cross(z, x)
+        m = np.eye(4)
+        m[:3, 0], m[:3, 1], m[:3, 2], m[:3, 3] = x, y, z, origin
+        return Pose.from_matrix(m)
+
+    @staticmethod
+    def translation_only(x: float, y: float, z: float) -> Pose:
+        return Pose(translation=(x, y, z))
+
+    def matrix(self) -> np.ndarray:
+        m = np.eye(4)
+        m[:3, :3] = np.asarray(self.rotation).reshape(3, 3)
+        m[:3, 3] = self.translation
+        return m
+
+    def __matmul__(self, other: Pose) -> Pose:
+        return Pose.from_matrix(self.matrix() @ other.matrix())
+
+    def inverse(self) -> Pose:
+        return Pose.from_matrix(np.linalg.inv(self.matrix()))
+
+    def axis(self, index: int) -> np.ndarray:
+        """Column ``index`` of the rotation: the frame's x (0), y (1) or z (2) axis."""
+        return np.asarray(self.rotation).reshape(3, 3)[:, index]
+
+    @property
+    def position(self) -> np.ndarray:
+        return np.asarray(self.translation)
+
+    def shifted(self, offset: np.ndarray) -> Pose:
+        """The same orientation moved by ``offset`` given in the parent frame."""
+        return Pose(self.rotation, tuple(float(v) for v in self.position + np.asarray(offset, float)))  # type: ignore[arg-type]
+
+    def quaternion_xyzw(self) -> tuple[float, float, float, float]:
+        m = np.asarray(self.rotation).reshape(3, 3)
+        w = np.sqrt(max(0.0, 1.0 + m[0, 0] + m[1, 1] + m[2, 2])) / 2
+        x = np.sqrt(max(0.0, 1.0 + m[0, 0] - m[1, 1] - m[2, 2])) / 2
+        y = np.sqrt(max(0.0, 1.0 - m[0, 0] + m[1, 1] - m[2, 2])) / 2
+        z = np.sqrt(max(0.0, 1.0 - m[0, 0] - m[1, 1] + m[2, 2])) / 2
+        x = float(np.copysign(x, m[2, 1] - m[1, 2]))
+        y = float(np.copysign(y, m[0, 2] - m[2, 0]))
+        z = float(np.copysign(z, m[1, 0] - m[0, 1]))
+        return (x, y, z, float(w))
+
+    def as_dict(self) -> dict[str, list[float]]:
+        return {"position": [round(v, 6) for v in self.translation],
+                "quaternion_xyzw": [round(v, 6) for v in self.quaternion_xyzw()]}

@@ -1,0 +1,138 @@
+"""The beam task behind the planners' ``TaskDomain`` interface."""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+from functools import cached_property
+from pathlib import Path
+
+from planners import solver
+from planners.problem import Problem
+from planners.result import Action, Fluent, PlanStatus, State
+
+from . import facts
+from .bounds import coarse_lower_bound, coarse_upper_bound, fine_lower_bound
+from .geometry import AssemblyGeometry, solve_geometry
+from .locations import AREAS, Layout, LocationGraph, build_location_graph
+from .model import Assembly
+from .transitions import AbstractSystem, CoarseSystem, FineSystem
+from .xml_io import load_assembly, load_beamset
+from .zoom import relevant_places, relevant_things, restrict, zoom_locations
+
+log = logging.getLogger(__name__)
+
+DOMAINS = Path(__file__).resolve().parent.parent
+ABSTRACT = (DOMAINS / "core/incremental.lp", DOMAINS / "beams/sequencing.lp", DOMAINS / "beams/abstract.lp")
+DIAGNOSIS = ABSTRACT + (DOMAINS / "beams/abstract_diagnosis.lp",)
+COARSE = (DOMAINS / "core/incremental.lp", DOMAINS / "robot/coarse.lp", DOMAINS / "beams/sequencing.lp",
+          DOMAINS / "beams/coarse.lp")
+FINE_MOTION = (DOMAINS / "core/incremental.lp", DOMAINS / "robot/fine.lp", DOMAINS / "beams/fine_bridge.lp")
+FINE_TASK = FINE_MOTION + (DOMAINS / "beams/sequencing.lp", DOMAINS / "beams/fine.lp")
+TASK_ACTIONS = frozenset({"assemble", "fasten", "push"})
+"""Coarse actions whose fine refinement needs the task's assembly actions."""
+FINE_SLACK = 8
+"""Fine plans longer than the lower bound plus this are reported as impossible."""
+
+
+@dataclass(frozen=True)
+class BeamTask:
+    """One assembly to plan: model, geometry, location graph and the layer problems."""
+
+    assembly: Assembly
+    geometry: AssemblyGeometry
+    graph: LocationGraph
+
+    @staticmethod
+    def load(assembly_path: str | Path, beamset_path: str | Path, layout: Layout | None = None) -> BeamTask:
+        assembly = load_assembly(assembly_path, load_beamset(beamset_path))
+        geometry = solve_geometry(assembly)
+        return BeamTask(assembly, geometry, build_location_graph(assembly, geometry, layout))
+
+    @property
+    def name(self) -> str:
+        return self.assembly.name
+
+    @cached_property
+    def needs_rotation(self) -> frozenset[str]:
+        return frozenset(self.geometry.prerotations)
+
+    # -- abstract -------------------------------------------------------------
+    def abstract_problem(self) -> Problem:
+        n = len(self.assembly.movable)
+        return Problem("abstract", ABSTRACT, tuple(facts.sequencing_facts(self.assembly)), frozenset(), (), n, n)
+
+    def unsolvable_reason(self, deadline: float | None) -> str:
+        """Name the beams no sequence can place (the most that can be placed, and the rest)."""
+        n = len(self.assembly.movable)
+        base = self.abstract_problem()
+        problem = Problem("abstract diagnosis", DIAGNOSIS, base.facts + (("idle_allowed",),), frozenset(), (), n, n)
+        outcome = solver.optimise(problem, n, (), "diagnose", deadline)
+        if outcome.status is not PlanStatus.SOLVED:
+            return f"no assembly sequence exists for {self.name}"
+        placed = {f[1] for f in outcome.final if f[0] == "in_assembly"}
+        missing = [b for b in self.assembly.movable if b not in placed]
+        return (f"no assembly sequence exists for {self.name}: beams that cannot be placed: "
+                f"{', '.join(missing)}")
+
+    def subgoals(self, abstract: tuple[Action, ...]) -> list[tuple[Fluent, ...]]:
+        return facts.subgoals(self.assembly, [a.args[0] for a in abstract])
+
+    def full_goal(self) -> tuple[Fluent, ...]:
+        return facts.full_goal(self.assembly)
+
+    # -- coarse ---------------------------------------------------------------
+    @cached_property
+    def _coarse_facts(self) -> tuple[Fluent, ...]:
+        return tuple(facts.coarse_facts(self.assembly))
+
+    def coarse_initial(self) -> State:
+        return facts.coarse_initial_state(self.assembly)
+
+    def coarse_problem(self, state: State, goal: tuple[Fluent, ...], label: str) -> Problem:
+        """Only the robot, the goal's things and the assembled beams take part (others are never touched)."""
+        items = {a for g in goal for a in g[1:]}
+        assembled = {f[1] for f in state if f[0] == "in_assembly" and f[1] in self.assembly.components}
+        held = {f[2] for f in state if f[0] == "in_hand"}
+        initial = restrict(state, items | assembled | held | {facts.ROBOT} | set(AREAS))
+        return Problem(label, COARSE, self._coarse_facts, initial, goal,
+                       coarse_lower_bound(self.assembly, state, goal), coarse_upper_bound(self.assembly, state, goal))
+
+    # -- fine -----------------------------------------------------------------
+    def fine_initial(self) -> State:
+        return facts.fine_initial_state(self.assembly, self.graph)
+
+    def fine_problem(self, state: State, before: State, action: Action, after: State, prune: bool) -> Problem:
+        """The zoomed fine problem whose plans implement ``before --action--> after``."""
+        things = relevant_things(self.assembly, before, action, after)
+        places = relevant_places(before, after)
+        robot_at = next(f[2] for f in state if f[0] == "loc_f" and f[1] == facts.ROBOT)
+        locations = zoom_locations(self.graph, places, things, robot_at, prune)
+        names = things | {facts.ROBOT} | locations | places | self._parts(things)
+        initial = restrict(state, names)
+        start = restrict(before, names)
+        goal = tuple(sorted(restrict(after, names)))
+        task = action.name in TASK_ACTIONS
+        problem_facts = (facts.fine_static_facts(self.assembly, sorted(things), self.needs_rotation, task)
+                         + facts.fine_object_facts(self.assembly, self.graph, sorted(things), locations)
+                         + [("start", f) for f in sorted(start)])
+        lower = fine_lower_bound(self.graph, locations, initial, action)
+        return Problem(f"fine {action}", FINE_TASK if task else FINE_MOTION, tuple(problem_facts), initial, goal,
+                       lower, lower + FINE_SLACK)
+
+    def _parts(self, things: set[str]) -> set[str]:
+        """Names of the links and joints of the beams among ``things``."""
+        return {p.name for b in things if b in self.assembly.components for p in self.assembly.beam(b).parts}
+
+    # -- validation -----------------------------------------------------------
+    @cached_property
+    def abstract_system(self) -> AbstractSystem:
+        return AbstractSystem(self.assembly)
+
+    @cached_property
+    def coarse_system(self) -> CoarseSystem:
+        return CoarseSystem(self.assembly)
+
+    @cached_property
+    def fine_system(self) -> FineSystem:
+        return FineSystem(self.assembly, self.graph, self.needs_rotation)

@@ -1,0 +1,48 @@
+"""Zooming (REBA) for the beam task, and the location-pruning heuristic (thesis 4.2.1).
+
+The fine problem of a coarse transition keeps only the relevant things (in the
+action, in fluents that change, in its executability conditions) and the fine
+locations of the places the robot is in before and after. Pruning further drops
+the locations that belong to things outside that set.
+"""
+
+from __future__ import annotations
+
+from planners.result import Action, Fluent, State
+
+from .facts import ROBOT
+from .locations import LocationGraph
+from .model import Assembly
+
+
+def relevant_things(assembly: Assembly, before: State, action: Action, after: State) -> set[str]:
+    """Things named by the action, in changed fluents, or checked by its conditions."""
+    things = set(assembly.movable) | set(assembly.pegs) | {assembly.base}
+    relevant = {a for a in action.args if a in things}
+    for fluent in before ^ after:
+        relevant |= {a for a in fluent[1:] if a in things}
+    relevant |= {f[2] for f in before if f[0] == "in_hand" and f[1] == ROBOT}
+    if action.name == "assemble":
+        # supported / capped / through conditions read every beam already in
+        relevant |= {f[1] for f in before if f[0] == "in_assembly" and f[1] in assembly.components}
+    return relevant
+
+
+def relevant_places(before: State, after: State) -> set[str]:
+    return {f[2] for f in before | after if f[0] == "loc" and f[1] == ROBOT}
+
+
+def zoom_locations(graph: LocationGraph, places: set[str], things: set[str], robot_at: str, prune: bool) -> set[str]:
+    """Fine locations inside the relevant places; pruned to those of relevant things."""
+    keep = set(things)
+    if prune:
+        owner = graph.by_name[robot_at].owner
+        if owner is not None:
+            keep.add(owner)  # the robot must be able to leave where it stands
+    return {loc.name for loc in graph.locations
+            if loc.area in places and (not prune or loc.owner is None or loc.owner in keep)}
+
+
+def restrict(state: State, names: set[str]) -> frozenset[Fluent]:
+    """The fluents of a state that speak only of the zoomed names (objects, parts, places)."""
+    return frozenset(f for f in state if all(a in names for a in f[1:]))

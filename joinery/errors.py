@@ -1,0 +1,36 @@
+"""The one error root of the project and its subsystem branches.
+
+Every error names the offending object in its message. Failed plans are not
+errors: they are values (see ``planners.result.PlanStatus``).
+"""
+
+from __future__ import annotations
+
+
+class JoineryError(Exception):
+    """Root of every error raised on purpose by Joinery."""
+
+
+class InputError(JoineryError):
+    """Bad task input: names the file, the element and what is wrong.
+
+    ``problems`` holds every problem found in the file (the message lists them all).
+    """
+
+    def __init__(self, path: str, problems: list[str]):
+        self.path = path
+        self.problems = list(problems)
+        lines = "\n".join(f"  - {p}" for p in self.problems)
+        super().__init__(f"{path}: {len(self.problems)} problem(s):\n{lines}")
+
+
+class GeometryError(InputError):
+    """The assembly's geometry does not close or cannot be derived."""
+
+
+class ProgramError(JoineryError):
+    """An ASP program failed to parse or ground (names the .lp file and part)."""
+
+
+class PlanValidationError(JoineryError):
+    """A plan failed independent replay through the transition system."""

@@ -1,0 +1,41 @@
+"""What a task must offer the planning pipeline (implemented by e.g. domains.beams.task)."""
+
+from __future__ import annotations
+
+from typing import Protocol
+
+from .problem import Problem
+from .result import Action, Fluent, State
+
+
+class TransitionSystem(Protocol):
+    """A Python model of a layer's dynamics, used for independent replay."""
+
+    def check(self, state: State, action: Action) -> str | None:
+        """Why ``action`` cannot be executed in ``state``; None when it can."""
+
+    def apply(self, state: State, action: Action) -> State:
+        """The successor state."""
+
+
+class FineTransitionSystem(TransitionSystem, Protocol):
+    def project(self, state: State) -> State:
+        """The coarse state a fine state refines (bridge axioms)."""
+
+
+class TaskDomain(Protocol):
+    """A task with abstract, coarse and fine layers."""
+
+    name: str
+    abstract_system: TransitionSystem
+    coarse_system: TransitionSystem
+    fine_system: FineTransitionSystem
+
+    def abstract_problem(self) -> Problem: ...
+    def unsolvable_reason(self, deadline: float | None) -> str: ...
+    def subgoals(self, abstract: tuple[Action, ...]) -> list[tuple[Fluent, ...]]: ...
+    def full_goal(self) -> tuple[Fluent, ...]: ...
+    def coarse_initial(self) -> State: ...
+    def coarse_problem(self, state: State, goal: tuple[Fluent, ...], label: str) -> Problem: ...
+    def fine_initial(self) -> State: ...
+    def fine_problem(self, state: State, before: State, action: Action, after: State, prune: bool) -> Problem: ...

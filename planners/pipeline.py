@@ -1,0 +1,109 @@
+"""Planning pipeline: abstract sequence → coarse plan per subgoal → fine plan per transition.
+
+Three layers (default) feed the abstract sequence to the coarse layer as successive
+subgoals; two layers (the REBA baseline) plan the whole goal at once at the coarse
+resolution. Every result is validated by replay before it is returned.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass, replace
+
+from . import solver
+from .domain import TaskDomain
+from .problem import Problem
+from .result import Action, PlanResult, PlanStatus, Refinement, State
+from .validate import validate
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class PlanOptions:
+    """How to plan: ``layers`` 3 or 2, location pruning, time limit in seconds."""
+
+    layers: int = 3
+    prune: bool = True
+    time_limit: float | None = None
+    validate: bool = True
+
+
+def _renumber(actions: tuple[Action, ...], offset: int) -> list[Action]:
+    return [Action(offset + i + 1, a.name, a.args) for i, a in enumerate(actions)]
+
+
+def plan_task(domain: TaskDomain, options: PlanOptions = PlanOptions()) -> PlanResult:
+    """Plan every layer for ``domain``; failures come back as a status with a reason."""
+    started = time.monotonic()
+    deadline = None if options.time_limit is None else started + options.time_limit
+    seconds = {"abstract": 0.0, "coarse": 0.0, "fine": 0.0}
+    stats = {"coarse_subproblems": 0, "fine_subproblems": 0, "horizons": 0}
+
+    def failed(status: PlanStatus, reason: str, **plans: tuple[Action, ...]) -> PlanResult:
+        seconds["total"] = time.monotonic() - started
+        log.info("%s: %s: %s", domain.name, status.value, reason)
+        return PlanResult(status, reason, seconds=seconds, stats=stats, **plans)
+
+    abstract: tuple[Action, ...] = ()
+    if options.layers == 3:
+        outcome = solver.plan(domain.abstract_problem(), deadline)
+        seconds["abstract"] = outcome.seconds
+        stats["horizons"] += outcome.horizons_tried
+        if outcome.status is PlanStatus.TIMEOUT:
+            return failed(PlanStatus.TIMEOUT, "time limit reached in the abstract layer")
+        if outcome.status is PlanStatus.UNSATISFIABLE:
+            return failed(PlanStatus.UNSATISFIABLE, domain.unsolvable_reason(deadline))
+        abstract = tuple(_renumber(outcome.actions, 0))
+        goals = domain.subgoals(abstract)
+        log.info("%s: abstract sequence %s in %.3f s", domain.name, " ".join(a.args[0] for a in abstract), outcome.seconds)
+    elif options.layers == 2:
+        goals = [domain.full_goal()]
+    else:
+        raise ValueError(f"layers must be 2 or 3, not {options.layers}")
+
+    coarse: list[Action] = []
+    state = domain.coarse_initial()
+    for index, goal in enumerate(goals):
+        problem = domain.coarse_problem(state, goal, f"coarse {index + 1}/{len(goals)}")
+        outcome = solver.plan(problem, deadline)
+        seconds["coarse"] += outcome.seconds
+        stats["coarse_subproblems"] += 1
+        stats["horizons"] += outcome.horizons_tried
+        if outcome.status is not PlanStatus.SOLVED:
+            what = "time limit reached" if outcome.status is PlanStatus.TIMEOUT else f"no plan within {problem.upper} steps"
+            return failed(outcome.status, f"coarse layer, subgoal {index + 1} ({', '.join(map(str, goal))}): {what}",
+                          abstract=abstract, coarse=tuple(coarse))
+        coarse += _renumber(outcome.actions, len(coarse))
+        state = (state - problem.initial) | outcome.final
+    log.info("%s: coarse plan of %d steps in %.3f s", domain.name, len(coarse), seconds["coarse"])
+
+    fine: list[Action] = []
+    refinements: list[Refinement] = []
+    fine_state = domain.fine_initial()
+    before: State = domain.coarse_initial()
+    solved: dict[Problem, solver.Outcome] = {}  # zoomed transitions recur (e.g. empty-handed moves)
+    for index, action in enumerate(coarse):
+        after = domain.coarse_system.apply(before, action)
+        problem = domain.fine_problem(fine_state, before, action, after, options.prune)
+        outcome = solved.get(problem)
+        if outcome is None:
+            outcome = solved[problem] = solver.plan(problem, deadline)
+            seconds["fine"] += outcome.seconds
+            stats["fine_subproblems"] += 1
+            stats["horizons"] += outcome.horizons_tried
+        if outcome.status is not PlanStatus.SOLVED:
+            what = "time limit reached" if outcome.status is PlanStatus.TIMEOUT else "no fine implementation"
+            return failed(outcome.status, f"fine layer, coarse step {action.step} {action}: {what}",
+                          abstract=abstract, coarse=tuple(coarse), fine=tuple(fine))
+        refinements.append(Refinement(index, len(fine), len(fine) + len(outcome.actions)))
+        fine += _renumber(outcome.actions, len(fine))
+        fine_state = (fine_state - problem.initial) | outcome.final
+        before = after
+    seconds["total"] = time.monotonic() - started
+    log.info("%s: fine plan of %d steps in %.3f s", domain.name, len(fine), seconds["fine"])
+    result = PlanResult(PlanStatus.SOLVED, None, abstract, tuple(coarse), tuple(fine), tuple(refinements), seconds, stats)
+    if options.validate:
+        validate(domain, result)
+    return replace(result, seconds={**seconds, "total": time.monotonic() - started})

@@ -1,0 +1,59 @@
+"""Independent replay of plans through the task's Python transition systems.
+
+A plan that fails replay is a bug in a domain program or in zooming, so it raises
+``PlanValidationError`` naming the layer, the step and the reason.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+
+from joinery.errors import PlanValidationError
+
+from .domain import TaskDomain, TransitionSystem
+from .result import Action, Fluent, PlanResult, State
+
+
+def replay(system: TransitionSystem, initial: State, actions: Iterable[Action], layer: str) -> list[State]:
+    """States visited by ``actions`` from ``initial`` (initial included)."""
+    states = [initial]
+    for action in actions:
+        why = system.check(states[-1], action)
+        if why is not None:
+            raise PlanValidationError(f"{layer} plan, step {action.step} {action}: {why}")
+        states.append(system.apply(states[-1], action))
+    return states
+
+
+def _require(state: State, goal: Sequence[Fluent], layer: str) -> None:
+    missing = [g for g in goal if g not in state]
+    if missing:
+        raise PlanValidationError(f"{layer} plan does not reach its goal: missing {missing}")
+
+
+def validate(domain: TaskDomain, result: PlanResult) -> None:
+    """Replay every layer; check that each fine segment projects onto its coarse transition."""
+    goal = domain.full_goal()
+    if result.abstract:
+        beams = [g for g in goal if g[0] == "in_assembly"]
+        _require(replay(domain.abstract_system, frozenset({f for f in domain.coarse_initial() if f[0] == "in_assembly"}),
+                        result.abstract, "abstract")[-1], beams, "abstract")
+    coarse = replay(domain.coarse_system, domain.coarse_initial(), result.coarse, "coarse")
+    _require(coarse[-1], goal, "coarse")
+    fine = replay(domain.fine_system, domain.fine_initial(), result.fine, "fine")
+    project = domain.fine_system.project
+    if project(fine[0]) != coarse[0]:
+        raise PlanValidationError("the initial fine state does not refine the initial coarse state")
+    for r in result.refinements:
+        before, after = coarse[r.coarse_index], coarse[r.coarse_index + 1]
+        action = result.coarse[r.coarse_index]
+        for i in range(r.fine_start, r.fine_end):
+            seen = project(fine[i + 1])
+            if seen != after and (i + 1 < r.fine_end and seen != before):
+                raise PlanValidationError(f"fine step {i + 1} {result.fine[i]} (refining {action}) leaves the "
+                                          f"coarse transition: {sorted(seen ^ before)}")
+        if project(fine[r.fine_end]) != after:
+            raise PlanValidationError(f"fine steps {r.fine_start + 1}..{r.fine_end} do not implement {action}: "
+                                      f"{sorted(project(fine[r.fine_end]) ^ after)}")
+    if len(result.refinements) != len(result.coarse):
+        raise PlanValidationError("some coarse actions have no fine refinement")
