@@ -38,9 +38,7 @@ def _plan(args: argparse.Namespace) -> int:
 
     from .tables import render
 
-    task = BeamTask.load(args.assembly, args.beams)
-    for warning in task.assembly.warnings + task.geometry.warnings:
-        print(f"warning: {warning}", file=sys.stderr)
+    task = BeamTask.load(args.assembly, args.beams)  # input warnings go to the log (stderr)
     if args.pddl:
         from domains.beams.pddl import write_pddl
 

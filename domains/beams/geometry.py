@@ -145,15 +145,16 @@ class _Search:
         return placement.point(self.assembly.joint(joint).position_mm)
 
     def _from_two(self, beam: str, links: list[Connection], placed: dict[str, Placement]) -> tuple[Placement | None, list[str]]:
-        own = [(self.assembly.joint(c.joint_of(beam)).position_mm,
-                self._hole(placed[c.beam_of_other_side(beam)], c.joint_of(c.beam_of_other_side(beam))), c) for c in links]
-        (s1, q1, c1), (s2, q2, c2) = max(((a, b) for a in own for b in own if a[0] < b[0]),
-                                         key=lambda pair: pair[1][0] - pair[0][0], default=(own[0], own[1]))
+        """Place a beam from the two of its placed mates whose holes lie farthest apart on it."""
+        holes = sorted(((self.assembly.joint(c.joint_of(beam)).position_mm,
+                         self._hole(placed[c.beam_of_other_side(beam)], c.joint_of(c.beam_of_other_side(beam))), c)
+                        for c in links), key=lambda h: h[0])
+        (s1, q1, c1), (s2, q2, c2) = holes[0], holes[-1]
         along = s2 - s1
         gap = float(np.linalg.norm(q2 - q1))
-        if along == 0 or abs(gap - abs(along)) > HOLE_TOLERANCE_MM:
+        if along == 0 or abs(gap - along) > HOLE_TOLERANCE_MM:
             return None, [f"geometry does not close: beam {beam} has its joints {c1.joint_of(beam)} and "
-                          f"{c2.joint_of(beam)} {abs(along):.1f} mm apart, but their mates in {c1.name} and "
+                          f"{c2.joint_of(beam)} {along:.1f} mm apart, but their mates in {c1.name} and "
                           f"{c2.name} are {gap:.1f} mm apart"]
         direction = (q2 - q1) / along
         theta = math.atan2(direction[1], direction[0])

@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 from enum import Enum
 from functools import cached_property
 
-from .parts import PartType, Sex
+from .parts import PartType
 
 
 @dataclass(frozen=True)
@@ -165,18 +165,9 @@ class Assembly:
     def connections_of(self, beam: str) -> tuple[Connection, ...]:
         return tuple(c for c in self.connections if beam in c.beams)
 
-    def connection_between(self, a: str, b: str) -> tuple[Connection, ...]:
-        return tuple(c for c in self.connections if set(c.beams) == {a, b})
-
-    def mates(self, beam: str) -> tuple[str, ...]:
-        return tuple(dict.fromkeys(c.beam_of_other_side(beam) for c in self.connections_of(beam)))
-
     def joint(self, name: str) -> Joint:
         for beam in self.beams:
             for j in beam.joints:
                 if j.name == name:
                     return j
         raise KeyError(f"assembly {self.name} has no joint {name}")
-
-    def is_male(self, joint: Joint) -> bool:
-        return joint.part.sex is Sex.MALE

@@ -64,6 +64,3 @@ _OFFSETS_MM = {
 }
 _MALE = {PartType.IN_M_END, PartType.IN_M_END_FEET, PartType.THRU_M, PartType.ANGLE_M_END}
 _END = {PartType.IN_M_END, PartType.IN_M_END_FEET, PartType.IN_F_END, PartType.ANGLE_M_END}
-
-EXTRUSION_MM = 20.0
-"""Side of the square aluminium extrusion every link is cut from."""

@@ -43,9 +43,6 @@ class Pose:
     def __matmul__(self, other: Pose) -> Pose:
         return Pose.from_matrix(self.matrix() @ other.matrix())
 
-    def inverse(self) -> Pose:
-        return Pose.from_matrix(np.linalg.inv(self.matrix()))
-
     def axis(self, index: int) -> np.ndarray:
         """Column ``index`` of the rotation: the frame's x (0), y (1) or z (2) axis."""
         return np.asarray(self.rotation).reshape(3, 3)[:, index]
