@@ -8,6 +8,7 @@ references resolve are repaired with a warning.
 from __future__ import annotations
 
 import logging
+import math
 import xml.etree.ElementTree as ET
 import xml.parsers.expat as expat
 from collections import deque
@@ -127,13 +128,13 @@ def _load_beam(path: Path, name: str, element: ET.Element, lines: dict[int, int]
         raw = node.element.get("length")
         try:
             lengths[lname] = float(raw)  # type: ignore[arg-type]
-            if lengths[lname] <= 0:
+            if not math.isfinite(lengths[lname]) or lengths[lname] <= 0:
                 raise ValueError
         except (TypeError, ValueError):
             problems.append(f"{node.where()}: link length {raw!r} is not a positive number of mm")
     if not joints:
         problems.append(f"line {lines[id(element)]}: <beam {name}>: beam has no joints")
-    chain = _walk_chain(path, name, joints, links, problems, warnings)
+    chain = _walk_chain(path, _Node(element, lines[id(element)]), joints, links, problems, warnings)
     if chain is None or len(problems) > before:
         return None
     spec: list[tuple[str, PartType | float, int | None]] = []
@@ -146,9 +147,10 @@ def _load_beam(path: Path, name: str, element: ET.Element, lines: dict[int, int]
     return layout_chain(name, spec)
 
 
-def _walk_chain(path: Path, beam: str, joints: dict[str, _Node], links: dict[str, _Node],
+def _walk_chain(path: Path, beam_node: _Node, joints: dict[str, _Node], links: dict[str, _Node],
                 problems: list[str], warnings: list[str]) -> list[str] | None:
     """Order the parts joint, link, joint, ...; links' own references win over joints'."""
+    beam = beam_node.where()
     link_ends: dict[str, tuple[str | None, str | None]] = {}
     for lname, node in links.items():
         parent = _ref(node.element, "parent", "joint")
@@ -181,14 +183,14 @@ def _walk_chain(path: Path, beam: str, joints: dict[str, _Node], links: dict[str
                 problems.append(f"{node.where()}: {role} link names {what} and no link has this joint as its {'child' if role == 'parent' else 'parent'}")
     starts = [j for j in joints if j not in before]
     if len(starts) != 1:
-        problems.append(f"<beam {beam}>: broken chain: expected one first joint, found {len(starts)} ({', '.join(starts) or 'none: the chain loops'})")
+        problems.append(f"{beam}: broken chain: expected one first joint, found {len(starts)} ({', '.join(starts) or 'none: the chain loops'})")
         return None
     chain: list[str] = []
     joint: str | None = starts[0]
     seen: set[str] = set()
     while joint is not None:
         if joint in seen:
-            problems.append(f"<beam {beam}>: self-referencing chain: joint {joint} is reached twice")
+            problems.append(f"{beam}: self-referencing chain: joint {joint} is reached twice")
             return None
         seen.add(joint)
         chain.append(joint)
@@ -199,7 +201,7 @@ def _walk_chain(path: Path, beam: str, joints: dict[str, _Node], links: dict[str
         joint = link_ends[link][1]
     missing = [n for n in list(joints) + list(links) if n not in chain]
     if missing:
-        problems.append(f"<beam {beam}>: broken chain: {', '.join(missing)} not reachable from first joint {starts[0]}")
+        problems.append(f"{beam}: broken chain: {', '.join(missing)} not reachable from first joint {starts[0]}")
         return None
     return chain
 
@@ -210,6 +212,7 @@ def load_assembly(path: str | Path, beamset: BeamSet) -> Assembly:
     root, lines = _parse(path, "assembly")
     problems: list[str] = []
     components: list[str] = []
+    component_lines: dict[str, int] = {}
     bases: list[str] = []
     flipped: set[str] = set()
     for element in root.findall("component"):
@@ -225,6 +228,7 @@ def load_assembly(path: str | Path, beamset: BeamSet) -> Assembly:
             problems.append(f"{node.where()}: beam {beam} is listed twice")
             continue
         components.append(beam)
+        component_lines[beam] = node.line
         if (element.get("base") or "").lower() in _TRUE:
             bases.append(beam)
         if (element.get("flipped") or "").lower() in _TRUE:
@@ -232,7 +236,7 @@ def load_assembly(path: str | Path, beamset: BeamSet) -> Assembly:
     if not bases:
         problems.append("no component is marked base=\"True\"")
     elif len(bases) > 1:
-        problems.append(f"two or more bases: {', '.join(bases)}")
+        problems.append("two or more bases: " + ", ".join(f"{b} (line {component_lines[b]})" for b in bases))
     connections: list[Connection] = []
     joint_use: dict[str, str] = {}
     names: dict[str, str] = {}
@@ -245,7 +249,8 @@ def load_assembly(path: str | Path, beamset: BeamSet) -> Assembly:
     if not problems:
         unreached = _unconnected(base, components, connections)
         if unreached:
-            problems.append(f"beams not connected to the base {base}: {', '.join(unreached)}")
+            problems.append(f"beams not connected to the base {base}: "
+                            + ", ".join(f"{b} (line {component_lines[b]})" for b in unreached))
     if problems:
         raise InputError(str(path), problems)
     ordered = [base] + [c for c in components if c != base]
