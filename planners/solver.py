@@ -138,7 +138,7 @@ def plan(problem: Problem, deadline: float | None = None) -> Outcome:
     """Shortest plan with length in ``problem.lower..upper``; stop at ``deadline`` (monotonic)."""
     started = time.monotonic()
     control, messages = _control(problem)
-    _ground(control, messages, problem, [("base", []), ("state", [clingo.Number(0)])])
+    _ground(control, messages, problem, [("base", []), ("state", [clingo.Number(0)]), ("check", [clingo.Number(0)])])
     lower = max(problem.lower, 0)
     parts = [p for t in range(1, lower + 1) for p in _steps(t)]
     if parts:
@@ -171,7 +171,8 @@ def optimise(problem: Problem, horizon: int, extra: Iterable[Term], external: st
     """Best model at a fixed ``horizon`` with ``external(horizon)`` true (weak constraints)."""
     started = time.monotonic()
     control, messages = _control(problem, extra)
-    parts = [("base", []), ("state", [clingo.Number(0)])] + [p for t in range(1, horizon + 1) for p in _steps(t)]
+    parts = [("base", []), ("state", [clingo.Number(0)]), ("check", [clingo.Number(0)])]
+    parts += [p for t in range(1, horizon + 1) for p in _steps(t)]
     _ground(control, messages, problem, parts)
     for s in range(horizon + 1):
         control.assign_external(clingo.Function("within", [clingo.Number(s)]), True)

@@ -42,6 +42,14 @@ def validate(domain: TaskDomain, result: PlanResult) -> None:
     _require(coarse[-1], goal, "coarse")
     fine = replay(domain.fine_system, domain.fine_initial(), result.fine, "fine")
     project = domain.fine_system.project
+    if len(result.refinements) != len(result.coarse):
+        raise PlanValidationError(f"{len(result.coarse)} coarse actions but {len(result.refinements)} refinements")
+    ends = [0] + [r.fine_end for r in result.refinements]
+    for previous_end, r in zip(ends, result.refinements):
+        if r.fine_start != previous_end or r.fine_end < r.fine_start:
+            raise PlanValidationError(f"the refinement of coarse step {r.coarse_index + 1} does not follow on at fine step {previous_end + 1}")
+    if ends[-1] != len(result.fine):
+        raise PlanValidationError(f"the refinements cover {ends[-1]} fine steps, the fine plan has {len(result.fine)}")
     if project(fine[0]) != coarse[0]:
         raise PlanValidationError("the initial fine state does not refine the initial coarse state")
     for r in result.refinements:
@@ -55,5 +63,3 @@ def validate(domain: TaskDomain, result: PlanResult) -> None:
         if project(fine[r.fine_end]) != after:
             raise PlanValidationError(f"fine steps {r.fine_start + 1}..{r.fine_end} do not implement {action}: "
                                       f"{sorted(project(fine[r.fine_end]) ^ after)}")
-    if len(result.refinements) != len(result.coarse):
-        raise PlanValidationError("some coarse actions have no fine refinement")

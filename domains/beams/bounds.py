@@ -12,11 +12,11 @@ from collections.abc import Iterable
 from planners.result import Action, Fluent, State
 
 from .facts import ROBOT
-from .locations import ASSEMBLY_AREA, INPUT_AREA, LocationGraph, LocationKind, area_distance
+from .locations import ASSEMBLY_AREA, LocationGraph, LocationKind, area_distance
 from .model import Assembly
 
 def coarse_lower_bound(assembly: Assembly, state: State, goal: Iterable[Fluent]) -> int:
-    """Moves, picks, insertions, putdowns and pushes any plan for ``goal`` needs."""
+    """Moves, picks, insertions, releases and pushes any plan for ``goal`` needs."""
     goal = [g for g in goal if g not in state]
     here = next(f[2] for f in state if f[0] == "loc" and f[1] == ROBOT)
     held = next((f[2] for f in state if f[0] == "in_hand" and f[1] == ROBOT), None)
@@ -28,19 +28,23 @@ def coarse_lower_bound(assembly: Assembly, state: State, goal: Iterable[Fluent])
     if not items:
         return 0
     carried = held if held in items else None
-    trips = len(items) - (1 if carried else 0)
-    cost = len(items) + trips  # one insertion each, one pick_up per trip
+    places = [next(f[2] for f in state if f[0] == "loc" and f[1] == item) for item in items if item != carried]
+    round_trip = 2 * min((area_distance(p, ASSEMBLY_AREA) for p in places), default=0)
+    cost = len(items) + len(places)  # one insertion each, one pick-up per item not in hand
     if carried:
-        cost += area_distance(here, ASSEMBLY_AREA) + 4 * trips
+        cost += area_distance(here, ASSEMBLY_AREA) + round_trip * len(places)
     else:
         if held is not None:
             cost += 1  # put down what is in hand first
-        cost += area_distance(here, INPUT_AREA) + 2 + 4 * (trips - 1)
-    cost += len(beams) if pegs else max(0, len(beams) - 1)  # release each inserted beam before the next trip
+        cost += min(area_distance(here, p) + area_distance(p, ASSEMBLY_AREA) for p in places)
+        cost += round_trip * (len(places) - 1)
+    cost += len(beams) if pegs else max(0, len(beams) - 1)  # release each inserted beam before more work
+    if held is not None and held in assembled:
+        cost += 1
     non_base = {b for b in assembled if b in assembly.movable}
     if beams:
         m = len(beams)
-        cost += len(misaligned) + (m - 1) * len(non_base) + (m - 1) * (m - 2) // 2
+        cost += len(misaligned & non_base) + (m - 1) * len(non_base) + (m - 1) * (m - 2) // 2
         if m == 1:
             mates = {c.beam_of_other_side(beams[0]) for c in assembly.connections_of(beams[0]) if c.peg in pegs}
             cost += len(mates & non_base)

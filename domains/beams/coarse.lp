@@ -56,26 +56,34 @@ open_peg(P,t) :- goal(fastened(M,F,P)), not holds(fastened(M,F,P),t), not pendin
 :- occurs(push(R,B),t), not needs_alignment(B,t-1).
 :- occurs(push(R,B),t), needs_alignment(B2,t-1), B2 < B.
 :- occurs(pick_up(R,P2),t), open_peg(P2,t-1), open_peg(P1,t-1), P1 < P2.
-% - only things the goal needs are picked up, and a needed thing is not put down
-%   again before it is assembled (detours that a shortest plan never takes).
+% - only things the goal needs are picked up, and a thing picked up in this plan is
+%   not put down before it is assembled (it was picked when it could go in, and
+%   nothing can stop that while it is held: detours a shortest plan never takes);
+%   a thing already in hand when planning starts may be put down.
 #program base.
 goal_item(B) :- goal(in_assembly(B)).
 goal_item(P) :- goal(fastened(M,F,P)).
 
 #program step(t).
+picked(T,t) :- occurs(pick_up(R,T),t).
+picked(T,t) :- picked(T,t-1).
 :- occurs(pick_up(R,T),t), not goal_item(T).
-:- occurs(putdown(R,T),t), goal_item(T), not holds(in_assembly(T),t-1).
+:- occurs(putdown(R,T),t), picked(T,t-1), not holds(in_assembly(T),t-1).
 
-% Admissible remaining-work bound checked at every step of the queried horizon:
-% each pending item needs a pick-up (unless held), an insertion and a trip from
-% the input area (4 moves from the assembly area and back); every inserted beam
-% followed by more work is released; each beam that must be realigned now, and
-% each loose beam that a pending beam's insertion will knock before its peg goes
-% in, is pushed. A prefix that leaves more work than steps is cut at once.
+% Admissible remaining-work bound checked in every state: each pending item needs
+% a pick-up (unless held) and an insertion; items lying in the input area need a
+% trip from there to the assembly area and, after the first, back out (items left
+% elsewhere, after a failure, are only counted without trips); every inserted beam
+% followed by more work is released; each beam that must be realigned now, and each
+% loose beam that a pending beam's insertion will knock before its peg goes in, is
+% pushed. A state that leaves more work than steps is cut at once (needs/2, see
+% core/incremental.lp).
 #program state(t).
 pending(B,t) :- goal(in_assembly(B)), not holds(in_assembly(B),t).
 pending(P,t) :- goal(fastened(M,F,P)), not holds(fastened(M,F,P),t).
-carried_item(t) :- pending(T,t), holds(in_hand(R,T),t).
+held(T,t) :- holds(in_hand(R,T),t).
+carried_item(t) :- pending(T,t), held(T,t).
+away(t) :- pending(T,t), not held(T,t), holds(loc(T,P),t), P != input_area.
 items(N,t) :- N = #count{ T : pending(T,t) }.
 pending_beams(M,t) :- M = #count{ B : pending(B,t), beam(B) }.
 later_push(X,t) :- pending(P,t), goal(fastened(X,F,P)), pending(F,t), holds(in_assembly(X),t), not base(X).
@@ -83,10 +91,11 @@ later_push(X,t) :- pending(P,t), goal(fastened(M,X,P)), pending(M,t), holds(in_a
 pushes(K,t) :- K = #count{ now(B) : needs_alignment(B,t); later(X) : later_push(X,t) }.
 releases(M,t) :- pending_beams(M,t), items(N,t), N > M.
 releases(M-1,t) :- pending_beams(M,t), M > 0, items(M,t).
-held_assembled(t) :- robot(Q), holds(in_hand(Q,T),t), holds(in_assembly(T),t).
+held_assembled(t) :- held(T,t), holds(in_assembly(T),t).
 overhead(K+R+1,t) :- pushes(K,t), releases(R,t), held_assembled(t).
 overhead(K+R,t) :- pushes(K,t), releases(R,t), not held_assembled(t).
-needs(W,t) :- items(N,t), N > 0, carried_item(t), overhead(O,t), robot(R), holds(loc(R,P),t),
+needs(W,t) :- items(N,t), N > 0, carried_item(t), not away(t), overhead(O,t), robot(R), holds(loc(R,P),t),
               distance(P,assembly_area,D), W = N + (N-1) + D + 4*(N-1) + O.
-needs(W,t) :- items(N,t), N > 0, not carried_item(t), overhead(O,t), robot(R), holds(loc(R,P),t),
+needs(W,t) :- items(N,t), N > 0, not carried_item(t), not away(t), overhead(O,t), robot(R), holds(loc(R,P),t),
               distance(P,input_area,D), W = 2*N + D + 2 + 4*(N-1) + O.
+needs(W,t) :- items(N,t), N > 0, away(t), overhead(O,t), W = 2*N + O.
