@@ -34,8 +34,20 @@ def _renumber(actions: tuple[Action, ...], offset: int) -> list[Action]:
     return [Action(offset + i + 1, a.name, a.args) for i, a in enumerate(actions)]
 
 
-def plan_task(domain: TaskDomain, options: PlanOptions = PlanOptions()) -> PlanResult:
-    """Plan every layer for ``domain``; failures come back as a status with a reason."""
+@dataclass(frozen=True)
+class Start:
+    """Where planning starts: a coarse state and the fine state refining it."""
+
+    coarse: State
+    fine: State
+
+
+def plan_task(domain: TaskDomain, options: PlanOptions = PlanOptions(), start: Start | None = None) -> PlanResult:
+    """Plan every layer for ``domain`` from ``start`` (default: the task's initial state).
+
+    Failures come back as a status with a reason.
+    """
+    start = start or Start(domain.coarse_initial(), domain.fine_initial())
     started = time.monotonic()
     deadline = None if options.time_limit is None else started + options.time_limit
     seconds = {"abstract": 0.0, "coarse": 0.0, "fine": 0.0}
@@ -48,15 +60,15 @@ def plan_task(domain: TaskDomain, options: PlanOptions = PlanOptions()) -> PlanR
 
     abstract: tuple[Action, ...] = ()
     if options.layers == 3:
-        outcome = solver.plan(domain.abstract_problem(), deadline)
+        outcome = solver.plan(domain.abstract_problem(start.coarse), deadline)
         seconds["abstract"] = outcome.seconds
         stats["horizons"] += outcome.horizons_tried
         if outcome.status is PlanStatus.TIMEOUT:
             return failed(PlanStatus.TIMEOUT, "time limit reached in the abstract layer")
         if outcome.status is PlanStatus.UNSATISFIABLE:
-            return failed(PlanStatus.UNSATISFIABLE, domain.unsolvable_reason(deadline))
+            return failed(PlanStatus.UNSATISFIABLE, domain.unsolvable_reason(start.coarse, deadline))
         abstract = tuple(_renumber(outcome.actions, 0))
-        goals = domain.subgoals(abstract)
+        goals = domain.subgoals(abstract, start.coarse)
         log.info("%s: abstract sequence %s in %.3f s", domain.name, " ".join(a.args[0] for a in abstract), outcome.seconds)
     elif options.layers == 2:
         goals = [domain.full_goal()]
@@ -64,7 +76,7 @@ def plan_task(domain: TaskDomain, options: PlanOptions = PlanOptions()) -> PlanR
         raise ValueError(f"layers must be 2 or 3, not {options.layers}")
 
     coarse: list[Action] = []
-    state = domain.coarse_initial()
+    state = start.coarse
     for index, goal in enumerate(goals):
         problem = domain.coarse_problem(state, goal, f"coarse {index + 1}/{len(goals)}")
         outcome = solver.plan(problem, deadline)
@@ -81,8 +93,8 @@ def plan_task(domain: TaskDomain, options: PlanOptions = PlanOptions()) -> PlanR
 
     fine: list[Action] = []
     refinements: list[Refinement] = []
-    fine_state = domain.fine_initial()
-    before: State = domain.coarse_initial()
+    fine_state = start.fine
+    before: State = start.coarse
     solved: dict[Problem, solver.Outcome] = {}  # zoomed transitions recur (e.g. empty-handed moves)
     for index, action in enumerate(coarse):
         after = domain.coarse_system.apply(before, action)
@@ -105,5 +117,5 @@ def plan_task(domain: TaskDomain, options: PlanOptions = PlanOptions()) -> PlanR
     log.info("%s: fine plan of %d steps in %.3f s", domain.name, len(fine), seconds["fine"])
     result = PlanResult(PlanStatus.SOLVED, None, abstract, tuple(coarse), tuple(fine), tuple(refinements), seconds, stats)
     if options.validate:
-        validate(domain, result)
+        validate(domain, result, start.coarse, start.fine)
     return replace(result, seconds={**seconds, "total": time.monotonic() - started})

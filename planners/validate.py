@@ -31,16 +31,20 @@ def _require(state: State, goal: Sequence[Fluent], layer: str) -> None:
         raise PlanValidationError(f"{layer} plan does not reach its goal: missing {missing}")
 
 
-def validate(domain: TaskDomain, result: PlanResult) -> None:
-    """Replay every layer; check that each fine segment projects onto its coarse transition."""
+def validate(domain: TaskDomain, result: PlanResult, coarse_start: State | None = None,
+             fine_start: State | None = None) -> None:
+    """Replay every layer from the start states (default: the task's initial ones);
+    check that each fine segment projects onto its coarse transition."""
+    coarse_start = domain.coarse_initial() if coarse_start is None else coarse_start
+    fine_start = domain.fine_initial() if fine_start is None else fine_start
     goal = domain.full_goal()
     if result.abstract:
         beams = [g for g in goal if g[0] == "in_assembly"]
-        _require(replay(domain.abstract_system, frozenset({f for f in domain.coarse_initial() if f[0] == "in_assembly"}),
+        _require(replay(domain.abstract_system, frozenset({f for f in coarse_start if f[0] == "in_assembly"}),
                         result.abstract, "abstract")[-1], beams, "abstract")
-    coarse = replay(domain.coarse_system, domain.coarse_initial(), result.coarse, "coarse")
+    coarse = replay(domain.coarse_system, coarse_start, result.coarse, "coarse")
     _require(coarse[-1], goal, "coarse")
-    fine = replay(domain.fine_system, domain.fine_initial(), result.fine, "fine")
+    fine = replay(domain.fine_system, fine_start, result.fine, "fine")
     project = domain.fine_system.project
     if len(result.refinements) != len(result.coarse):
         raise PlanValidationError(f"{len(result.coarse)} coarse actions but {len(result.refinements)} refinements")

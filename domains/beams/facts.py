@@ -52,10 +52,18 @@ def fine_initial_state(assembly: Assembly, graph: LocationGraph) -> frozenset[Fl
     return frozenset(state)
 
 
-def subgoals(assembly: Assembly, sequence: Iterable[str]) -> list[tuple[Fluent, ...]]:
-    """One coarse goal per abstract step: the beam in, and pegged to every earlier beam."""
-    placed = {assembly.base}
-    goals = []
+def subgoals(assembly: Assembly, sequence: Iterable[str], state: frozenset[Fluent]) -> list[tuple[Fluent, ...]]:
+    """One coarse goal per abstract step: the beam in, and pegged to every beam before it.
+
+    Connections between beams already in but not yet pegged (after a failure) come first.
+    """
+    placed = {f[1] for f in state if f[0] == "in_assembly" and f[1] in assembly.components}
+    fastened = {f for f in state if f[0] == "fastened"}
+    goals: list[tuple[Fluent, ...]] = []
+    repairs = tuple(g for c in assembly.connections if set(c.beams) <= placed
+                    for g in [("fastened", c.male_beam, c.female_beam, c.peg)] if g not in fastened)
+    if repairs:
+        goals.append(repairs)
     for beam in sequence:
         goal: list[Fluent] = [("in_assembly", beam)]
         for c in assembly.connections_of(beam):

@@ -58,16 +58,18 @@ class BeamTask:
         return frozenset(self.geometry.prerotations)
 
     # -- abstract -------------------------------------------------------------
-    def abstract_problem(self) -> Problem:
-        n = len(self.assembly.movable)
-        return Problem("abstract", ABSTRACT, tuple(facts.sequencing_facts(self.assembly)), frozenset(), (), n, n)
+    def abstract_problem(self, state: State) -> Problem:
+        """The beams not yet in, one per step, from the beams ``state`` has in the assembly."""
+        assembled = frozenset(f for f in state if f[0] == "in_assembly" and f[1] in self.assembly.components)
+        n = len(self.assembly.components) - len(assembled | {("in_assembly", self.assembly.base)})
+        return Problem("abstract", ABSTRACT, tuple(facts.sequencing_facts(self.assembly)), assembled, (), n, n)
 
-    def unsolvable_reason(self, deadline: float | None) -> str:
+    def unsolvable_reason(self, state: State, deadline: float | None) -> str:
         """Name the beams no sequence can place (the most that can be placed, and the rest)."""
-        n = len(self.assembly.movable)
-        base = self.abstract_problem()
-        problem = Problem("abstract diagnosis", DIAGNOSIS, base.facts + (("idle_allowed",),), frozenset(), (), n, n)
-        outcome = solver.optimise(problem, n, (), "diagnose", deadline)
+        base = self.abstract_problem(state)
+        problem = Problem("abstract diagnosis", DIAGNOSIS, base.facts + (("idle_allowed",),), base.initial, (),
+                          base.lower, base.upper)
+        outcome = solver.optimise(problem, base.upper, (), "diagnose", deadline)
         if outcome.status is not PlanStatus.SOLVED:
             return f"no assembly sequence exists for {self.name}"
         placed = {f[1] for f in outcome.final if f[0] == "in_assembly"}
@@ -75,8 +77,8 @@ class BeamTask:
         return (f"no assembly sequence exists for {self.name}: beams that cannot be placed: "
                 f"{', '.join(missing)}")
 
-    def subgoals(self, abstract: tuple[Action, ...]) -> list[tuple[Fluent, ...]]:
-        return facts.subgoals(self.assembly, [a.args[0] for a in abstract])
+    def subgoals(self, abstract: tuple[Action, ...], state: State) -> list[tuple[Fluent, ...]]:
+        return facts.subgoals(self.assembly, [a.args[0] for a in abstract], state)
 
     def full_goal(self) -> tuple[Fluent, ...]:
         return facts.full_goal(self.assembly)

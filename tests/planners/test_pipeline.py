@@ -58,7 +58,7 @@ def test_d1_plan_lengths(data):
     # each coarse segment is a shortest plan for its subgoal: it ends where the subgoal first holds
     states = replay(task.coarse_system, task.coarse_initial(), result.coarse, "coarse")
     start, bounds = 0, []
-    for goal in task.subgoals(result.abstract):
+    for goal in task.subgoals(result.abstract, task.coarse_initial()):
         bounds.append(coarse_lower_bound(task.assembly, states[start], goal))
         end = next(i for i in range(start, len(states)) if set(goal) <= states[i])
         assert end - start >= bounds[-1], goal
@@ -117,4 +117,4 @@ def test_assembly_without_a_sequence_is_unsatisfiable_with_its_unplaceable_beams
     assert result.status is PlanStatus.UNSATISFIABLE
     assert (result.abstract, result.coarse, result.fine) == ((), (), ())
     assert result.reason == "no assembly sequence exists for cycle: beams that cannot be placed: f"
-    assert task.unsolvable_reason(None) == result.reason
+    assert task.unsolvable_reason(task.coarse_initial(), None) == result.reason
