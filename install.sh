@@ -37,6 +37,7 @@ fi
 .venv/bin/python -m pip install -q --upgrade pip
 # torch is pinned to the CPU build (torch==2.13.0); a loose pin would pull a CUDA build.
 .venv/bin/python -m pip install -q -e '.[dev]'
+.venv/bin/python -m pip install -q -e plugins/joinery-example-skill
 
 if ((run_main)); then
   .venv/bin/joinery plan domains/beams/data/d1.xml --beams domains/beams/data/ramp_beams.xml

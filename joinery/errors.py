@@ -34,3 +34,15 @@ class ProgramError(JoineryError):
 
 class PlanValidationError(JoineryError):
     """A plan failed independent replay through the transition system."""
+
+
+class SkillError(JoineryError):
+    """A skill plugin problem: unknown action, duplicate skill, plugin that fails to load."""
+
+
+class SimulationError(JoineryError):
+    """The simulated world cannot be built or driven."""
+
+
+class ConfigError(InputError):
+    """A task file with an unknown key, a wrong type or a missing file."""

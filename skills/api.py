@@ -1,0 +1,47 @@
+"""What a skill is: the code that executes one kind of fine action, tick by tick.
+
+A skill's ``run`` is a generator: it yields after every control period (the
+executive advances the simulation and ticks the tree in between, so nothing
+blocks) and finally returns a ``SkillOutcome``. Raising fails the action; the
+executive replans, it does not crash.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Generator
+from dataclasses import dataclass, field
+from typing import Any, Protocol, runtime_checkable
+
+
+@dataclass(frozen=True)
+class SkillCall:
+    """The fine action to execute: its name (the skill's) and arguments."""
+
+    name: str
+    args: tuple[str, ...]
+
+    def __str__(self) -> str:
+        return f"{self.name}({', '.join(self.args)})"
+
+
+@dataclass(frozen=True)
+class SkillOutcome:
+    """How an action ended: ``success`` as the skill judged it, and why."""
+
+    success: bool
+    message: str = ""
+    data: dict[str, Any] = field(default_factory=dict)
+
+
+SkillRun = Generator[None, None, SkillOutcome]
+
+
+@runtime_checkable
+class Skill(Protocol):
+    """Executes fine actions named ``name`` in a world given by the context."""
+
+    name: str
+
+    def run(self, context: Any, call: SkillCall) -> SkillRun:
+        """Yield once per control period; return the outcome."""
+        ...
