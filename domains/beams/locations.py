@@ -79,11 +79,13 @@ class Location:
 class Layout:
     """Where things are on the table, world frame (metres)."""
 
-    assembly_origin: tuple[float, float, float] = (0.30, -0.15, 0.0)
-    input_origin: tuple[float, float, float] = (0.30, 0.25, 0.0)
+    assembly_origin: tuple[float, float, float] = (-0.13, -0.66, 0.0)
+    """First hole of the base beam: keeps every assembly location within the Panda's reach."""
+    input_origin: tuple[float, float, float] = (0.20, 0.22, 0.0)
     input_pitch: float = 0.05
-    peg_origin: tuple[float, float, float] = (0.15, 0.40, 0.0)
+    peg_origin: tuple[float, float, float] = (0.30, 0.12, 0.0)
     peg_pitch: float = 0.03
+    pegs_per_row: int = 10
     table_origin: tuple[float, float, float] = (-0.05, 0.45, 0.0)
     table_spots: int = 2
     clearance: float = 0.06
@@ -187,7 +189,8 @@ class _Builder:
 
     def _beam(self, beam: str, index: int, above: dict[str, str]) -> None:
         o = self.layout.input_origin
-        input_placement = Placement((0.0, 0.0), 0.0, 1)
+        # presented the way up it goes in: a rigid grasp cannot turn a flipped beam over
+        input_placement = Placement((0.0, 0.0), 0.0, self.geometry.placements[beam].z_sign)
         input_world = Pose.translation_only(o[0], o[1] + index * self.layout.input_pitch, o[2])
         frame = input_world @ input_placement.pose(0)
         centre = next(l for l in self.assembly.beam(beam).links if l.name == self.grasps[beam]).centre_mm / 1000
@@ -230,9 +233,9 @@ class _Builder:
         return placement.x_axis
 
     def _peg(self, peg: str, joint: str, index: int, above: dict[str, str]) -> None:
-        o = self.layout.peg_origin
+        o, pitch, row = self.layout.peg_origin, self.layout.peg_pitch, self.layout.pegs_per_row
         spot = Pose.from_axes(np.array([1.0, 0, 0]), np.array([0, 0, -1.0]),
-                              np.array([o[0] + index * self.layout.peg_pitch, o[1], o[2] + 0.03]))
+                              np.array([o[0] + (index % row) * pitch, o[1] - (index // row) * pitch, o[2] + 0.03]))
         name_in = self.add(location_name(LocationKind.INPUT, peg), LocationKind.INPUT, INPUT_AREA, spot, peg)
         self.link(name_in, above[INPUT_AREA])
         self.object_poses[(peg, name_in)] = Pose.translation_only(*(spot.position - np.array([0, 0, 0.03])))

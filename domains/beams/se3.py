@@ -43,6 +43,18 @@ class Pose:
     def __matmul__(self, other: Pose) -> Pose:
         return Pose.from_matrix(self.matrix() @ other.matrix())
 
+    def inverse(self) -> Pose:
+        """The inverse rigid transform."""
+        m = self.matrix()
+        out = np.eye(4)
+        out[:3, :3] = m[:3, :3].T
+        out[:3, 3] = -m[:3, :3].T @ m[:3, 3]
+        return Pose.from_matrix(out)
+
+    def flipped_about_x(self) -> Pose:
+        """The same frame turned over about its own x axis (y and z reversed)."""
+        return self @ Pose((1.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, -1.0))
+
     def axis(self, index: int) -> np.ndarray:
         """Column ``index`` of the rotation: the frame's x (0), y (1) or z (2) axis."""
         return np.asarray(self.rotation).reshape(3, 3)[:, index]
@@ -69,3 +81,11 @@ class Pose:
     def as_dict(self) -> dict[str, list[float]]:
         return {"position": [round(v, 6) for v in self.translation],
                 "quaternion_xyzw": [round(v, 6) for v in self.quaternion_xyzw()]}
+
+
+def pose_error(actual: Pose, target: Pose) -> tuple[float, float]:
+    """Position error (m) and rotation angle (rad) between two poses."""
+    distance = float(np.linalg.norm(actual.position - target.position))
+    relative = np.asarray(actual.rotation).reshape(3, 3).T @ np.asarray(target.rotation).reshape(3, 3)
+    angle = float(np.arccos(np.clip((np.trace(relative) - 1.0) / 2.0, -1.0, 1.0)))
+    return distance, angle

@@ -1,0 +1,71 @@
+"""Re-alignment: ``push(robot, beam)`` drives a misaligned beam back to its target.
+
+From near the beam the open hand moves onto the beam's grasp link where the beam
+actually is, grasps it, unseats it, carries it onto its nominal target pose,
+reseats it and lets go. A beam already within half the tolerance is left alone;
+a pinned beam cannot move, so it is only checked. Success is geometric: the
+beam's pose error against its target within the tolerance.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..api import SkillCall, SkillOutcome, SkillRun
+from ..context import SkillContext
+from domains.beams.se3 import pose_error
+from ._args import unpack
+from ._drive import (close_fingers, commanded_pose, correct_held, grip_transform, insert_limits, line_move,
+                     open_fingers, ready_width)
+
+REACH = 0.02
+"""The hand only goes for a beam whose grasp link is this close (m)."""
+
+
+def _verdict(context: SkillContext, beam: str, how: str) -> SkillOutcome:
+    d, a = context.pose_error(beam)
+    ok = d <= context.settings.position_tolerance and a <= context.settings.angle_tolerance
+    return SkillOutcome(ok, f"{beam} {how}: {d * 1000:.2f} mm, {np.degrees(a):.2f} deg from its target",
+                        {"position_error": d, "angle_error": a})
+
+
+@dataclass(frozen=True)
+class Push:
+    """Bring an assembled beam back onto its target pose."""
+
+    name: str = "push"
+
+    def run(self, context: SkillContext, call: SkillCall) -> SkillRun:
+        _robot, beam = unpack(call, "robot", "beam")
+        world, s = context.world, context.settings
+        if world.held() is not None:
+            return SkillOutcome(False, f"cannot push {beam}: holding {world.held()}")
+        d, a = context.pose_error(beam)
+        if d <= s.position_tolerance / 2 and a <= s.angle_tolerance / 2:
+            return _verdict(context, beam, "already aligned")
+        if world.pinned_beams(beam):
+            return _verdict(context, beam, f"pinned by {', '.join(world.pinned_beams(beam))}, not moved")
+        grasp_pose = world.pose(beam) @ context.nominal_grasp(beam)
+        gap, _ = pose_error(commanded_pose(context), grasp_pose)
+        if gap > REACH:
+            return SkillOutcome(False, f"{beam} is {gap * 1000:.0f} mm from the hand: too far to push")
+        limits = insert_limits(context)
+        yield from open_fingers(context, ready_width(context))
+        result = yield from line_move(context, grasp_pose, limits)
+        if not result.reached:
+            return SkillOutcome(False, f"cannot reach {beam}: {result.message}")
+        yield from close_fingers(context, grasp=beam)
+        if world.held() != beam:
+            yield from open_fingers(context, ready_width(context))
+            return SkillOutcome(False, f"cannot take hold of {beam} to push it")
+        world.unseat(beam)
+        target = context.target_pose(beam)
+        grip = grip_transform(context, beam)
+        result = yield from line_move(context, target @ grip, limits)
+        yield from correct_held(context, beam, target, limits)
+        world.seat(beam)
+        world.release()
+        yield from open_fingers(context, ready_width(context))
+        return _verdict(context, beam, "pushed back" if result.reached else f"push stopped ({result.message})")

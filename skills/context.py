@@ -1,0 +1,194 @@
+"""What a skill runs with: the world, the task, a seeded random generator, settings.
+
+``SkillContext`` also answers the questions every skill asks of the task model:
+the gripper pose of a fine location, the thing a grasped part belongs to, the
+pose an object should have at a location, and how far it is from it. Poses are
+world-frame (metres); object poses are those of the things' own frames, as in
+``LocationGraph.object_poses``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from domains.beams.locations import Location, LocationKind
+from domains.beams.model import Connection, FitKind
+from domains.beams.se3 import Pose
+from joinery.errors import SkillError
+
+from .api import Skill, SkillCall, SkillOutcome
+from domains.beams.se3 import pose_error
+from .sim.world import SimSettings, SimWorld
+
+if TYPE_CHECKING:
+    from domains.beams.task import BeamTask
+
+
+@dataclass(frozen=True)
+class SkillSettings:
+    """Tolerances (m, rad), speeds and force thresholds of the built-in skills."""
+
+    position_tolerance: float = 0.002
+    """Largest position error of a placed beam or reached pose (m)."""
+    angle_tolerance: float = math.radians(2.0)
+    reach_tolerance: float = 0.003
+    """Largest gripper position error after move_f (m)."""
+    joint_speed: float = 0.6
+    """Fraction of the Panda's joint velocity limits used by free motions."""
+    free_speed: float = 0.25
+    """Speed of Cartesian free motions (m/s)."""
+    insert_speed: float = 0.04
+    """Speed of insertions and pushes (m/s)."""
+    low_height: float = 0.06
+    """Below this gripper height (m) motions start and end with vertical Cartesian lines."""
+    hover: float = 0.05
+    """Height of those vertical lines (m)."""
+    contact_stop: float = 40.0
+    """An insertion stops when the contact force on the beam exceeds this (N)."""
+    compliance: float = 4000.0
+    """Stiffness of the admittance that yields to contact during insertions (N/m)."""
+    compliance_limit: float = 0.004
+    """Largest yield of that admittance (m)."""
+    finger_margin: float = 0.006
+    """Opening beyond an object's width before a grasp (m)."""
+    spiral_pitch: float = 0.0007
+    """Growth of the fastening spiral per turn (m)."""
+    spiral_speed: float = 0.006
+    """Tangential speed along the spiral (m/s)."""
+    spiral_radius: float = 0.004
+    """The search gives up beyond this radius (m)."""
+    press_force: float = 3.0
+    """Force the peg keeps on the surface while searching (N)."""
+    peg_depth: float = 0.018
+    """Depth a fastened peg must reach below the beams' top surface (m)."""
+    timeout: float = 20.0
+    """Longest a single skill runs (simulated s)."""
+
+
+@dataclass
+class SkillContext:
+    """The world a skill acts in, the task it serves, randomness and settings."""
+
+    world: SimWorld
+    task: BeamTask
+    rng: np.random.Generator
+    settings: SkillSettings = field(default_factory=SkillSettings)
+
+    @staticmethod
+    def create(task: BeamTask, seed: int = 0, sim: SimSettings = SimSettings(),
+               settings: SkillSettings = SkillSettings()) -> SkillContext:
+        """Build the world for ``task`` and ``seed`` and a generator seeded from it."""
+        return SkillContext(SimWorld(task, sim, seed), task, np.random.default_rng([seed, 1]), settings)
+
+    def run(self, skill: Skill, call: SkillCall, max_time: float | None = None) -> SkillOutcome:
+        """Drive a skill to its end, stepping the world after every yield (tests, scripts).
+
+        The executive does not use this: it steps the world itself between ticks.
+        A skill still running after ``max_time`` simulated seconds (default: twice
+        the skill timeout) fails.
+        """
+        limit = self.world.time + (2 * self.settings.timeout if max_time is None else max_time)
+        run = skill.run(self, call)
+        try:
+            while True:
+                next(run)
+                self.world.step()
+                if self.world.time > limit:
+                    run.close()
+                    return SkillOutcome(False, f"{call} still running after {limit:.1f} s of simulated time")
+        except StopIteration as stop:
+            return stop.value
+
+    @property
+    def dt(self) -> float:
+        """One control period (s): the time between two yields of a skill."""
+        return self.world.dt
+
+    # -- locations ------------------------------------------------------------
+    def location(self, name: str) -> Location:
+        try:
+            return self.task.graph.by_name[name]
+        except KeyError:
+            raise SkillError(f"no location {name} in the location graph of {self.task.name}") from None
+
+    def location_pose(self, name: str) -> Pose:
+        """Gripper pose at a fine location (world frame, z down)."""
+        return self.location(name).pose
+
+    def location_of(self, thing: str, kind: LocationKind) -> str:
+        name = self.task.graph.of(thing, kind)
+        if name is None:
+            raise SkillError(f"{thing} has no {kind.value} location in {self.task.name}")
+        return name
+
+    # -- things ---------------------------------------------------------------
+    def thing_of(self, part: str) -> str:
+        """The beam a grasp link belongs to, or the peg itself."""
+        for beam, link in self.task.graph.grasp_links.items():
+            if link == part:
+                return beam
+        if part in self.task.assembly.pegs:
+            return part
+        raise SkillError(f"{part} is neither a grasp link nor a peg of {self.task.name}")
+
+    def beam_of_joint(self, joint: str) -> str:
+        for beam in self.task.assembly.beams:
+            if any(j.name == joint for j in beam.joints):
+                return beam.name
+        raise SkillError(f"no beam of {self.task.name} has a joint {joint}")
+
+    def connection_of_peg(self, peg: str) -> Connection:
+        for c in self.task.assembly.connections:
+            if c.peg == peg:
+                return c
+        raise SkillError(f"{peg} pins no connection of {self.task.name}")
+
+    def is_peg(self, thing: str) -> bool:
+        return thing in self.task.assembly.pegs
+
+    def z_sign(self, thing: str) -> int:
+        return self.task.geometry.placements[thing].z_sign if not self.is_peg(thing) else 1
+
+    # -- poses ----------------------------------------------------------------
+    def nominal_grasp(self, thing: str) -> Pose:
+        """The gripper's pose in the thing's frame for the planned grasp."""
+        graph = self.task.graph
+        location = self.location_of(thing, LocationKind.TARGET if not self.is_peg(thing) else LocationKind.INPUT)
+        return graph.object_poses[(thing, location)].inverse() @ graph.by_name[location].pose
+
+    def object_pose_at(self, thing: str, location: str) -> Pose:
+        """Pose the thing's frame has when it rests (or is held) at ``location``."""
+        graph = self.task.graph
+        pose = graph.object_poses.get((thing, location))
+        if pose is None:
+            return self.location_pose(location) @ self.nominal_grasp(thing).inverse()
+        return pose
+
+    def target_pose(self, thing: str) -> Pose:
+        """Pose of the thing in the finished assembly."""
+        return self.object_pose_at(thing, self.location_of(thing, LocationKind.TARGET))
+
+    def pose_error(self, thing: str, target: Pose | None = None) -> tuple[float, float]:
+        """Position (m) and angle (rad) error of the thing against ``target`` (default: its target)."""
+        return pose_error(self.world.pose(thing), self.target_pose(thing) if target is None else target)
+
+    def within_tolerance(self, thing: str, target: Pose | None = None) -> bool:
+        d, a = self.pose_error(thing, target)
+        return d <= self.settings.position_tolerance and a <= self.settings.angle_tolerance
+
+    def assembled(self) -> frozenset[str]:
+        """Beams the world holds in the assembly (seated, or the base)."""
+        return self.world.seated
+
+    def seats(self, beam: str) -> tuple[list[Connection], list[Connection]]:
+        """Connections of ``beam`` to assembled beams: fits (into) and threads (through)."""
+        assembled = self.assembled()
+        seats, threads = [], []
+        for c in self.task.assembly.connections_of(beam):
+            if c.beam_of_other_side(beam) in assembled:
+                (threads if c.kind is FitKind.THROUGH else seats).append(c)
+        return seats, threads

@@ -1,0 +1,467 @@
+"""``SimWorld``: the one facade that owns the pybullet client of an execution.
+
+The world is built from a ``BeamTask`` and rebuilt per seed (``resetSimulation``
+and loading everything again), which makes it repeat exactly: the same seed and
+the same commands give the same trajectory of every body. Bodies are addressed by
+name: the beams and pegs of the task, ``"panda"`` and ``"table"``.
+
+World frame: robot base at the origin, z up, metres; the table top is the plane
+z = 0. Poses are those of the things' own frames (see ``skills.sim.scene``), so
+they compare directly with ``LocationGraph.object_poses``.
+
+What stands for what: a grasp is a fixed constraint between the grasp target and
+the object, made only when both fingers touch the object (or are within
+``GRASP_TOLERANCE`` of it); while held, the object does not collide with the
+robot. An inserted beam is held by a "seat" (a fixed constraint at its current
+pose standing for its engaged joints; the assembly is fixed on the table by its
+base beam); a fastened peg pins the two beams of its connection rigidly. Beams
+that share a connection never collide (their joint blocks interlock by design),
+nor do pegs with the beams of their own connection: whether a peg passes its
+hole is decided geometrically (``peg_state``), and a peg that misses it meets a
+virtual surface (``hole_reaction``).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time as _time
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+import pybullet as pb
+import pybullet_data
+
+from domains.beams.locations import LocationKind
+from domains.beams.model import Connection
+from domains.beams.se3 import Pose
+from joinery.errors import SimulationError
+
+from .panda import FINGERS, Panda
+from .scene import AXIS_HEIGHT, HOLE_CLEARANCE, PROFILE, Body, create_beam, create_peg, from_pybullet
+
+if TYPE_CHECKING:
+    from domains.beams.task import BeamTask
+
+log = logging.getLogger(__name__)
+
+ROBOT = "panda"
+TABLE = "table"
+GRASP_TOLERANCE = 0.0005
+"""Largest finger-to-object distance (m) at which a grasp still attaches."""
+SURFACE_STIFFNESS = 5000.0
+"""Stiffness of the virtual surface a peg meets beside its hole (N/m)."""
+HOLE_CAPTURE = 0.010
+"""A peg farther than this (m) from its hole axis is not at its hole at all."""
+SEAT_FORCE = 2000.0
+GRASP_FORCE = 500.0
+
+
+@dataclass(frozen=True)
+class SimSettings:
+    """How to simulate: GUI or headless, physics step (s), control rate (Hz), camera."""
+
+    gui: bool = False
+    time_step: float = 1.0 / 240.0
+    control_rate: float = 240.0
+    """Skills yield once per control period; each period is one or more physics steps."""
+    solver_iterations: int = 50
+    finger_gap: float = 0.032
+    """Finger gap at the start (m): a 20 mm beam fits between the fingers with margin,
+    and the fingers clear the beams presented beside it."""
+    input_jitter: float = 0.0
+    """Uniform lateral noise (m) on where beams and pegs are presented, drawn from the seed."""
+    camera_target: tuple[float, float, float] = (0.15, -0.15, 0.0)
+    camera_distance: float = 1.6
+    camera_yaw: float = 90.0
+    camera_pitch: float = -65.0
+
+    @property
+    def substeps(self) -> int:
+        return max(1, round(1.0 / (self.control_rate * self.time_step)))
+
+    @property
+    def control_period(self) -> float:
+        return self.substeps * self.time_step
+
+
+@dataclass(frozen=True)
+class PegState:
+    """A peg against its hole: ``depth`` below the beams' top surface (m, negative
+    above it), ``lateral_error`` from the farther of the two hole axes (m)."""
+
+    depth: float
+    lateral_error: float
+    clearance: float = HOLE_CLEARANCE
+
+    @property
+    def in_hole(self) -> bool:
+        return self.lateral_error <= self.clearance
+
+    @property
+    def blocked(self) -> bool:
+        """Pressed into the surface beside the hole."""
+        return self.depth > 0 and not self.in_hole and self.lateral_error <= HOLE_CAPTURE
+
+
+class SimWorld:
+    """The simulated cell for one task and one seed."""
+
+    def __init__(self, task: BeamTask, settings: SimSettings = SimSettings(), seed: int = 0):
+        started = _time.perf_counter()
+        self.task = task
+        self.settings = settings
+        self.seed = seed
+        self.rng = np.random.default_rng(seed)
+        self.client = pb.connect(pb.GUI if settings.gui else pb.DIRECT)
+        if self.client < 0:
+            raise SimulationError("cannot connect to pybullet (a GUI needs a display)")
+        c = self.client
+        pb.resetSimulation(physicsClientId=c)
+        pb.setAdditionalSearchPath(pybullet_data.getDataPath(), physicsClientId=c)
+        pb.setGravity(0, 0, -9.81, physicsClientId=c)
+        pb.setTimeStep(settings.time_step, physicsClientId=c)
+        pb.setPhysicsEngineParameter(numSolverIterations=settings.solver_iterations,
+                                     deterministicOverlappingPairs=1, physicsClientId=c)
+        self.bodies: dict[str, Body] = {}
+        self._by_uid: dict[int, str] = {}
+        table = pb.loadURDF("plane.urdf", [0, 0, 0], useFixedBase=True, physicsClientId=c)
+        self._add(Body(TABLE, "table", table))
+        self.panda = Panda(c, finger_gap=settings.finger_gap)
+        self._add(Body(ROBOT, "robot", self.panda.uid))
+        self._build_beams()
+        self._build_pegs()
+        self._filter_connections()
+        self._warn_overlaps()
+        self._steps = 0
+        self._grasp: tuple[str, int] | None = None
+        self._seats: dict[str, int] = {}
+        self._pins: dict[str, tuple[int, ...]] = {}
+        self._released: set[str] = set()
+        log.info("world for %s (seed %d): %d beams, %d pegs in %.3f s", task.name, seed,
+                 len(task.assembly.components), len(task.assembly.pegs), _time.perf_counter() - started)
+
+    # -- building -------------------------------------------------------------
+    def _add(self, body: Body) -> None:
+        self.bodies[body.name] = body
+        self._by_uid[body.uid] = body.name
+
+    def _jitter(self, pose: Pose) -> Pose:
+        if self.settings.input_jitter <= 0:
+            return pose
+        dx, dy = self.rng.uniform(-self.settings.input_jitter, self.settings.input_jitter, 2)
+        return pose.shifted(np.array([dx, dy, 0.0]))
+
+    def _build_beams(self) -> None:
+        assembly, graph, geometry = self.task.assembly, self.task.graph, self.task.geometry
+        for name in assembly.components:
+            z_sign = geometry.placements[name].z_sign
+            if name == assembly.base:
+                pose = graph.object_poses[(name, graph.of(name, LocationKind.TARGET))]
+            else:
+                pose = self._jitter(graph.object_poses[(name, graph.of(name, LocationKind.INPUT))])
+            self._add(create_beam(self.client, assembly.beam(name), pose, z_sign, name == assembly.base))
+
+    def _build_pegs(self) -> None:
+        graph = self.task.graph
+        for peg in self.task.assembly.pegs:
+            pose = self._jitter(graph.object_poses[(peg, graph.of(peg, LocationKind.INPUT))])
+            self._add(create_peg(self.client, peg, pose))
+
+    def _filter_connections(self) -> None:
+        for c in self.task.assembly.connections:
+            male, female, peg = (self.bodies[n].uid for n in (c.male_beam, c.female_beam, c.peg))
+            for a, b in ((male, female), (peg, male), (peg, female)):
+                pb.setCollisionFilterPair(a, b, -1, -1, 0, physicsClientId=self.client)
+
+    def _warn_overlaps(self) -> None:
+        """Log things presented inside one another (the layout puts them there)."""
+        pb.performCollisionDetection(physicsClientId=self.client)
+        things = [b for b in self.bodies.values() if b.kind in ("beam", "peg")]
+        for i, a in enumerate(things):
+            for b in things[i + 1:]:
+                points = pb.getClosestPoints(a.uid, b.uid, 0.0, physicsClientId=self.client)
+                depth = min((p[8] for p in points), default=0.0)
+                if depth < -0.001:
+                    log.warning("%s: %s and %s start %.1f mm inside one another (check the layout)",
+                                self.task.name, a.name, b.name, -depth * 1000)
+
+    # -- time -----------------------------------------------------------------
+    def step(self) -> None:
+        """Advance one control period."""
+        for _ in range(self.settings.substeps):
+            pb.stepSimulation(physicsClientId=self.client)
+            self._steps += 1
+        if self._released:
+            self._restore_collisions()
+
+    @property
+    def time(self) -> float:
+        """Simulated seconds since the world was built."""
+        return self._steps * self.settings.time_step
+
+    @property
+    def steps(self) -> int:
+        """Control periods stepped since the world was built."""
+        return self._steps // self.settings.substeps
+
+    @property
+    def dt(self) -> float:
+        """One control period (s)."""
+        return self.settings.control_period
+
+    # -- bodies ---------------------------------------------------------------
+    @property
+    def names(self) -> tuple[str, ...]:
+        return tuple(self.bodies)
+
+    def body(self, name: str) -> Body:
+        try:
+            return self.bodies[name]
+        except KeyError:
+            raise SimulationError(f"no body named {name} in the world of {self.task.name}") from None
+
+    def pose(self, name: str) -> Pose:
+        """World pose of a thing's own frame (beam frame at table level, peg bottom)."""
+        body = self.body(name)
+        position, orientation = pb.getBasePositionAndOrientation(body.uid, physicsClientId=self.client)
+        return from_pybullet(position, orientation) @ body.frame_in_com
+
+    def poses(self) -> dict[str, Pose]:
+        """Poses of every beam and peg."""
+        return {n: self.pose(n) for n, b in self.bodies.items() if b.kind in ("beam", "peg")}
+
+    def velocity(self, name: str) -> tuple[np.ndarray, np.ndarray]:
+        """Linear (m/s) and angular (rad/s) velocity of a body's base."""
+        v, w = pb.getBaseVelocity(self.body(name).uid, physicsClientId=self.client)
+        return np.asarray(v), np.asarray(w)
+
+    def set_pose(self, name: str, pose: Pose) -> None:
+        """Teleport a free beam or peg (scenario set-up); constrained things cannot be moved."""
+        body = self.body(name)
+        if body.kind not in ("beam", "peg"):
+            raise SimulationError(f"{name} is not a beam or a peg")
+        if self.held() == name or name in self._seats or self._pinned_with(name):
+            raise SimulationError(f"{name} is held, seated or pinned: unseat or release it before moving it")
+        com = pose @ body.frame_in_com.inverse()
+        pb.resetBasePositionAndOrientation(body.uid, list(com.translation), list(com.quaternion_xyzw()),
+                                           physicsClientId=self.client)
+        pb.resetBaseVelocity(body.uid, [0, 0, 0], [0, 0, 0], physicsClientId=self.client)
+
+    # -- robot ----------------------------------------------------------------
+    def gripper_pose(self) -> Pose:
+        """World pose of the Panda's grasp target (z out of the hand, fingers along y)."""
+        return self.panda.ee_pose()
+
+    def held(self) -> str | None:
+        return self._grasp[0] if self._grasp else None
+
+    def finger_distance(self, name: str) -> float:
+        """Larger of the two fingers' distances to a body (0 when both touch it), metres."""
+        uid = self.body(name).uid
+        worst = 0.0
+        for finger in FINGERS:
+            points = pb.getClosestPoints(self.panda.uid, uid, 0.05, linkIndexA=finger, physicsClientId=self.client)
+            d = min((p[8] for p in points), default=math.inf)
+            worst = max(worst, max(d, 0.0))
+        return worst
+
+    def grasp(self, name: str, tolerance: float = GRASP_TOLERANCE) -> bool:
+        """Attach ``name`` to the hand if both fingers touch it (within ``tolerance``)."""
+        if self._grasp is not None:
+            raise SimulationError(f"cannot grasp {name}: already holding {self._grasp[0]}")
+        body = self.body(name)
+        if body.kind not in ("beam", "peg") or self._is_fixed(name):
+            return False
+        if self.finger_distance(name) > tolerance:
+            return False
+        ee = pb.getLinkState(self.panda.uid, 11, computeForwardKinematics=True, physicsClientId=self.client)
+        com = pb.getBasePositionAndOrientation(body.uid, physicsClientId=self.client)
+        inv_p, inv_q = pb.invertTransform(ee[4], ee[5])
+        rel_p, rel_q = pb.multiplyTransforms(inv_p, inv_q, com[0], com[1])
+        cid = pb.createConstraint(self.panda.uid, 11, body.uid, -1, pb.JOINT_FIXED, [0, 0, 0], rel_p, [0, 0, 0],
+                                  parentFrameOrientation=rel_q, physicsClientId=self.client)
+        pb.changeConstraint(cid, maxForce=GRASP_FORCE, physicsClientId=self.client)
+        self._set_robot_collision(name, False)
+        self._released.discard(name)
+        self.panda.command_fingers(self.panda.finger_width())
+        self._grasp = (name, cid)
+        return True
+
+    def release(self) -> str | None:
+        """Detach the held object (it rests where it is); returns its name."""
+        if self._grasp is None:
+            return None
+        name, cid = self._grasp
+        pb.removeConstraint(cid, physicsClientId=self.client)
+        self._grasp = None
+        self._released.add(name)
+        return name
+
+    def _set_robot_collision(self, name: str, enabled: bool) -> None:
+        uid = self.body(name).uid
+        for link in range(-1, pb.getNumJoints(self.panda.uid, physicsClientId=self.client)):
+            pb.setCollisionFilterPair(self.panda.uid, uid, link, -1, int(enabled), physicsClientId=self.client)
+
+    def _restore_collisions(self) -> None:
+        for name in sorted(self._released):
+            uid = self.body(name).uid
+            if not pb.getClosestPoints(self.panda.uid, uid, 0.002, physicsClientId=self.client):
+                self._set_robot_collision(name, True)
+                self._released.discard(name)
+
+    # -- assembly constraints -------------------------------------------------
+    def _is_fixed(self, name: str) -> bool:
+        return name == self.task.assembly.base
+
+    def _fix_to_world(self, uid: int) -> int:
+        position, orientation = pb.getBasePositionAndOrientation(uid, physicsClientId=self.client)
+        cid = pb.createConstraint(uid, -1, -1, -1, pb.JOINT_FIXED, [0, 0, 0], [0, 0, 0], position,
+                                  childFrameOrientation=orientation, physicsClientId=self.client)
+        pb.changeConstraint(cid, maxForce=SEAT_FORCE, physicsClientId=self.client)
+        return cid
+
+    def _fix_together(self, parent: int, child: int) -> int:
+        a = pb.getBasePositionAndOrientation(parent, physicsClientId=self.client)
+        b = pb.getBasePositionAndOrientation(child, physicsClientId=self.client)
+        inv_p, inv_q = pb.invertTransform(a[0], a[1])
+        rel_p, rel_q = pb.multiplyTransforms(inv_p, inv_q, b[0], b[1])
+        cid = pb.createConstraint(parent, -1, child, -1, pb.JOINT_FIXED, [0, 0, 0], rel_p, [0, 0, 0],
+                                  parentFrameOrientation=rel_q, physicsClientId=self.client)
+        pb.changeConstraint(cid, maxForce=SEAT_FORCE, physicsClientId=self.client)
+        return cid
+
+    def seat(self, beam: str) -> None:
+        """Hold ``beam`` at its current pose (its joints engaged); idempotent."""
+        body = self.body(beam)
+        if body.kind != "beam":
+            raise SimulationError(f"only beams are seated, not {beam}")
+        if beam in self._seats or self._is_fixed(beam):
+            return
+        self._seats[beam] = self._fix_to_world(body.uid)
+
+    def unseat(self, beam: str) -> None:
+        cid = self._seats.pop(beam, None)
+        if cid is not None:
+            pb.removeConstraint(cid, physicsClientId=self.client)
+
+    @property
+    def seated(self) -> frozenset[str]:
+        """Beams held by their joints, the base included."""
+        return frozenset(self._seats) | {self.task.assembly.base}
+
+    def connection_of(self, peg: str) -> Connection:
+        for c in self.task.assembly.connections:
+            if c.peg == peg:
+                return c
+        raise SimulationError(f"{peg} is the peg of no connection of {self.task.name}")
+
+    def pin(self, peg: str) -> None:
+        """Pin the peg and the two beams of its connection rigidly at their current poses."""
+        if peg in self._pins:
+            return
+        if self.held() == peg:
+            raise SimulationError(f"release {peg} before pinning it")
+        c = self.connection_of(peg)
+        female, male, uid = (self.bodies[n].uid for n in (c.female_beam, c.male_beam, peg))
+        self._pins[peg] = (self._fix_together(female, uid), self._fix_together(female, male))
+
+    def unpin(self, peg: str) -> None:
+        """Undo ``pin`` (the peg and the beams keep their seats, if any)."""
+        for cid in self._pins.pop(peg, ()):
+            pb.removeConstraint(cid, physicsClientId=self.client)
+
+    @property
+    def pinned(self) -> frozenset[str]:
+        """Pegs pinned in their holes."""
+        return frozenset(self._pins)
+
+    def _pinned_with(self, name: str) -> bool:
+        return not self._is_fixed(name) and self.is_pinned(name)
+
+    def is_pinned(self, name: str) -> bool:
+        """Whether a peg is pinned, or a beam is pinned by one of its pegs."""
+        return any(name == p or name in self.connection_of(p).beams for p in self._pins)
+
+    def pinned_beams(self, beam: str) -> tuple[str, ...]:
+        """Pegs that pin ``beam``."""
+        return tuple(sorted(p for p in self._pins if beam in self.connection_of(p).beams))
+
+    def seated_beams(self) -> tuple[str, ...]:
+        """Beams held in the assembly (seated, or the base), sorted."""
+        return tuple(sorted(self.seated))
+
+    # -- sensing --------------------------------------------------------------
+    def _contacts(self, a: str, b: str | None) -> list[tuple]:
+        uid = self.body(a).uid
+        if b is None:
+            return list(pb.getContactPoints(bodyA=uid, physicsClientId=self.client))
+        return list(pb.getContactPoints(bodyA=uid, bodyB=self.body(b).uid, physicsClientId=self.client))
+
+    def contact_force(self, a: str, b: str | None = None, exclude: tuple[str, ...] = ()) -> float:
+        """Sum of the normal contact forces (N) on ``a`` from ``b`` (default: from anything)."""
+        skip = {self.body(n).uid for n in exclude}
+        return float(sum(p[9] for p in self._contacts(a, b) if p[2] not in skip))
+
+    def contact_force_vector(self, a: str, exclude: tuple[str, ...] = ()) -> np.ndarray:
+        """Net normal contact force (N, world frame) that everything but ``exclude`` exerts on ``a``."""
+        skip = {self.body(n).uid for n in exclude}
+        total = np.zeros(3)
+        for p in self._contacts(a, None):
+            if p[2] not in skip:
+                total += p[9] * np.asarray(p[7])
+        return total
+
+    def hole_axes(self, peg: str) -> list[tuple[np.ndarray, np.ndarray, float]]:
+        """For both joints of the peg's connection: hole point, axis and top-surface height (m)."""
+        c = self.connection_of(peg)
+        axes = []
+        for beam, joint in ((c.male_beam, c.male_joint), (c.female_beam, c.female_joint)):
+            frame = self.pose(beam)
+            hole = (frame @ Pose.translation_only(self.task.assembly.joint(joint).position_mm / 1000, 0, 0)).position
+            axes.append((hole, frame.axis(2), float(frame.position[2] + AXIS_HEIGHT + PROFILE / 2)))
+        return axes
+
+    def peg_state(self, peg: str) -> PegState:
+        """Depth and lateral error of a peg against the holes of its connection (geometric)."""
+        pose = self.pose(peg)
+        bottom, direction = pose.position, pose.axis(2)
+        depth, lateral = -math.inf, 0.0
+        for hole, axis, surface in self.hole_axes(peg):
+            along = (surface - bottom[2]) / direction[2] if abs(direction[2]) > 1e-6 else 0.0
+            at_surface = bottom + along * direction
+            offset = at_surface - hole
+            offset = offset - (offset @ axis) * axis
+            lateral = max(lateral, float(np.linalg.norm(offset)))
+            depth = max(depth, surface - float(bottom[2]))
+        return PegState(depth, lateral)
+
+    def hole_reaction(self, peg: str) -> float:
+        """Upward force (N) of the virtual surface on a peg pressed beside its hole."""
+        state = self.peg_state(peg)
+        return SURFACE_STIFFNESS * state.depth if state.blocked else 0.0
+
+    def capture(self, width: int = 320, height: int = 240) -> np.ndarray:
+        """RGB image (height × width × 3, uint8) from the fixed camera (tiny renderer)."""
+        s = self.settings
+        view = pb.computeViewMatrixFromYawPitchRoll(list(s.camera_target), s.camera_distance, s.camera_yaw,
+                                                    s.camera_pitch, 0.0, 2, physicsClientId=self.client)
+        projection = pb.computeProjectionMatrixFOV(50.0, width / height, 0.05, 5.0, physicsClientId=self.client)
+        image = pb.getCameraImage(width, height, view, projection, renderer=pb.ER_TINY_RENDERER,
+                                  physicsClientId=self.client)
+        rgba = np.reshape(np.asarray(image[2], dtype=np.uint8), (height, width, 4))
+        return rgba[:, :, :3].copy()
+
+    # -- lifetime -------------------------------------------------------------
+    def close(self) -> None:
+        if self.client >= 0:
+            self.panda.close()
+            pb.disconnect(self.client)
+            self.client = -1
+
+    def __enter__(self) -> SimWorld:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
