@@ -7,8 +7,13 @@ import json
 import logging
 import sys
 from collections.abc import Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING
 
-from joinery.errors import InputError, JoineryError
+from joinery.errors import ConfigError, InputError, JoineryError
+
+if TYPE_CHECKING:
+    from .config import TaskConfig
 
 log = logging.getLogger(__name__)
 
@@ -28,7 +33,101 @@ def _parser() -> argparse.ArgumentParser:
     plan.add_argument("--time-limit", type=float, default=None, metavar="S", help="give up after S seconds")
     plan.add_argument("--json", action="store_true", help="print one JSON object")
     plan.add_argument("--pddl", metavar="DIR", help="also write the coarse task as PDDL domain and problem to DIR")
+
+    run = commands.add_parser("run", help="plan and build an assembly in simulation",
+                              description="Run a task file (TASK.yaml), or an assembly (ASSEMBLY.xml --beams "
+                                          "BEAMSET.xml) with the default settings. Exit 0: complete, "
+                                          "1: incomplete, 2: bad input, 3: the run failed with an error.")
+    _task_arguments(run)
+    run.add_argument("--out", metavar="DIR", help="write the run record to DIR (default: the task's output)")
+    run.add_argument("--seed", type=int, help="random seed of the world and the faults")
+    run.add_argument("--gui", action="store_true", help="open the pybullet GUI")
+    run.add_argument("--faults", nargs="+", action="extend", default=[], metavar="SKILL=P",
+                     help="make actions of SKILL fail with probability P (0..1)")
+
+    tree = commands.add_parser("tree", help="print the behaviour tree of a task")
+    _task_arguments(tree)
+
+    skills = commands.add_parser("skills", help="list the installed skills and the plugins that failed to load",
+                                 description="Exit 0, or 3 when a plugin failed to load.")
+    skills.add_argument("--json", action="store_true", help="print one JSON object")
     return parser
+
+
+def _task_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("task", metavar="TASK", help="task file (.yaml) or assembly file (.xml, needs --beams)")
+    parser.add_argument("--beams", help="beam-set XML file (only with an assembly file)")
+
+
+def _task_config(args: argparse.Namespace) -> TaskConfig:
+    """The task named on the command line, with its overrides (``ConfigError`` on bad input)."""
+    from .config import Overrides, TaskConfig, load_task, parse_faults
+
+    faults = getattr(args, "faults", [])
+    out = getattr(args, "out", None)
+    overrides = Overrides(out=Path(out) if out else None, seed=getattr(args, "seed", None),
+                          gui=True if getattr(args, "gui", False) else None,
+                          faults=parse_faults(faults) if faults else None)
+    path = Path(args.task)
+    suffix = path.suffix.lower()
+    if suffix in (".yaml", ".yml"):
+        if args.beams:
+            raise ConfigError(str(path), ["--beams is for an assembly file; a task file names its beam set "
+                                          "(key beams)"])
+        return load_task(path, overrides)
+    if suffix == ".xml":
+        if not args.beams:
+            raise ConfigError(str(path), ["an assembly file needs --beams BEAMSET.xml"])
+        return TaskConfig.for_assembly(path, Path(args.beams)).with_overrides(overrides)
+    raise ConfigError(str(path), ["expected a task file (.yaml) or an assembly file (.xml), "
+                                  f"found {suffix or 'no suffix'}"])
+
+
+def _progress(text: str) -> None:
+    print(text, flush=True)
+
+
+def _run(args: argparse.Namespace) -> int:
+    config = _task_config(args)
+    from .run import run_task  # the simulation stack loads only when a run starts
+
+    summary = run_task(config, progress=_progress)
+    data = summary.as_dict()
+    print(f"{config.name}: {data['status']}, {data['connections_fastened']}/{data['connections_total']} connections "
+          f"fastened ({data['completion']:.0%}); record in {config.output}")
+    width = max(map(len, data))
+    for key, value in data.items():
+        print(f"  {key:<{width}}  {value}")
+    return {"complete": EXIT_OK, "incomplete": EXIT_NO_PLAN}.get(data["status"], EXIT_FAILURE)
+
+
+def _tree(args: argparse.Namespace) -> int:
+    config = _task_config(args)
+    import py_trees
+
+    from .tree import build_tree
+
+    print(py_trees.display.unicode_tree(build_tree(config).root, show_status=False))
+    return EXIT_OK
+
+
+def _skills(args: argparse.Namespace) -> int:
+    from skills.registry import SkillRegistry
+
+    registry = SkillRegistry.discover()
+    listing = registry.listing()
+    if args.json:
+        print(json.dumps({"skills": listing, "load_errors": registry.load_errors}))
+    else:
+        rows = [("skill", "plugin", "distribution")] + [(e["skill"], e["plugin"], e["distribution"]) for e in listing]
+        widths = [max(len(row[i]) for row in rows) for i in range(3)]
+        for row in rows:
+            print("  ".join(cell.ljust(w) for cell, w in zip(row, widths, strict=True)).rstrip())
+        if not listing:
+            print("(no skills installed)")
+        for message in registry.load_errors:
+            print(f"error: {message}", file=sys.stderr)
+    return EXIT_FAILURE if registry.load_errors else EXIT_OK
 
 
 def _plan(args: argparse.Namespace) -> int:
@@ -57,7 +156,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     level = {0: logging.WARNING, 1: logging.INFO}.get(args.verbose, logging.DEBUG)
     logging.basicConfig(level=level, format="%(levelname)s %(name)s: %(message)s")
     try:
-        return {"plan": _plan}[args.command](args)
+        return {"plan": _plan, "run": _run, "tree": _tree, "skills": _skills}[args.command](args)
     except InputError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT

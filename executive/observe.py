@@ -1,0 +1,131 @@
+"""What the world shows, in the planner's vocabulary, and where it differs from the plan.
+
+Poses are compared with the targets geometrically: a beam within tolerance of its
+target is in place, a beam in the assembly area but off its target is misaligned
+(and lies near its target), a peg at its hole is fastened; the gripper is at the
+location whose pose it is closest to, or near it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from domains.beams.facts import ROBOT
+from domains.beams.locations import LocationKind
+from domains.beams.se3 import Pose, pose_error
+from domains.beams.task import BeamTask
+from planners.pipeline import Start
+from planners.result import Fluent, State
+
+POSITION_TOLERANCE = 0.003
+"""A thing closer than this (m) to a pose is there."""
+ANGLE_TOLERANCE = np.radians(2.0)
+NEAR_RADIUS = 0.06
+"""A thing within this distance (m) of a location, but not at it, is near it."""
+ROBOT_TOLERANCE = 0.01
+"""The gripper closer than this (m) to a location's pose is at the location."""
+
+
+@dataclass(frozen=True)
+class PoseError:
+    """Distance (m) and rotation (rad) between two poses."""
+
+    distance: float
+    angle: float
+
+    @staticmethod
+    def between(a: Pose, b: Pose) -> PoseError:
+        return PoseError(*pose_error(a, b))
+
+    @property
+    def within(self) -> bool:
+        return self.distance <= POSITION_TOLERANCE and self.angle <= ANGLE_TOLERANCE
+
+
+def _peg_error(pose: Pose, target: Pose) -> PoseError:
+    """Pegs are symmetric about their axis: compare positions only."""
+    return PoseError(float(np.linalg.norm(pose.position - target.position)), 0.0)
+
+
+class Observer:
+    """Turns world poses into the fine state the planner reasons about."""
+
+    def __init__(self, task: BeamTask):
+        self.task = task
+        graph = task.graph
+        self.targets = {t: graph.object_poses[(t, graph.of(t, LocationKind.TARGET))]
+                        for t in (*task.assembly.components, *task.assembly.pegs)}
+        self.inputs = {t: graph.object_poses[(t, graph.of(t, LocationKind.INPUT))]
+                       for t in (*task.assembly.movable, *task.assembly.pegs)}
+        self.pegs = {c.peg: c for c in task.assembly.connections}
+
+    def error(self, thing: str, pose: Pose) -> PoseError:
+        target = self.targets[thing]
+        return _peg_error(pose, target) if thing in self.pegs else PoseError.between(pose, target)
+
+    def robot_location(self, gripper: Pose) -> str:
+        best = min(self.task.graph.locations, key=lambda l: (l.kind is LocationKind.NEAR,
+                                                            float(np.linalg.norm(l.pose.position - gripper.position))))
+        distance = float(np.linalg.norm(best.pose.position - gripper.position))
+        if distance <= ROBOT_TOLERANCE or best.kind is LocationKind.ABOVE:
+            return best.name
+        near = f"near_{best.name}"
+        return near if near in self.task.graph.by_name else best.name
+
+    def observe(self, poses: dict[str, Pose], gripper: Pose, held: str | None) -> Start:
+        """The fine state shown by the world, and its coarse projection."""
+        task, graph = self.task, self.task.graph
+        here = self.robot_location(gripper)
+        fine: set[Fluent] = {("loc_f", ROBOT, here), ("in_assembly", task.assembly.base),
+                             ("loc_f", task.assembly.base, graph.of(task.assembly.base, LocationKind.TARGET))}  # type: ignore[arg-type]
+        if held is not None:
+            part = held if held in self.pegs else graph.grasp_links[held]
+            fine |= {("in_hand_f", ROBOT, part), ("loc_f", held, here)}
+            if held not in self.pegs and self.error(held, poses[held]).within:
+                fine.add(("in_assembly", held))  # inserted, not yet let go
+        for beam in task.assembly.movable:
+            if beam != held:
+                fine |= self._beam(beam, poses[beam])
+        for peg, connection in self.pegs.items():
+            if peg == held:
+                continue
+            if self.error(peg, poses[peg]).distance <= POSITION_TOLERANCE and {connection.male_beam, connection.female_beam} <= {f[1] for f in fine if f[0] == "in_assembly"}:
+                fine |= {("in_assembly", peg), ("fastened_f", connection.male_joint, connection.female_joint, peg),
+                         ("loc_f", peg, graph.of(peg, LocationKind.TARGET))}  # type: ignore[arg-type]
+            else:
+                fine.add(("loc_f", peg, self._resting_place(peg, poses[peg])))
+        state = frozenset(fine)
+        return Start(task.fine_system.project(state), state)
+
+    def _beam(self, beam: str, pose: Pose) -> set[Fluent]:
+        graph = self.task.graph
+        target = graph.of(beam, LocationKind.TARGET)
+        error = self.error(beam, pose)
+        if error.within:
+            return {("in_assembly", beam), ("loc_f", beam, target)}  # type: ignore[arg-type]
+        if error.distance <= NEAR_RADIUS:
+            return {("in_assembly", beam), ("misaligned", beam), ("loc_f", beam, f"near_{target}")}
+        return {("loc_f", beam, self._resting_place(beam, pose))}
+
+    def _resting_place(self, thing: str, pose: Pose) -> str:
+        """Its own input location, or the table spot it lies closest to."""
+        if PoseError.between(pose, self.inputs[thing]).distance <= NEAR_RADIUS:
+            return self.task.graph.of(thing, LocationKind.INPUT)  # type: ignore[return-value]
+        spots = [l for l in self.task.graph.locations if l.kind is LocationKind.TABLE]
+        return min(spots, key=lambda l: float(np.linalg.norm(l.pose.position[:2] - pose.position[:2]))).name
+
+
+def mismatches(expected: State, observed: State) -> list[str]:
+    """Facts the plan expects that the world does not show (ignoring where the robot is,
+    and misalignment the plan predicted but that did not happen)."""
+    problems = []
+    for fluent in sorted(expected - observed):
+        if fluent[0] == "misaligned" or (fluent[0] == "loc_f" and (fluent[1] == ROBOT or fluent[2].startswith("near_"))):
+            continue
+        problems.append(f"expected {fluent}")
+    for fluent in sorted(observed - expected):
+        if fluent[0] in ("misaligned", "in_hand_f", "fastened_f"):
+            problems.append(f"unexpected {fluent}")
+    return problems

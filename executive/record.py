@@ -1,0 +1,217 @@
+"""The run record: what happened during one run, written as it happens.
+
+A run's directory holds
+
+- ``events.jsonl``: one JSON object per line, ``{"t_sim", "t_wall", "kind", ...payload}``,
+  flushed after every line so that a crashed run leaves a readable record;
+- ``plan.json``: the plan executed (the latest after replanning);
+- ``summary.json``: the ``Summary`` of the run, written once at its end (absent after a crash).
+
+``t_sim`` is simulated seconds since the world was built, ``t_wall`` wall-clock seconds
+since the record was opened.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import enum
+import json
+import logging
+import time
+from collections.abc import Callable, Iterator, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from types import TracebackType
+from typing import Any, TextIO
+
+log = logging.getLogger(__name__)
+
+EVENTS, PLAN, SUMMARY = "events.jsonl", "plan.json", "summary.json"
+
+
+class EventKind(enum.StrEnum):
+    """What an event line records."""
+
+    ACTION_START = "action_start"
+    """A skill starts a fine action (payload: the action and its step)."""
+    ACTION_END = "action_end"
+    """A fine action ended (payload: success as judged geometrically, the skill's message)."""
+    OBSERVATION = "observation"
+    """The world was observed after an action (payload: mismatches against the plan)."""
+    REPLAN = "replan"
+    """Planning starts again from the observed state (payload: why)."""
+    PLAN = "plan"
+    """A plan was made (payload: status, lengths, seconds)."""
+    ERROR = "error"
+    """Something went wrong that ends or spoils the run (payload: message)."""
+    FAULT = "fault"
+    """A fault was injected into an action (payload: skill, probability)."""
+    STATUS = "status"
+    """Progress of the run as a whole (payload: completion, what starts or ends)."""
+
+
+class RunStatus(enum.StrEnum):
+    """How a run ended."""
+
+    COMPLETE = "complete"
+    """Every connection of the assembly is fastened."""
+    INCOMPLETE = "incomplete"
+    """The run stopped (replan or time limit, no plan) with connections left unfastened."""
+    ERROR = "error"
+    """The run could not go on: the world, a skill or the planner failed."""
+
+
+@dataclass(frozen=True)
+class Summary:
+    """The outcome of one run; ``completion`` is fastened connections over all (0..1), times in seconds."""
+
+    status: str
+    """A ``RunStatus`` (a plain string is converted on construction)."""
+    connections_fastened: int
+    connections_total: int
+    beams_placed: int
+    beams_total: int
+    actions_executed: int
+    replans: int
+    failures: Mapping[str, int] = field(default_factory=dict)
+    """Failed actions per skill name."""
+    sim_seconds: float = 0.0
+    wall_seconds: float = 0.0
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "status", RunStatus(self.status))
+
+    @property
+    def completion(self) -> float:
+        return self.connections_fastened / self.connections_total if self.connections_total else 0.0
+
+    def as_dict(self) -> dict[str, Any]:
+        return {
+            "status": str(self.status),
+            "completion": self.completion,
+            "connections_fastened": self.connections_fastened,
+            "connections_total": self.connections_total,
+            "beams_placed": self.beams_placed,
+            "beams_total": self.beams_total,
+            "actions_executed": self.actions_executed,
+            "replans": self.replans,
+            "failures": dict(sorted(self.failures.items())),
+            "sim_seconds": self.sim_seconds,
+            "wall_seconds": self.wall_seconds,
+            "seed": self.seed,
+        }
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> Summary:
+        """Read back ``as_dict()`` (``completion`` is derived, so it is not read)."""
+        names = {f.name for f in dataclasses.fields(cls)}
+        return cls(**{k: v for k, v in data.items() if k in names})
+
+
+def _jsonable(value: object) -> Any:
+    if isinstance(value, Path):
+        return str(value)
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        as_dict = getattr(value, "as_dict", None)
+        return as_dict() if callable(as_dict) else dataclasses.asdict(value)
+    if isinstance(value, (set, frozenset)):
+        return sorted(value, key=str)
+    tolist = getattr(value, "tolist", None)  # numpy arrays and scalars
+    if callable(tolist):
+        return tolist()
+    return str(value)
+
+
+def _dump(data: object, **kwargs: Any) -> str:
+    return json.dumps(data, default=_jsonable, **kwargs)
+
+
+class RunRecord:
+    """Writes one run's directory; ``sim_clock`` returns the simulated time for each event.
+
+    Opening a record starts a fresh ``events.jsonl`` and removes a ``plan.json`` and
+    ``summary.json`` left by an earlier run in the same directory.
+    """
+
+    def __init__(self, out_dir: Path, sim_clock: Callable[[], float] | None = None) -> None:
+        self.out_dir = Path(out_dir)
+        self.out_dir.mkdir(parents=True, exist_ok=True)
+        for stale in (PLAN, SUMMARY):
+            (self.out_dir / stale).unlink(missing_ok=True)
+        self.sim_clock = sim_clock
+        self._started = time.monotonic()
+        self._events: TextIO | None = open(self.events_path, "w", encoding="utf-8")  # noqa: SIM115 (closed in close())
+        self.count = 0
+
+    @property
+    def events_path(self) -> Path:
+        return self.out_dir / EVENTS
+
+    @property
+    def plan_path(self) -> Path:
+        return self.out_dir / PLAN
+
+    @property
+    def summary_path(self) -> Path:
+        return self.out_dir / SUMMARY
+
+    def event(self, kind: str, **fields: Any) -> dict[str, Any]:
+        """Append one event line and flush it; ``t_sim`` in ``fields`` overrides the clock.
+
+        Returns the event as written. ``kind`` must be an ``EventKind`` value.
+        """
+        if self._events is None:
+            raise ValueError(f"run record {self.out_dir} is closed")
+        kind = EventKind(kind)
+        t_sim = fields.pop("t_sim", None)
+        if t_sim is None:
+            t_sim = self.sim_clock() if self.sim_clock is not None else 0.0
+        event: dict[str, Any] = {"t_sim": float(t_sim), "t_wall": time.monotonic() - self._started, "kind": kind.value}
+        if "t_wall" in fields:
+            raise ValueError("t_wall is set by the run record, not by the caller")
+        event.update(fields)
+        self._events.write(_dump(event) + "\n")
+        self._events.flush()
+        self.count += 1
+        return event
+
+    def write_plan(self, plan: Mapping[str, Any]) -> Path:
+        """Write (or replace) ``plan.json``."""
+        return self._write(self.plan_path, plan)
+
+    def write_summary(self, summary: Summary | Mapping[str, Any]) -> Path:
+        """Write ``summary.json``."""
+        return self._write(self.summary_path, summary.as_dict() if isinstance(summary, Summary) else summary)
+
+    def _write(self, path: Path, data: object) -> Path:
+        partial = path.with_suffix(".json.partial")
+        partial.write_text(_dump(data, indent=2) + "\n", encoding="utf-8")
+        partial.replace(path)  # never a half-written file under the real name
+        log.debug("wrote %s", path)
+        return path
+
+    def close(self) -> None:
+        if self._events is not None:
+            self._events.close()
+            self._events = None
+            log.info("%s: %d events", self.events_path, self.count)
+
+    def __enter__(self) -> RunRecord:
+        return self
+
+    def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
+                 tb: TracebackType | None) -> None:
+        self.close()
+
+
+def read_events(path: Path) -> Iterator[dict[str, Any]]:
+    """The events of an ``events.jsonl`` file in order (a cut-off last line is skipped)."""
+    with open(path, encoding="utf-8") as lines:
+        for line in lines:
+            try:
+                yield json.loads(line)
+            except json.JSONDecodeError:
+                if line.endswith("\n"):
+                    raise
+                log.warning("%s: last line is cut off", path)

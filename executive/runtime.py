@@ -1,0 +1,53 @@
+"""Everything a run's behaviours share: world, task, skills, record, observer."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from domains.beams.task import BeamTask
+from planners.pipeline import PlanOptions
+
+from .faults import FaultInjector
+from .observe import Observer
+from .record import RunRecord
+
+
+@dataclass
+class Runtime:
+    """Handed to every behaviour's ``setup``; mutable run statistics live here too."""
+
+    task: BeamTask
+    world: object
+    skills: object
+    skill_context: object
+    record: RunRecord
+    observer: Observer
+    options: PlanOptions
+    faults: FaultInjector
+    progress: Callable[[str], None] = lambda text: None
+    frame_every: float = 0.0
+    frame_size: tuple[int, int] = (240, 180)
+    started: float = field(default_factory=time.monotonic)
+    frames: list[np.ndarray] = field(default_factory=list)
+    completion: list[tuple[float, float]] = field(default_factory=list)
+    failures: dict[str, int] = field(default_factory=dict)
+    actions_executed: int = 0
+    replans: int = 0
+    _next_frame: float = 0.0
+
+    def wall(self) -> float:
+        return time.monotonic() - self.started
+
+    def step_world(self) -> None:
+        """One control period of simulation, capturing GIF frames on schedule."""
+        self.world.step()
+        if self.frame_every > 0 and self.world.time >= self._next_frame:
+            self.frames.append(self.world.capture(*self.frame_size))
+            self._next_frame = self.world.time + self.frame_every
+
+    def event(self, kind: str, **fields) -> None:
+        self.record.event(kind, **fields)

@@ -1,0 +1,112 @@
+"""A scripted world and scripted skills for tick-by-tick tests of the executive.
+
+The world's physics is the planner's own fine transition model: every scripted
+skill applies its action to the world's fine state after a few control periods,
+and the world turns that state back into poses. Failures and faults are scripted.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from domains.beams.facts import ROBOT
+from domains.beams.locations import LocationKind
+from domains.beams.se3 import Pose
+from domains.beams.task import BeamTask
+from planners.result import Action
+from skills.api import SkillCall, SkillOutcome
+from skills.hookspecs import hookimpl
+
+PERIOD = 0.1
+
+
+class ScriptedWorld:
+    """Poses derived from a fine state; ``time`` advances by ``PERIOD`` per step."""
+
+    def __init__(self, task: BeamTask):
+        self.task = task
+        self.state = task.fine_initial()
+        self.time = 0.0
+        self.steps = 0
+
+    def step(self) -> None:
+        self.time = round(self.time + PERIOD, 6)
+        self.steps += 1
+
+    def _location(self, thing: str) -> str:
+        return next(f[2] for f in self.state if f[0] == "loc_f" and f[1] == thing)
+
+    def pose(self, thing: str) -> Pose:
+        graph = self.task.graph
+        where = self._location(thing)
+        if where.startswith("near_"):
+            target = graph.object_poses[(thing, where.removeprefix("near_"))]
+            return target.shifted(np.array([0.02, 0.0, 0.0]))
+        if (thing, where) in graph.object_poses:
+            return graph.object_poses[(thing, where)]
+        return graph.by_name[where].pose  # on a table spot or in the hand
+
+    def gripper_pose(self) -> Pose:
+        return self.task.graph.by_name[self._location(ROBOT)].pose
+
+    def held(self) -> str | None:
+        part = next((f[2] for f in self.state if f[0] == "in_hand_f"), None)
+        return None if part is None else self.task.fine_system.part_of[part]
+
+    def apply(self, call: SkillCall) -> None:
+        """The action's effect, except that inserting a beam knocks nothing (unlike the model)."""
+        before = {f[1] for f in self.state if f[0] == "misaligned"}
+        self.state = self.task.fine_system.apply(self.state, Action(0, call.name, call.args))
+        for beam in {f[1] for f in self.state if f[0] == "misaligned"} - before:
+            target = self.task.graph.of(beam, LocationKind.TARGET)
+            self.state = frozenset(f for f in self.state if f not in {("misaligned", beam), ("loc_f", beam, f"near_{target}")}) | {
+                ("loc_f", beam, target)}
+
+    def knock(self, beam: str) -> None:
+        target = self.task.graph.of(beam, LocationKind.TARGET)
+        self.state = frozenset(f for f in self.state if not (f[0] == "loc_f" and f[1] == beam)) | {
+            ("loc_f", beam, f"near_{target}"), ("misaligned", beam)}
+
+    def capture(self, width: int, height: int) -> np.ndarray:
+        return np.zeros((height, width, 3), np.uint8)
+
+    def close(self) -> None:
+        pass
+
+
+@dataclass
+class ScriptedSkill:
+    """Applies its action after ``periods`` control periods; fails the first ``fail`` times."""
+
+    name: str
+    periods: int = 2
+    fail: int = 0
+    calls: list[SkillCall] = field(default_factory=list)
+
+    def run(self, context, call: SkillCall):
+        self.calls.append(call)
+        for _ in range(self.periods):
+            yield
+        if self.fail > 0:
+            self.fail -= 1
+            return SkillOutcome(False, "scripted failure")
+        context.world.apply(call)
+        return SkillOutcome(True, "done")
+
+
+FINE_ACTIONS = ("move_f", "move_local", "pick_up_f", "putdown_f", "assemble_f_square", "assemble_f_cap",
+                "assemble_f_through", "assemble_f_rotate", "fasten", "push")
+
+
+class ScriptedPlugin:
+    """A plugin registering one scripted skill per fine action."""
+
+    def __init__(self, **fail: int):
+        self.skills = {n: ScriptedSkill(n, fail=fail.get(n, 0)) for n in FINE_ACTIONS}
+
+    @hookimpl
+    def joinery_register_skills(self, register):
+        for skill in self.skills.values():
+            register(skill)

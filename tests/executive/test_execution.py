@@ -1,0 +1,134 @@
+"""Tick-by-tick tests of the executive tree with a scripted world and scripted skills."""
+
+from __future__ import annotations
+
+import json
+import time
+from types import SimpleNamespace
+
+import numpy as np
+import py_trees
+import pytest
+
+from domains.beams.task import BeamTask
+from executive.config import TaskConfig
+from executive.faults import FaultInjector
+from executive.observe import Observer
+from executive.record import RunRecord
+from executive.runtime import Runtime
+from executive.tree import build_tree
+from planners.pipeline import PlanOptions
+from skills.registry import SkillRegistry
+from tests.conftest import DATA
+
+from .scripted import ScriptedPlugin, ScriptedWorld
+
+
+@pytest.fixture(autouse=True)
+def clean_blackboard():
+    py_trees.blackboard.Blackboard.clear()
+    yield
+    py_trees.blackboard.Blackboard.clear()
+
+
+def _runtime(tmp_path, plugin: ScriptedPlugin) -> Runtime:
+    task = BeamTask.load(DATA / "d1.xml", DATA / "ramp_beams.xml")
+    world = ScriptedWorld(task)
+    registry = SkillRegistry()
+    registry.add(plugin, "scripted")
+    return Runtime(task=task, world=world, skills=registry, skill_context=SimpleNamespace(world=world),
+                   record=RunRecord(tmp_path, sim_clock=lambda: world.time), observer=Observer(task),
+                   options=PlanOptions(), faults=FaultInjector({}, np.random.default_rng(0)))
+
+
+def _tree(runtime: Runtime):
+    config = TaskConfig.for_assembly(DATA / "d1.xml", DATA / "ramp_beams.xml")
+    tree = build_tree(config)
+    tree.setup(timeout=15, runtime=runtime)
+    return tree
+
+
+def _tick(tree) -> None:
+    """One tick; while a plan is being made (no world step) give the planner the CPU."""
+    world = tree.root.decorated.children[0].runtime.world
+    steps = world.steps
+    tree.tick()
+    if world.steps == steps:
+        time.sleep(0.001)
+
+
+def _tick_to_end(tree, seconds=60.0) -> py_trees.common.Status:
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        _tick(tree)
+        if tree.root.status in (py_trees.common.Status.SUCCESS, py_trees.common.Status.FAILURE):
+            return tree.root.status
+    raise AssertionError("the tree did not finish")
+
+
+def _events(tmp_path) -> list[dict]:
+    return [json.loads(line) for line in (tmp_path / "events.jsonl").read_text().splitlines()]
+
+
+def test_first_ticks_observe_then_plan_without_blocking(tmp_path):
+    runtime = _runtime(tmp_path, ScriptedPlugin())
+    tree = _tree(runtime)
+    tree.tick()
+    build = tree.root.decorated
+    assert build.children[0].status is py_trees.common.Status.SUCCESS  # observed
+    assert build.children[1].status in (py_trees.common.Status.RUNNING, py_trees.common.Status.SUCCESS)
+    assert runtime.world.steps == 0  # no skill runs while the plan is being made
+
+
+def test_d1_is_built_action_by_action(tmp_path):
+    plugin = ScriptedPlugin()
+    runtime = _runtime(tmp_path, plugin)
+    assert _tick_to_end(_tree(runtime)) is py_trees.common.Status.SUCCESS
+    observed = runtime.observer.observe({t: runtime.world.pose(t) for t in (*runtime.task.assembly.movable,
+                                                                          *runtime.task.assembly.pegs)},
+                                        runtime.world.gripper_pose(), runtime.world.held())
+    assert sum(1 for f in observed.fine if f[0] == "fastened_f") == 4
+    events = _events(tmp_path)
+    starts = [e for e in events if e["kind"] == "action_start"]
+    skipped = [e for e in events if e["kind"] == "action_end" and e["status"] == "skipped"]
+    assert skipped and all(e["action"].startswith("push") for e in skipped)  # nothing was knocked: no pushes
+    assert len(starts) + len(skipped) == 92 and runtime.replans == 0
+    assert runtime.world.steps == 2 * len(starts)  # two control periods per scripted action
+    assert [e["t_sim"] for e in events] == sorted(e["t_sim"] for e in events)
+
+
+def test_a_failed_fasten_is_replanned_from_the_observed_state(tmp_path):
+    plugin = ScriptedPlugin(fasten=1)
+    runtime = _runtime(tmp_path, plugin)
+    assert _tick_to_end(_tree(runtime)) is py_trees.common.Status.SUCCESS
+    assert runtime.replans == 1 and runtime.failures == {"fasten": 1}
+    kinds = [e["kind"] for e in _events(tmp_path)]
+    assert kinds.count("plan") == 2 and "replan" in kinds
+    fastens = [str(c) for c in plugin.skills["fasten"].calls]
+    assert fastens[0] == fastens[1]  # the same peg again, from the robot's observed place
+
+
+def test_a_knocked_beam_is_pushed_back_after_replanning(tmp_path):
+    plugin = ScriptedPlugin()
+    runtime = _runtime(tmp_path, plugin)
+    tree = _tree(runtime)
+    knocked = False
+    end = time.monotonic() + 60
+    while time.monotonic() < end:
+        _tick(tree)
+        if not knocked and len(plugin.skills["fasten"].calls) == 1 and runtime.world.held() is None:  # b4 pegged
+            runtime.world.knock("b4")
+            knocked = True
+        if tree.root.status is py_trees.common.Status.SUCCESS:
+            break
+    assert tree.root.status is py_trees.common.Status.SUCCESS
+    pushes = [str(c) for c in plugin.skills["push"].calls]
+    assert "push(rob0, b4)" in pushes
+    assert runtime.replans >= 1
+
+
+def test_a_skill_that_always_fails_ends_after_the_replan_budget(tmp_path):
+    plugin = ScriptedPlugin(pick_up_f=1000)
+    runtime = _runtime(tmp_path, plugin)
+    assert _tick_to_end(_tree(runtime)) is py_trees.common.Status.FAILURE
+    assert runtime.replans == TaskConfig.for_assembly(DATA / "d1.xml", DATA / "ramp_beams.xml").max_replans + 1

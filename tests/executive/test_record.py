@@ -1,0 +1,97 @@
+"""The run record: events flushed line by line, plan and summary files, the summary's keys."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from executive.record import EventKind, RunRecord, RunStatus, Summary, read_events
+
+SUMMARY_KEYS = ["status", "completion", "connections_fastened", "connections_total", "beams_placed",
+                "beams_total", "actions_executed", "replans", "failures", "sim_seconds", "wall_seconds", "seed"]
+
+
+def summary(**changes) -> Summary:
+    values = dict(status="incomplete", connections_fastened=3, connections_total=4, beams_placed=4, beams_total=4,
+                  actions_executed=80, replans=2, failures={"pick": 1, "fasten": 2}, sim_seconds=412.5,
+                  wall_seconds=30.25, seed=7)
+    return Summary(**{**values, **changes})
+
+
+def test_events_are_readable_while_the_file_is_still_open(tmp_path):
+    clock = iter([0.0, 1.5, 2.25])
+    record = RunRecord(tmp_path / "run", sim_clock=lambda: next(clock))
+    kinds = ["plan", "action_start", "action_end"]
+    for i, kind in enumerate(kinds):
+        record.event(kind, step=i + 1, action="pick", args=("rob0", "b4"))
+        lines = (tmp_path / "run" / "events.jsonl").read_text().splitlines()  # another reader, file still open
+        assert len(lines) == i + 1
+        event = json.loads(lines[-1])
+        assert list(event)[:3] == ["t_sim", "t_wall", "kind"]
+        assert event["kind"] == kind and event["step"] == i + 1 and event["args"] == ["rob0", "b4"]
+    events = list(read_events(record.events_path))
+    assert [e["t_sim"] for e in events] == [0.0, 1.5, 2.25]
+    assert all(e["t_wall"] >= 0 for e in events)
+    assert [e["t_wall"] for e in events] == sorted(e["t_wall"] for e in events)
+    record.close()
+
+
+def test_every_documented_kind_is_accepted_and_others_are_not(tmp_path):
+    assert {k.value for k in EventKind} == {"action_start", "action_end", "observation", "replan", "plan", "error",
+                                            "fault", "status"}
+    with RunRecord(tmp_path) as record:
+        for kind in EventKind:
+            record.event(kind.value)
+        with pytest.raises(ValueError, match="explode"):
+            record.event("explode")
+        with pytest.raises(ValueError, match="t_wall"):
+            record.event("status", t_wall=3)
+    assert len(list(read_events(tmp_path / "events.jsonl"))) == len(EventKind)
+    with pytest.raises(ValueError, match="closed"):
+        record.event("status")
+
+
+def test_payload_of_paths_numpy_and_dataclasses_is_written_as_json(tmp_path):
+    with RunRecord(tmp_path) as record:
+        event = record.event("observation", t_sim=4.0, where=Path("/a/b"), error=np.float64(0.5),
+                             pose=np.arange(3.0), things={"b5", "b4"}, summary=summary())
+    written = next(read_events(tmp_path / "events.jsonl"))
+    assert written == json.loads(json.dumps(written))
+    assert (written["t_sim"], written["where"], written["error"], written["pose"], written["things"]) == \
+        (4.0, "/a/b", 0.5, [0.0, 1.0, 2.0], ["b4", "b5"])
+    assert written["summary"]["completion"] == 0.75
+    assert event["kind"] == "observation"
+
+
+def test_a_cut_off_last_line_is_skipped(tmp_path):
+    path = tmp_path / "events.jsonl"
+    path.write_text('{"t_sim": 0, "t_wall": 0, "kind": "plan"}\n{"t_sim": 1, "t_wa')
+    assert [e["kind"] for e in read_events(path)] == ["plan"]
+
+
+def test_plan_and_summary_files(tmp_path):
+    (tmp_path / "summary.json").write_text("{}")  # left by an earlier run
+    record = RunRecord(tmp_path)
+    assert not (tmp_path / "summary.json").exists()
+    record.write_plan({"status": "solved", "fine": [{"step": 1, "action": "move", "args": ["rob0", "l1"]}]})
+    assert json.loads((tmp_path / "plan.json").read_text())["fine"][0]["action"] == "move"
+    record.write_summary(summary())
+    data = json.loads((tmp_path / "summary.json").read_text())
+    assert list(data) == SUMMARY_KEYS
+    assert data["status"] == "incomplete" and data["completion"] == 0.75
+    assert data["failures"] == {"fasten": 2, "pick": 1}
+    assert Summary.from_dict(data) == summary()
+    assert not list(tmp_path.glob("*.partial"))
+    record.close()
+
+
+def test_summary_has_exactly_the_documented_keys():
+    done = summary(status=RunStatus.COMPLETE, connections_fastened=4)
+    assert list(done.as_dict()) == SUMMARY_KEYS
+    assert done.status == "complete" and done.completion == 1.0
+    assert summary(status="error", connections_total=0, connections_fastened=0).completion == 0.0
+    with pytest.raises(ValueError):
+        summary(status="finished")

@@ -1,0 +1,45 @@
+"""Trees from YAML: structure of the default tree and clear errors for bad descriptions."""
+
+from __future__ import annotations
+
+import py_trees
+import pytest
+
+from executive.config import TaskConfig
+from executive.tree import build_tree
+from joinery.errors import ConfigError
+from tests.conftest import DATA
+
+
+def _config(tree=None, **changes) -> TaskConfig:
+    config = TaskConfig.for_assembly(DATA / "d1.xml", DATA / "ramp_beams.xml")
+    if tree is not None:
+        config = type(config)(**{**config.__dict__, "tree": tree})
+    return config
+
+
+def test_default_tree_is_replan_around_observe_plan_execute():
+    tree = build_tree(_config())
+    root = tree.root
+    assert isinstance(root, py_trees.decorators.Retry)
+    assert root.num_failures == _config().max_replans + 1
+    sequence = root.decorated
+    assert isinstance(sequence, py_trees.composites.Sequence)
+    assert [c.name for c in sequence.children] == ["Observe", "Plan", "Execute"]
+    text = py_trees.display.unicode_tree(root)
+    assert "Replan" in text and "Execute" in text
+
+
+@pytest.mark.parametrize(("yaml_text", "message"), [
+    ("sequence: {children: [{dance: {}}]}", "unknown node type 'dance'"),
+    ("sequence: {children: []}", "children must be a non-empty list"),
+    ("retry: {attempts: 2}", "a decorator needs a child"),
+    ("retry: {attempts: many, child: {plan: {}}}", "attempts must be a int"),
+    ("[1, 2]", "exactly one key"),
+])
+def test_bad_tree_descriptions_name_the_file_and_the_node(tmp_path, yaml_text, message):
+    path = tmp_path / "tree.yaml"
+    path.write_text(yaml_text)
+    with pytest.raises(ConfigError, match=message) as error:
+        build_tree(_config(tree=path))
+    assert str(path) in str(error.value)
