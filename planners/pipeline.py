@@ -85,7 +85,9 @@ def plan_task(domain: TaskDomain, options: PlanOptions = PlanOptions(), start: S
         stats["horizons"] += outcome.horizons_tried
         if outcome.status is not PlanStatus.SOLVED:
             what = "time limit reached" if outcome.status is PlanStatus.TIMEOUT else f"no plan within {problem.upper} steps"
-            return failed(outcome.status, f"coarse layer, subgoal {index + 1} ({', '.join(map(str, goal))}): {what}",
+            shown = ", ".join(f"{g[0]}({', '.join(g[1:])})" for g in goal[:3])
+            more = f" and {len(goal) - 3} more" if len(goal) > 3 else ""
+            return failed(outcome.status, f"coarse layer, subgoal {index + 1} of {len(goals)} ({shown}{more}): {what}",
                           abstract=abstract, coarse=tuple(coarse))
         coarse += _renumber(outcome.actions, len(coarse))
         state = (state - problem.initial) | outcome.final

@@ -29,6 +29,8 @@ log = logging.getLogger(__name__)
 Term = Union[str, int, tuple]
 _IDENTIFIER = re.compile(r"[a-z_][A-Za-z0-9_']*")
 _PARSED: dict[Path, list[ast.AST]] = {}
+_GROUND_BATCH = 16
+"""Steps grounded per call up to the lower bound (the deadline is checked in between)."""
 
 
 @dataclass(frozen=True)
@@ -140,9 +142,11 @@ def plan(problem: Problem, deadline: float | None = None) -> Outcome:
     control, messages = _control(problem)
     _ground(control, messages, problem, [("base", []), ("state", [clingo.Number(0)]), ("check", [clingo.Number(0)])])
     lower = max(problem.lower, 0)
-    parts = [p for t in range(1, lower + 1) for p in _steps(t)]
-    if parts:
-        _ground(control, messages, problem, parts)
+    for first in range(1, lower + 1, _GROUND_BATCH):  # grounding cannot be interrupted: batch it
+        if deadline is not None and time.monotonic() > deadline:
+            return Outcome(PlanStatus.TIMEOUT, horizon=first - 1, seconds=time.monotonic() - started)
+        _ground(control, messages, problem,
+                [p for t in range(first, min(first + _GROUND_BATCH, lower + 1)) for p in _steps(t)])
     horizon, tried = lower, 0
     for s in range(horizon + 1):
         control.assign_external(clingo.Function("within", [clingo.Number(s)]), True)

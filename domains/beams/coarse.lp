@@ -14,7 +14,7 @@ thing(B) :- beam(B), not base(B).
 thing(P) :- peg(P).
 
 #program state(t).
-fixed(T,t) :- holds(in_assembly(T),t).
+fixed(T,t) :- holds(in_assembly(T),t), not untouched(T).
 move_blocked(R,t) :- holds(in_hand(R,T),t), holds(in_assembly(T),t).
 % outside the assembly area things rest anywhere; inside only once assembled
 putdown_blocked(R,T,t) :- holds(in_hand(R,T),t), holds(loc(R,assembly_area),t), not holds(in_assembly(T),t).
@@ -63,11 +63,11 @@ open_peg(P,t) :- goal(fastened(M,F,P)), not holds(fastened(M,F,P),t), not pendin
 #program base.
 goal_item(B) :- goal(in_assembly(B)).
 goal_item(P) :- goal(fastened(M,F,P)).
+untouched(T) :- thing(T), not goal_item(T).
 
 #program step(t).
 picked(T,t) :- occurs(pick_up(R,T),t).
 picked(T,t) :- picked(T,t-1).
-:- occurs(pick_up(R,T),t), not goal_item(T).
 :- occurs(putdown(R,T),t), picked(T,t-1), not holds(in_assembly(T),t-1).
 
 % Admissible remaining-work bound checked in every state: each pending item needs

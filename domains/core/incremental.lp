@@ -7,7 +7,7 @@
 %          step_index/1 the steps that may end a plan (0..upper bound); the solver
 %          switches the external within(S) on for every S up to the current horizon.
 % Domain:  possible(A,t) candidate actions, add(F,t) / del(F,t) effects,
-%          satisfied(F,t) extra (derived) fluents a goal may name, constraints,
+%          satisfied(F,t) for goal fluents that are derived rather than held, constraints,
 %          needs(W,t): at least W more actions are needed after step t (an
 %          admissible bound; a state whose bound passes the horizon is cut).
 % Output:  occurs(A,t) the plan (t = 1..horizon); final(F,t) the state at the queried horizon t.
@@ -20,7 +20,7 @@
 holds(F,0) :- init(F).
 
 #program state(t).
-satisfied(F,t) :- holds(F,t).
+satisfied(F,t) :- goal(F), holds(F,t).
 :- needs(W,t), not within(t+W).
 
 #program step(t).

@@ -5,12 +5,14 @@
 %
 % Input:   robot/1, thing/1, place/1, next_to/2 (either direction), grasp_mode/1.
 %          Fluents: loc(O,P), in_hand(R,T), grasp_mode(R,G).
-% Hooks a task may define: fixed(T,t) (T cannot be picked up at t),
-%          move_blocked(R,t), putdown_blocked(R,T,t).
+% Hooks a task may define: fixed(T,t) (T cannot be picked up at t), untouched(T)
+%          (T is never picked up in this problem: a static restriction the grounder
+%          uses), move_blocked(R,t), putdown_blocked(R,T,t).
 % Actions: move(R,P), pick_up(R,T), putdown(R,T), change_grasp_mode(R,G).
 
 #program base.
 #defined fixed/2.
+#defined untouched/1.
 #defined move_blocked/2.
 #defined putdown_blocked/3.
 #defined grasp_mode/1.
@@ -26,7 +28,7 @@ add(loc(R,P),t) :- occurs(move(R,P),t).
 add(loc(T,P),t) :- occurs(move(R,P),t), holds(in_hand(R,T),t-1).
 del(loc(O,P1),t) :- add(loc(O,P2),t), holds(loc(O,P1),t-1), P1 != P2.
 
-possible(pick_up(R,T),t) :- robot(R), thing(T), holds(loc(R,P),t-1), holds(loc(T,P),t-1),
+possible(pick_up(R,T),t) :- robot(R), thing(T), not untouched(T), holds(loc(R,P),t-1), holds(loc(T,P),t-1),
                             not holding(R,t-1), not fixed(T,t-1).
 add(in_hand(R,T),t) :- occurs(pick_up(R,T),t).
 

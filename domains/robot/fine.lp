@@ -25,7 +25,7 @@ holding_f(R,t) :- holds(in_hand_f(R,X),t).
 carrying(R,T,t) :- holds(in_hand_f(R,X),t), part_of(X,T).
 coarse(loc(O,A),t) :- holds(loc_f(O,L),t), in_area(L,A).
 coarse(in_hand(R,T),t) :- carrying(R,T,t).
-satisfied(F,t) :- coarse(F,t).
+satisfied(F,t) :- goal(F), coarse(F,t).
 % every state on the way projects onto the coarse start or end state
 :- coarse(F,t), not start(F), not goal(F).
 
