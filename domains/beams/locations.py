@@ -16,7 +16,7 @@ from functools import cached_property
 import numpy as np
 
 from .geometry import AssemblyGeometry, Placement
-from .model import Assembly, FitKind
+from .model import Assembly, Connection, FitKind
 from .se3 import Pose
 
 INPUT_AREA, INTERMEDIATE_AREA, ASSEMBLY_AREA = "input_area", "intermediate_area", "assembly_area"
@@ -203,8 +203,8 @@ class _Builder:
         target = self._grip(beam, placement)
         name_tgt = self.add(location_name(LocationKind.TARGET, beam), LocationKind.TARGET, ASSEMBLY_AREA, target, beam)
         self.object_poses[(beam, name_tgt)] = self.world @ self.geometry.beam_poses[beam]
-        away = self._approach_direction(beam, placement)
-        approach = target.shifted(np.array([*away, 0.0]) * self.layout.clearance + np.array([0, 0, 0.02]))
+        away, run_up = self._approach(beam, placement)
+        approach = target.shifted(np.array([*away, 0.0]) * (run_up + self.layout.clearance) + np.array([0, 0, 0.02]))
         name_app = self.add(location_name(LocationKind.APPROACH, beam), LocationKind.APPROACH, ASSEMBLY_AREA, approach, beam)
         self.link(name_app, above[ASSEMBLY_AREA])
         self.link(name_app, name_tgt)
@@ -221,16 +221,46 @@ class _Builder:
             self.link(name, name_app)
             self.link(name, name_tgt)
 
-    def _approach_direction(self, beam: str, placement: Placement) -> np.ndarray:
-        """Unit vector (assembly plane) from the target towards the approach pose."""
+    def _approach(self, beam: str, placement: Placement) -> tuple[np.ndarray, float]:
+        """Unit vector (assembly plane) from the target towards the approach pose, and how
+        far (m) the beam must travel along it before the insertion itself begins."""
         b = self.assembly.beam(beam)
-        for c in self.assembly.connections_of(beam):
+        connections = self.assembly.connections_of(beam)
+        for c in connections:
             if c.male_beam == beam and c.kind is FitKind.INTO:
                 joint = b.joint(c.male_joint)
-                return placement.x_axis if b.is_first(joint) else -placement.x_axis
-        if any(c.female_beam == beam for c in self.assembly.connections_of(beam)):
-            return -placement.y_axis
-        return placement.x_axis
+                return (placement.x_axis if b.is_first(joint) else -placement.x_axis), 0.0
+        threads = [c for c in connections if c.female_beam == beam and c.kind is FitKind.THROUGH]
+        if threads and len(threads) == len(connections):
+            return self._thread(threads[0])
+        if any(c.female_beam == beam for c in connections):
+            return -placement.y_axis, 0.0
+        return placement.x_axis, 0.0
+
+    def _thread(self, link: Connection) -> tuple[np.ndarray, float]:
+        """A cross piece slides onto its carrier over the carrier's end away from the base."""
+        carrier = self.assembly.beam(link.male_beam)
+        placement = self.geometry.placements[carrier.name]
+        hole = carrier.joint(link.male_joint).position_mm
+        ends = {carrier.joints[0].name: -1.0, carrier.joints[-1].name: 1.0}
+        depth = {b: 0 if b == self.assembly.base else None for b in self.assembly.components}
+        frontier = [self.assembly.base]
+        while frontier:  # hops from the base
+            beam = frontier.pop(0)
+            for c in self.assembly.connections_of(beam):
+                other = c.beam_of_other_side(beam)
+                if depth[other] is None:
+                    depth[other] = depth[beam] + 1  # type: ignore[operator]
+                    frontier.append(other)
+
+        def remoteness(end: str) -> int:
+            mates = [c.beam_of_other_side(carrier.name) for c in self.assembly.connections_of(carrier.name)
+                     if c.joint_of(carrier.name) == end]
+            return max((depth[m] or 0 for m in mates), default=len(depth))
+
+        free = max(ends, key=remoteness)
+        distance = abs(carrier.joint(free).position_mm - hole) / 1000.0
+        return ends[free] * placement.x_axis, distance
 
     def _peg(self, peg: str, joint: str, index: int, above: dict[str, str]) -> None:
         o, pitch, row = self.layout.peg_origin, self.layout.peg_pitch, self.layout.pegs_per_row

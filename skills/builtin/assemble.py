@@ -99,7 +99,7 @@ class Assemble:
         ok = d <= s.position_tolerance and a <= s.angle_tolerance
         final = end == context.location_of(beam, LocationKind.TARGET)
         if ok and final:
-            world.seat(beam)
+            world.seat(beam, at=target)
         how = "reached" if result.reached else f"stopped ({result.message})"
         return SkillOutcome(ok, f"{beam} {how} at {end}: {d * 1000:.2f} mm, {np.degrees(a):.2f} deg"
                                 f"{', seated' if ok and final else ''}",

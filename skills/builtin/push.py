@@ -65,7 +65,7 @@ class Push:
         grip = grip_transform(context, beam)
         result = yield from line_move(context, target @ grip, limits)
         yield from correct_held(context, beam, target, limits)
-        world.seat(beam)
+        world.seat(beam, at=target)
         world.release()
         yield from open_fingers(context, ready_width(context))
         return _verdict(context, beam, "pushed back" if result.reached else f"push stopped ({result.message})")

@@ -128,3 +128,17 @@ def from_pybullet(position: tuple[float, ...], quaternion: tuple[float, ...]) ->
     m[:3, 3] = position
     return Pose.from_matrix(m)
 
+
+
+def touching_beams(task) -> list[tuple[str, str]]:
+    """Beam pairs whose joints meet in the goal without a connection of their own (a
+    cross piece's free ends against the uprights, say): their blocks interlock too."""
+    holes = {j.name: (b.name, task.geometry.joint_poses[j.name].position)
+             for b in task.assembly.beams for j in b.joints}
+    connected = {frozenset(c.beams) for c in task.assembly.connections}
+    pairs = set()
+    for name_a, (a, pa) in holes.items():
+        for name_b, (b, pb_) in holes.items():
+            if a < b and frozenset((a, b)) not in connected and np.linalg.norm(pa - pb_) < PROFILE:
+                pairs.add((a, b))
+    return sorted(pairs)

@@ -39,7 +39,7 @@ from domains.beams.se3 import Pose
 from joinery.errors import SimulationError
 
 from .panda import FINGERS, Panda
-from .scene import AXIS_HEIGHT, HOLE_CLEARANCE, PROFILE, Body, create_beam, create_peg, from_pybullet
+from .scene import AXIS_HEIGHT, HOLE_CLEARANCE, PROFILE, Body, create_beam, create_peg, from_pybullet, touching_beams
 
 if TYPE_CHECKING:
     from domains.beams.task import BeamTask
@@ -174,6 +174,8 @@ class SimWorld:
             male, female, peg = (self.bodies[n].uid for n in (c.male_beam, c.female_beam, c.peg))
             for a, b in ((male, female), (peg, male), (peg, female)):
                 pb.setCollisionFilterPair(a, b, -1, -1, 0, physicsClientId=self.client)
+        for a, b in touching_beams(self.task):
+            pb.setCollisionFilterPair(self.bodies[a].uid, self.bodies[b].uid, -1, -1, 0, physicsClientId=self.client)
 
     def _warn_overlaps(self) -> None:
         """Log things presented inside one another (the layout puts them there)."""
@@ -315,8 +317,11 @@ class SimWorld:
     def _is_fixed(self, name: str) -> bool:
         return name == self.task.assembly.base
 
-    def _fix_to_world(self, uid: int) -> int:
-        position, orientation = pb.getBasePositionAndOrientation(uid, physicsClientId=self.client)
+    def _fix_to_world(self, uid: int, com: Pose | None = None) -> int:
+        if com is None:
+            position, orientation = pb.getBasePositionAndOrientation(uid, physicsClientId=self.client)
+        else:
+            position, orientation = com.translation, com.quaternion_xyzw()
         cid = pb.createConstraint(uid, -1, -1, -1, pb.JOINT_FIXED, [0, 0, 0], [0, 0, 0], position,
                                   childFrameOrientation=orientation, physicsClientId=self.client)
         pb.changeConstraint(cid, maxForce=SEAT_FORCE, physicsClientId=self.client)
@@ -332,14 +337,19 @@ class SimWorld:
         pb.changeConstraint(cid, maxForce=SEAT_FORCE, physicsClientId=self.client)
         return cid
 
-    def seat(self, beam: str) -> None:
-        """Hold ``beam`` at its current pose (its joints engaged); idempotent."""
+    def seat(self, beam: str, at: Pose | None = None) -> None:
+        """Hold ``beam`` with its joints engaged; idempotent.
+
+        With ``at`` (its nominal pose, which the caller found it close to) the engaged
+        joints draw it there, as their chamfers do; otherwise it is held where it is.
+        """
         body = self.body(beam)
         if body.kind != "beam":
             raise SimulationError(f"only beams are seated, not {beam}")
         if beam in self._seats or self._is_fixed(beam):
             return
-        self._seats[beam] = self._fix_to_world(body.uid)
+        com = None if at is None else at @ body.frame_in_com.inverse()
+        self._seats[beam] = self._fix_to_world(body.uid, com)
 
     def unseat(self, beam: str) -> None:
         cid = self._seats.pop(beam, None)

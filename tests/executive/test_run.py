@@ -1,0 +1,51 @@
+"""End to end in simulation: joinery's executive building D1 with the built-in skills."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+
+import pytest
+
+from executive.config import TaskConfig
+from executive.run import run_task
+from tests.conftest import DATA
+
+pytestmark = pytest.mark.slow
+
+
+def _config(tmp_path, **changes) -> TaskConfig:
+    config = TaskConfig.for_assembly(DATA / "d1.xml", DATA / "ramp_beams.xml")
+    simulation = replace(config.simulation, gif=False)
+    return replace(config, output=tmp_path, simulation=simulation, **changes)
+
+
+def _events(path) -> list[dict]:
+    return [json.loads(line) for line in (path / "events.jsonl").read_text().splitlines()]
+
+
+def test_d1_is_built_in_simulation(tmp_path):
+    summary = run_task(_config(tmp_path))
+    assert summary.status == "complete" and summary.completion == 1.0
+    assert summary.connections_fastened == 4 and summary.beams_placed == 4 == summary.beams_total
+    assert summary.sim_seconds > 3 * summary.wall_seconds  # at least three times faster than real time
+    written = json.loads((tmp_path / "summary.json").read_text())
+    assert written["status"] == "complete" and written["seed"] == 0
+    assert (tmp_path / "plan.json").is_file() and (tmp_path / "completion.png").is_file()
+
+
+def test_the_same_seed_gives_the_same_events(tmp_path):
+    runs = []
+    for name in ("a", "b"):
+        run_task(_config(tmp_path / name, faults={"fasten": 0.5}, seed=3))
+        runs.append([{k: v for k, v in e.items() if k not in ("t_wall", "seconds")} for e in _events(tmp_path / name)])
+    assert runs[0] == runs[1]
+
+
+def test_injected_fasten_faults_are_recovered_by_replanning(tmp_path):
+    summary = run_task(_config(tmp_path, faults={"fasten": 0.5}, seed=3))
+    events = _events(tmp_path)
+    faults = [e for e in events if e["kind"] == "fault"]
+    assert faults and summary.replans >= len(faults)
+    assert summary.status == "complete"
+    assert sum(1 for e in events if e["kind"] == "plan") == summary.replans + 1
