@@ -66,8 +66,10 @@ class Fasten:
         while world.time - started < s.timeout:
             force = world.hole_reaction(peg)
             state = world.peg_state(peg)
-            if not found and state.in_hole and state.depth > 0.001:
+            if state.in_hole and state.depth > 0.001:
                 found = True
+            elif found and not state.in_hole:
+                found = False  # slipped out of the hole while going down: search on
             if found:
                 z = max(z_end, z - DESCENT_SPEED * context.dt)
             elif force < CONTACT:
