@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from domains.beams.locations import LocationKind
+from domains.beams.se3 import Pose
 from domains.beams.task import BeamTask
 from skills.api import SkillCall
 
@@ -44,7 +45,7 @@ class FaultInjector:
             if world.held() == peg:
                 world.release()
             spot = next(l for l in task.graph.locations if l.kind is LocationKind.TABLE)
-            world.set_pose(peg, spot.pose.shifted(np.array([0.0, 0.0, -spot.pose.position[2]])))
+            world.set_pose(peg, Pose.translation_only(spot.pose.position[0], spot.pose.position[1], 0.0))  # upright
             return f"{peg} dropped onto {spot.name}"
         if call.name.startswith("assemble_f_"):
             joint = call.args[-1]

@@ -119,10 +119,12 @@ class Observer:
 
 def mismatches(expected: State, observed: State) -> list[str]:
     """Facts the plan expects that the world does not show (ignoring where the robot is,
-    and misalignment the plan predicted but that did not happen)."""
+    and with it what it carries, and misalignment the plan predicted but that did not happen)."""
+    here = {f[2] for f in observed if f[0] == "loc_f" and f[1] == ROBOT}
+    carried = {f[1] for f in observed if f[0] == "loc_f" and f[2] in here} if any(f[0] == "in_hand_f" for f in observed) else set()
     problems = []
     for fluent in sorted(expected - observed):
-        if fluent[0] == "misaligned" or (fluent[0] == "loc_f" and (fluent[1] == ROBOT or fluent[2].startswith("near_"))):
+        if fluent[0] == "misaligned" or (fluent[0] == "loc_f" and (fluent[1] in carried | {ROBOT} or fluent[2].startswith("near_"))):
             continue
         problems.append(f"expected {fluent}")
     for fluent in sorted(observed - expected):

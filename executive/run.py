@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import logging
+import time
 import traceback
 from collections.abc import Callable
 
@@ -24,6 +25,9 @@ from .runtime import Runtime
 from .tree import build_tree
 
 log = logging.getLogger(__name__)
+
+IDLE_TICK = 0.002
+"""Pause (s) after a tick in which the world did not move (planning runs in a thread)."""
 
 
 def run_task(config: TaskConfig, progress: Callable[[str], None] = lambda text: None) -> Summary:
@@ -48,9 +52,12 @@ def run_task(config: TaskConfig, progress: Callable[[str], None] = lambda text: 
         tree = build_tree(config)
         tree.setup(timeout=30, runtime=runtime)
         while world.time < sim.sim_time_limit:
+            steps = world.steps
             tree.tick()
             if tree.root.status in (py_trees.common.Status.SUCCESS, py_trees.common.Status.FAILURE):
                 break
+            if world.steps == steps:
+                time.sleep(IDLE_TICK)  # the planner is thinking: leave it the interpreter
         observed = observe_world(runtime).fine
         fastened = sum(1 for f in observed if f[0] == "fastened_f")
         placed = sum(1 for f in observed if f[0] == "in_assembly" and f[1] in task.assembly.components
