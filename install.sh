@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Set Joinery up on a fresh Debian machine with Python 3.11, then run the main job.
-#   ./install.sh           install everything into .venv/ and plan the thesis domain D1
+#   ./install.sh           install everything into .venv/ and build the thesis domain D1 in simulation
 #   ./install.sh --no-run  install only
 set -euo pipefail
 cd "$(dirname "$0")"
@@ -40,5 +40,5 @@ fi
 .venv/bin/python -m pip install -q -e plugins/joinery-example-skill
 
 if ((run_main)); then
-  .venv/bin/joinery plan domains/beams/data/d1.xml --beams domains/beams/data/ramp_beams.xml
+  .venv/bin/joinery run domains/beams/data/tasks/d1.yaml
 fi
