@@ -141,12 +141,6 @@ class SkillContext:
                 return beam.name
         raise SkillError(f"no beam of {self.task.name} has a joint {joint}")
 
-    def connection_of_peg(self, peg: str) -> Connection:
-        for c in self.task.assembly.connections:
-            if c.peg == peg:
-                return c
-        raise SkillError(f"{peg} pins no connection of {self.task.name}")
-
     def is_peg(self, thing: str) -> bool:
         return thing in self.task.assembly.pegs
 

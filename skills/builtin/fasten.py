@@ -45,7 +45,7 @@ class Fasten:
     def run(self, context: SkillContext, call: SkillCall) -> SkillRun:
         _robot, male_joint, female_joint, peg = unpack(call, "robot", "male_joint", "female_joint", "peg")
         world, s = context.world, context.settings
-        c = context.connection_of_peg(peg)
+        c = context.world.connection_of(peg)
         if (c.male_joint, c.female_joint) != (male_joint, female_joint):
             return SkillOutcome(False, f"{call}: {peg} pins {c.male_joint} to {c.female_joint}")
         if world.held() != peg:
