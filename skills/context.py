@@ -68,6 +68,10 @@ class SkillSettings:
     timeout: float = 20.0
     """Longest a single skill runs (simulated s)."""
 
+    def placed(self, distance: float, angle: float) -> bool:
+        """A pose error (m, rad) small enough for a beam to count as placed."""
+        return distance <= self.position_tolerance and angle <= self.angle_tolerance
+
 
 @dataclass
 class SkillContext:
@@ -171,8 +175,7 @@ class SkillContext:
         return pose_error(self.world.pose(thing), self.target_pose(thing) if target is None else target)
 
     def within_tolerance(self, thing: str, target: Pose | None = None) -> bool:
-        d, a = self.pose_error(thing, target)
-        return d <= self.settings.position_tolerance and a <= self.settings.angle_tolerance
+        return self.settings.placed(*self.pose_error(thing, target))
 
     def assembled(self) -> frozenset[str]:
         """Beams the world holds in the assembly (seated, or the base)."""

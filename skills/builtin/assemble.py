@@ -96,7 +96,7 @@ class Assemble:
         if result.reached:
             yield from correct_held(context, beam, target, limits)
         d, a = pose_error(world.pose(beam), target)
-        ok = d <= s.position_tolerance and a <= s.angle_tolerance
+        ok = s.placed(d, a)
         final = end == context.location_of(beam, LocationKind.TARGET)
         if ok and final:
             world.seat(beam, at=target)

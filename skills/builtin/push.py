@@ -26,7 +26,7 @@ REACH = 0.02
 
 def _verdict(context: SkillContext, beam: str, how: str) -> SkillOutcome:
     d, a = context.pose_error(beam)
-    ok = d <= context.settings.position_tolerance and a <= context.settings.angle_tolerance
+    ok = context.settings.placed(d, a)
     return SkillOutcome(ok, f"{beam} {how}: {d * 1000:.2f} mm, {np.degrees(a):.2f} deg from its target",
                         {"position_error": d, "angle_error": a})
 

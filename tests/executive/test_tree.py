@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import py_trees
 import pytest
 
@@ -11,11 +13,9 @@ from joinery.errors import ConfigError
 from tests.conftest import DATA
 
 
-def _config(tree=None, **changes) -> TaskConfig:
+def _config(tree=None) -> TaskConfig:
     config = TaskConfig.for_assembly(DATA / "d1.xml", DATA / "ramp_beams.xml")
-    if tree is not None:
-        config = type(config)(**{**config.__dict__, "tree": tree})
-    return config
+    return config if tree is None else replace(config, tree=tree)
 
 
 def test_default_tree_is_replan_around_observe_plan_execute():
