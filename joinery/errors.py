@@ -46,3 +46,8 @@ class SimulationError(JoineryError):
 
 class ConfigError(InputError):
     """A task file with an unknown key, a wrong type or a missing file."""
+
+
+class PerceptionError(JoineryError):
+    """Perception or grasping cannot go on: unknown class or task, empty masks, views that
+    miss the object, degenerate rays, an unusable hand description or exemplar."""

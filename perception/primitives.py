@@ -1,0 +1,104 @@
+"""Closed solid primitives for building object families (metres, outward triangles)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .mesh import Mesh
+
+
+def lathe(profile: np.ndarray, segments: int = 48) -> Mesh:
+    """Solid of revolution about z from a profile of (radius, z) points.
+
+    The profile runs from the axis back to the axis (first and last radius 0)
+    counter-clockwise in the (r, z) half plane, so the solid is closed: a cup is
+    (0, 0) → (R, 0) → (R, H) → (R - t, H) → (R - t, b) → (0, b).
+    """
+    profile = np.asarray(profile, dtype=float)
+    if profile[0, 0] != 0 or profile[-1, 0] != 0:
+        raise ValueError("a lathe profile must start and end on the axis (radius 0)")
+    angles = np.linspace(0, 2 * np.pi, segments, endpoint=False)
+    ring_index, vertices = [], []
+    for radius, z in profile:
+        if radius == 0:
+            ring_index.append([len(vertices)] * segments)
+            vertices.append((0.0, 0.0, z))
+        else:
+            ring_index.append(list(range(len(vertices), len(vertices) + segments)))
+            vertices.extend(zip(radius * np.cos(angles), radius * np.sin(angles), np.full(segments, z)))
+    triangles = []
+    for lower, upper in zip(ring_index, ring_index[1:]):
+        for k in range(segments):
+            k1 = (k + 1) % segments
+            a, b, c, d = lower[k], lower[k1], upper[k1], upper[k]
+            if a != b:
+                triangles.append((a, b, c))
+            if c != d:
+                triangles.append((a, c, d))
+    return Mesh.solid(np.array(vertices), np.array(triangles))
+
+
+def _frames(path: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Parallel-transport normal and binormal along a polyline."""
+    tangents = np.gradient(path, axis=0)
+    tangents /= np.linalg.norm(tangents, axis=1, keepdims=True)
+    seed = np.array([0.0, 0.0, 1.0]) if abs(tangents[0][2]) < 0.9 else np.array([1.0, 0.0, 0.0])
+    normal = np.cross(tangents[0], seed)
+    normal /= np.linalg.norm(normal)
+    normals = [normal]
+    for t in tangents[1:]:
+        normal = normal - t * (normal @ t)
+        normal /= np.linalg.norm(normal)
+        normals.append(normal)
+    normals = np.array(normals)
+    return normals, np.cross(tangents, normals)
+
+
+def tube(path: np.ndarray, radius: float | np.ndarray, segments: int = 24,
+         squash: float = 1.0) -> Mesh:
+    """Capped tube of (per-point) ``radius`` swept along a polyline of at least two points.
+
+    ``squash`` scales the cross-section along the binormal (an elliptic handle).
+    """
+    path = np.asarray(path, dtype=float)
+    radii = np.broadcast_to(np.asarray(radius, dtype=float), (len(path),))
+    normals, binormals = _frames(path)
+    angles = np.linspace(0, 2 * np.pi, segments, endpoint=False)
+    rings = (path[:, None, :] + radii[:, None, None] * (
+        np.cos(angles)[None, :, None] * normals[:, None, :]
+        + squash * np.sin(angles)[None, :, None] * binormals[:, None, :]))
+    vertices = np.concatenate([rings.reshape(-1, 3), path[[0, -1]]])
+    start, end = len(vertices) - 2, len(vertices) - 1
+    triangles = []
+    for i in range(len(path) - 1):
+        for k in range(segments):
+            k1 = (k + 1) % segments
+            a, b = i * segments + k, i * segments + k1
+            c, d = b + segments, a + segments
+            triangles += [(a, b, c), (a, c, d)]
+    last = (len(path) - 1) * segments
+    for k in range(segments):
+        k1 = (k + 1) % segments
+        triangles += [(start, k1, k), (end, last + k, last + k1)]
+    return Mesh.solid(vertices, np.array(triangles))
+
+
+def box(size: tuple[float, float, float], centre: tuple[float, float, float] = (0, 0, 0)) -> Mesh:
+    """Axis-aligned box of full extents ``size`` about ``centre``."""
+    half = np.asarray(size, dtype=float) / 2
+    corners = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], dtype=float)
+    vertices = corners * half + np.asarray(centre, dtype=float)
+    faces = [(0, 1, 3, 2), (4, 6, 7, 5), (0, 4, 5, 1), (2, 3, 7, 6), (0, 2, 6, 4), (1, 5, 7, 3)]
+    triangles = [t for a, b, c, d in faces for t in ((a, b, c), (a, c, d))]
+    return Mesh.solid(vertices, np.array(triangles))
+
+
+def ellipsoid(radii: tuple[float, float, float], centre: tuple[float, float, float] = (0, 0, 0),
+              segments: int = 32) -> Mesh:
+    """Ellipsoid with semi-axes ``radii`` about ``centre``."""
+    polar = np.linspace(np.pi, 0, segments // 2 + 1)
+    profile = np.stack([np.sin(polar), np.cos(polar)], axis=1)
+    profile[[0, -1], 0] = 0.0
+    sphere = lathe(profile, segments)
+    return Mesh(sphere.vertices * np.asarray(radii) + np.asarray(centre, dtype=float), sphere.triangles,
+                sphere.parts, sphere.solids, sphere.part_names)

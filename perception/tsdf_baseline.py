@@ -1,0 +1,34 @@
+"""open3d's own TSDF integration (equal weight per frame) on the same voxel-block grid, for comparison."""
+
+from __future__ import annotations
+
+import numpy as np
+import open3d as o3d
+
+from .camera import Camera
+from .psdf import FusionSettings
+
+
+class Open3dTsdf:
+    """``VoxelBlockGrid.integrate`` with the same voxels, blocks and truncation as a pSDF volume."""
+
+    def __init__(self, settings: FusionSettings = FusionSettings()):
+        self.settings = settings
+        self.grid = o3d.t.geometry.VoxelBlockGrid(
+            attr_names=("tsdf", "weight"), attr_dtypes=(o3d.core.float32, o3d.core.float32),
+            attr_channels=((1), (1)), voxel_size=settings.voxel_size, block_resolution=settings.block_resolution,
+            block_count=settings.block_count, device=o3d.core.Device("CPU:0"))
+
+    def integrate(self, depth: np.ndarray, camera: Camera) -> None:
+        """Fuse a segmented z-depth image (m, 0 off the object)."""
+        s = self.settings
+        image = o3d.t.geometry.Image(o3d.core.Tensor(np.ascontiguousarray(depth, dtype=np.float32)))
+        intrinsic = o3d.core.Tensor(camera.intrinsics.matrix, o3d.core.float64)
+        extrinsic = o3d.core.Tensor(camera.extrinsic, o3d.core.float64)
+        blocks = self.grid.compute_unique_block_coordinates(image, intrinsic, extrinsic, 1.0, s.depth_max,
+                                                            s.truncation_voxels)
+        self.grid.integrate(blocks, image, intrinsic, extrinsic, 1.0, s.depth_max, s.truncation_voxels)
+
+    def extract(self, weight_threshold: float = 1.0) -> np.ndarray:
+        """Marching-cubes vertices (N, 3) of voxels integrated at least ``weight_threshold`` times."""
+        return self.grid.extract_triangle_mesh(weight_threshold).vertex.positions.numpy().astype(float)
