@@ -29,11 +29,9 @@ _FLOAT = o3d.core.float32
 @dataclass(frozen=True)
 class FusionSettings:
     """Voxel edge (m), truncation in front of the measured surface and behind it (voxels),
-    voxels per block edge, block capacity, farthest depth used (m), the largest
-    fused σ (m) kept on extraction and the grid's own σ in voxels, added to every
-    point's σ: a zero crossing quantised uniformly within one voxel (1/√12). A short
-    truncation behind the surface keeps one side of a thin wall from overwriting the
-    other."""
+    voxels per block edge, block capacity, farthest depth used (m) and the largest
+    fused σ (m) kept on extraction. A short truncation behind the surface keeps one
+    side of a thin wall from overwriting the other."""
 
     voxel_size: float = 0.002
     truncation_voxels: float = 4.0
@@ -42,7 +40,6 @@ class FusionSettings:
     block_count: int = 50_000
     depth_max: float = 3.0
     max_sigma: float = 0.004
-    grid_sigma_voxels: float = 12 ** -0.5
 
     @property
     def truncation(self) -> float:
@@ -135,17 +132,26 @@ class PsdfVolume:
     def extract(self) -> SurfaceCloud:
         """Marching-cubes vertices of the fused zero level (one per crossed voxel edge: a
         uniform sample) with normals and per-point σ, dropping surface whose fused σ
-        exceeds ``max_sigma``."""
+        exceeds ``max_sigma`` and the rare vertex without a normal; points sorted by x, y, z."""
         s = self.settings
         threshold = 1.0 / (s.max_sigma * 1000.0) ** 2
-        mesh = self.grid.extract_triangle_mesh(threshold)
+        nothing = PerceptionError(f"no surface with σ <= {s.max_sigma * 1000:g} mm in the fused volume "
+                                  f"after {self.views} view(s)")
+        if self.grid.hashmap().size() == 0:
+            raise nothing
+        try:
+            mesh = self.grid.extract_triangle_mesh(threshold)
+        except RuntimeError as error:  # open3d's complaint about finding no vertex
+            raise nothing from error
         if mesh.vertex.positions.shape[0] == 0:
-            raise PerceptionError(f"no surface in the fused volume after {self.views} view(s)")
+            raise nothing
         points = mesh.vertex.positions.numpy().astype(float)
         normals = mesh.vertex.normals.numpy().astype(float)
-        normals /= np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-12)
-        grid_variance = (s.grid_sigma_voxels * s.voxel_size) ** 2
-        return SurfaceCloud(points, normals, np.sqrt(self.variance_at(points) + grid_variance))
+        length = np.linalg.norm(normals, axis=1)
+        points, normals = points[length > 1e-9], normals[length > 1e-9] / length[length > 1e-9, None]
+        order = np.lexsort(points.T[::-1])  # open3d extracts in parallel: fix the order
+        points, normals = points[order], normals[order]
+        return SurfaceCloud(points, normals, np.sqrt(self.variance_at(points)))
 
     def variance_at(self, points: np.ndarray) -> np.ndarray:
         """Fused variance (m²) at world points by trilinear interpolation over observed voxels."""
