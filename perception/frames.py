@@ -1,10 +1,11 @@
 """Keypoint coordinate frames (thesis 4.6.3): one frame at each end of every skeleton link.
 
 The frame's origin is the keypoint, x points along the link to the other end; the
-xy plane holds a third keypoint not on the link's line, or, for skeletons with no
-such keypoint, the point cloud's principal axis across the link. y is signed
-towards the third keypoint (or towards world up, then the cloud's skew), so the
-frame is repeatable across instances of a class.
+xy plane holds a third keypoint well off the link's line (at least ``OFF_LINE``
+link lengths: a nearly collinear keypoint would flip the frame from one instance
+to the next), or, without such a keypoint, the point cloud's principal axis
+across the link. y is signed towards the third keypoint (or towards world up, then
+the cloud's skew), so the frame is repeatable across instances of a class.
 """
 
 from __future__ import annotations
@@ -18,6 +19,9 @@ from joinery.errors import PerceptionError
 
 UP = np.array([0.0, 0.0, 1.0])
 
+OFF_LINE = 0.1
+"""How far off a link's line (in link lengths) a third keypoint must be to orient its frames."""
+
 
 @dataclass(frozen=True)
 class KeypointFrame:
@@ -29,15 +33,20 @@ class KeypointFrame:
     length: float
 
 
-def _across_from_third(origin: np.ndarray, x: np.ndarray, keypoints: np.ndarray, skip: set[int]) -> np.ndarray | None:
-    for index, point in enumerate(keypoints):
-        if index in skip:
-            continue
-        offset = point - origin
-        across = offset - x * (offset @ x)
-        if np.linalg.norm(across) > 1e-3 * max(np.linalg.norm(offset), 1e-9):
-            return across / np.linalg.norm(across)
-    return None
+def _across_from_third(origin: np.ndarray, x: np.ndarray, length: float, keypoints: np.ndarray,
+                       skip: set[int]) -> np.ndarray | None:
+    """Unit direction across the link towards a well-off-line keypoint: the first (in
+    keypoint order) at least half as far off the link's line as the farthest, which must
+    be ``OFF_LINE`` link lengths off it; None when no keypoint is."""
+    offsets = keypoints - origin
+    across = offsets - np.outer(offsets @ x, x)
+    distance = np.linalg.norm(across, axis=1)
+    distance[list(skip)] = 0.0
+    farthest = distance.max(initial=0.0)
+    if farthest < OFF_LINE * length:
+        return None
+    chosen = int(np.flatnonzero(distance >= 0.5 * farthest)[0])
+    return across[chosen] / distance[chosen]
 
 
 def _across_from_cloud(origin: np.ndarray, x: np.ndarray, cloud: np.ndarray | None) -> np.ndarray:
@@ -66,7 +75,7 @@ def link_frames(keypoints: np.ndarray, links: Sequence[tuple[int, int]],
             if length < 1e-6:
                 raise PerceptionError(f"link {link} joins keypoints {a} and {b} at the same place")
             x = along / length
-            y = _across_from_third(origin, x, keypoints, {a, b})
+            y = _across_from_third(origin, x, length, keypoints, {a, b})
             if y is None:
                 y = _across_from_cloud(origin, x, cloud)
             pose = np.eye(4)
