@@ -10,7 +10,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from joinery.errors import ConfigError, InputError, JoineryError
+from joinery.errors import ConfigError, InputError, JoineryError, PerceptionError
 
 if TYPE_CHECKING:
     from .config import TaskConfig
@@ -47,6 +47,39 @@ def _parser() -> argparse.ArgumentParser:
 
     tree = commands.add_parser("tree", help="print the behaviour tree of a task")
     _task_arguments(tree)
+
+    scan = commands.add_parser("scan", help="perceive a synthetic object: pSDF surface, keypoints, frames",
+                               description="Render noisy D415 views of an instance of CLASS, fuse them into a "
+                                           "pSDF surface with per-point uncertainty, detect and triangulate its "
+                                           "keypoints; write cloud.ply, keypoints.json, uncertainty.png and "
+                                           "keypoints.png. Exit 0, 2 on bad input, 3 when perception fails.")
+    scan.add_argument("object_class", metavar="CLASS", help="screwdriver, cup, hammer, spoon, brush or dustpan")
+    scan.add_argument("--instance", type=int, default=1000, metavar="K",
+                      help="instance of the family (default 1000, held out from keypoint training)")
+    scan.add_argument("--views", type=int, default=4, metavar="N", help="number of views (default 4)")
+    scan.add_argument("--seed", type=int, default=0, help="pose, camera and noise seed")
+    scan.add_argument("--out", metavar="DIR", help="output directory (default runs/scan-CLASS-K)")
+    scan.add_argument("--model", metavar="PATH", help="keypoint model file (default: the trained model for "
+                                                      "CLASS, trained first when missing)")
+
+    grasp = commands.add_parser("grasp", help="plan a task grasp on a perceived object and lift it in simulation",
+                                description="Scan an instance of CLASS, plan a grasp for TASK on the scan "
+                                            "(Algorithm 1, Eq. 4-8), execute it in pybullet (approach 10 cm, "
+                                            "close, lift 10 cm, hold 10 s); write heatmap.png and grasp.json "
+                                            "(the grasp and the lift result). Exit 0 when the grasp held, 1 "
+                                            "when it did not, 2 on bad input, 3 when planning fails.")
+    grasp.add_argument("object_class", metavar="CLASS", help="screwdriver, cup, hammer, spoon, brush or dustpan")
+    grasp.add_argument("--task", required=True, help="baseline, stability, handover or tool_use")
+    grasp.add_argument("--instance", type=int, default=1000, metavar="K", help="instance (default 1000, held out)")
+    grasp.add_argument("--seed", type=int, default=0, help="pose, camera, noise and sampling seed")
+    grasp.add_argument("--hand", default="panda", help="panda (default), three_finger or a hand YAML file")
+    grasp.add_argument("--transfer-from", metavar="CLASS", help="use this class's task model (e.g. screwdriver)")
+    grasp.add_argument("--out", metavar="DIR", help="output directory (default runs/grasp-CLASS-TASK-K)")
+    grasp.add_argument("--model", metavar="PATH", help="keypoint model file (default: the class's trained model)")
+
+    train = commands.add_parser("train-keypoints", add_help=False,
+                                help="train the keypoint networks (see joinery train-keypoints --help)")
+    train.add_argument("arguments", nargs=argparse.REMAINDER)
 
     skills = commands.add_parser("skills", help="list the installed skills and the plugins that failed to load",
                                  description="Exit 0, or 3 when a plugin failed to load.")
@@ -151,12 +184,62 @@ def _plan(args: argparse.Namespace) -> int:
     return EXIT_OK if result.status is PlanStatus.SOLVED else EXIT_NO_PLAN
 
 
+def _scan(args: argparse.Namespace) -> int:
+    from perception.objects import make_instance
+    from perception.scan import ScanSettings, scan
+
+    from .perceive import keypoint_model, report_scan
+
+    try:
+        instance = make_instance(args.object_class, args.instance)
+    except PerceptionError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    model = keypoint_model(args.object_class, args.model)
+    result = scan(instance, model, ScanSettings(views=args.views), seed=args.seed)
+    out = Path(args.out or f"runs/scan-{args.object_class}-{args.instance}")
+    print(report_scan(result, instance, out))
+    return EXIT_OK
+
+
+def _grasp(args: argparse.Namespace) -> int:
+    from perception.grasping.hand import Hand
+    from perception.grasping.planner import tasks_of
+    from perception.grasping.trial import run_trial
+    from perception.objects import make_instance
+
+    from .perceive import keypoint_model, report_grasp
+
+    try:
+        instance = make_instance(args.object_class, args.instance)
+        if args.task not in tasks_of(args.object_class):
+            raise PerceptionError(f"unknown task {args.task!r} for a {args.object_class}; "
+                                  f"known: {', '.join(tasks_of(args.object_class))}")
+        hand = Hand.load(args.hand)
+    except PerceptionError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    model = keypoint_model(args.object_class, args.model)
+    result = run_trial(instance, args.task, hand, model, args.seed, transfer_from=args.transfer_from)
+    out = Path(args.out or f"runs/grasp-{args.object_class}-{args.task}-{args.instance}")
+    print(report_grasp(result, args.task, out))
+    return EXIT_OK if result.stable else EXIT_NO_PLAN
+
+
+def _train_keypoints(args: argparse.Namespace) -> int:
+    from perception.keypoints.training import main as train_main
+
+    return train_main(args.arguments)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     level = {0: logging.WARNING, 1: logging.INFO}.get(args.verbose, logging.DEBUG)
     logging.basicConfig(level=level, format="%(levelname)s %(name)s: %(message)s")
     try:
-        return {"plan": _plan, "run": _run, "tree": _tree, "skills": _skills}[args.command](args)
+        commands = {"plan": _plan, "run": _run, "tree": _tree, "skills": _skills, "scan": _scan,
+                    "grasp": _grasp, "train-keypoints": _train_keypoints}
+        return commands[args.command](args)
     except InputError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT

@@ -1,0 +1,137 @@
+"""Grasping benchmark: thesis Table 2 in simulation, plus the transfer and hammer cases.
+
+    .venv/bin/python bench/grasping.py [--trials N] [--instances M] [--classes C ...] [--json]
+
+For every class of Table 2 (brush, cup, dustpan, screwdriver, spoon), M held-out
+instances (1000..) and N trials each (a new pose, camera placement and noise per
+trial) the object is scanned once; each of the three models (baseline P1+P2,
+handover, tool use) plans a Panda grasp on the scan, which is executed in pybullet
+(approach 10 cm, close, lift 10 cm, hold 10 s). Stability is the share of grasps
+held; suitability of a task is the share of stable grasps whose fingers touch the
+task's region of the true mesh. Transfer: the screwdriver's tool-use model on brushes
+and dustpans. Hammer: stability of the three models (thesis Fig. 19).
+``seconds_per_grasp`` is the mean planning time (task scores, Algorithm 1 and
+refinement; not the scan or the lift). Missing keypoint models are trained first.
+Targets: task_suitability >= 0.90; task_stability >= baseline_stability - 0.05;
+task_suitability well above baseline_task_suitability; seconds_per_grasp <= 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import sys
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(REPO))
+
+from perception.grasping.hand import Hand  # noqa: E402
+from perception.grasping.planner import BASELINE  # noqa: E402
+from perception.grasping.regions import TASKS  # noqa: E402
+from perception.grasping.trial import run_trial  # noqa: E402
+from perception.keypoints.data import held_out_indices  # noqa: E402
+from perception.keypoints.training import load_or_train  # noqa: E402
+from perception.objects import make_instance  # noqa: E402
+from perception.scan import scan  # noqa: E402
+
+TABLE_CLASSES = ("brush", "cup", "dustpan", "screwdriver", "spoon")
+MODELS = (BASELINE, "handover", "tool_use")
+TRANSFER = ("brush", "dustpan")
+
+
+def _trials(object_class: str, models: tuple[str, ...], instances: int, trials: int, hand: Hand,
+            transfer_from: str | None = None) -> list[dict]:
+    """Every (instance, trial, model) grasp of one class as a record."""
+    keypoints = load_or_train(object_class)
+    records = []
+    for index in held_out_indices(instances):
+        instance = make_instance(object_class, index)
+        for trial in range(trials):
+            seed = 1000 * index + trial
+            scanned = scan(instance, keypoints, seed=seed)
+            for model in models:
+                start = time.perf_counter()
+                result = run_trial(instance, model, hand, keypoints, seed, transfer_from=transfer_from,
+                                   scanned=scanned)
+                records.append({"class": object_class, "instance": index, "trial": trial, "model": model,
+                                "stable": result.stable, "reason": result.lift.reason, "suits": result.suits,
+                                "plan_s": result.plan.seconds, "trial_s": time.perf_counter() - start})
+    return records
+
+
+def _share(values: list[bool]) -> float | None:
+    return sum(values) / len(values) if values else None
+
+
+def _rates(records: list[dict], model: str) -> dict:
+    mine = [r for r in records if r["model"] == model]
+    stable = [r for r in mine if r["stable"]]
+    return {"stability": _share([r["stable"] for r in mine]),
+            **{task: _share([r["suits"][task] for r in stable]) for task in ("handover", "tool_use")}}
+
+
+def _mean(values: list[float | None]) -> float:
+    present = [v for v in values if v is not None]
+    return sum(present) / len(present) if present else 0.0
+
+
+def _cell(value: float | None) -> str:
+    return "-" if value is None else f"{100 * value:.1f}%"
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--trials", type=int, default=10, help="trials (poses) per instance (default 10)")
+    parser.add_argument("--instances", type=int, default=3, help="held-out instances per class (default 3)")
+    parser.add_argument("--classes", nargs="+", default=list(TABLE_CLASSES), choices=TABLE_CLASSES)
+    parser.add_argument("--json", action="store_true", help="print one JSON object with the headline figures")
+    args = parser.parse_args(argv)
+    hand = Hand.load("panda")
+    table = {c: _trials(c, MODELS, args.instances, args.trials, hand) for c in args.classes}
+    transfer = {c: _trials(c, ("tool_use",), args.instances, args.trials, hand, transfer_from="screwdriver")
+                for c in TRANSFER}
+    hammer = _trials("hammer", MODELS, args.instances, args.trials, hand)
+    rates = {c: {m: _rates(records, m) for m in MODELS} for c, records in table.items()}
+    own = [(c, t) for c in rates for t in ("handover", "tool_use") if t in TASKS[c]]
+    everything = [r for records in (*table.values(), *transfer.values(), hammer) for r in records]
+    headline = {
+        "baseline_stability": _mean([rates[c][BASELINE]["stability"] for c in rates]),
+        "task_stability": _mean([rates[c][t]["stability"] for c, t in own]),
+        "task_suitability": _mean([rates[c][t][t] for c, t in own]),
+        "baseline_task_suitability": _mean([rates[c][BASELINE][t] for c, t in own]),
+        "transfer_suitability": _mean([_rates(records, "tool_use")["tool_use"] for records in transfer.values()]),
+        "seconds_per_grasp": statistics.mean(r["plan_s"] for r in everything),
+    }
+    if args.json:
+        print(json.dumps(headline))
+        return 0
+    print(f"Table 2 in simulation: {args.instances} held-out instances x {args.trials} trials per class and model, "
+          "Panda hand; stability, then the share of stable grasps suiting each task")
+    header = ["class"] + [f"{m} {column}" for m in MODELS for column in ("stab", "hand", "tool")]
+    rows = [[c] + [_cell(rates[c][m][k]) for m in MODELS for k in ("stability", "handover", "tool_use")]
+            for c in rates]
+    widths = [max(len(str(row[i])) for row in [header] + rows) for i in range(len(header))]
+    for row in [header] + rows:
+        print("  ".join(str(cell).rjust(w) for cell, w in zip(row, widths)))
+    for c, records in transfer.items():
+        r = _rates(records, "tool_use")
+        print(f"transfer screwdriver tool_use -> {c}: stability {_cell(r['stability'])}, tool use {_cell(r['tool_use'])}")
+    for m in MODELS:
+        print(f"hammer {m}: stability {_cell(_rates(hammer, m)['stability'])}")
+    reasons: dict[str, int] = {}
+    for r in everything:
+        reasons[r["reason"]] = reasons.get(r["reason"], 0) + 1
+    print("lift outcomes: " + ", ".join(f"{k} {v}" for k, v in sorted(reasons.items(), key=lambda kv: -kv[1])))
+    plan = [r["plan_s"] for r in everything]
+    print(f"planning s per grasp: mean {statistics.mean(plan):.2f}, median {statistics.median(plan):.2f}, "
+          f"max {max(plan):.2f}; whole trial (plan + lift) median "
+          f"{statistics.median(r['trial_s'] for r in everything):.2f} s over {len(everything)} grasps\n")
+    print(json.dumps(headline))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

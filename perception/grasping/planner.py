@@ -1,0 +1,103 @@
+"""Grasp planning for a task on a perceived object: task functions → scores → Algorithm 1.
+
+A task is ``baseline`` (P1 and P2 only), ``stability`` (P3 = the centre preference)
+or one of the class's task models (``handover``, ``tool_use``; ``tasks.yaml``),
+optionally borrowed from another class (``transfer_from``, thesis H2). Settings come
+from ``grasping.yaml``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields, replace
+from functools import lru_cache
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from joinery.errors import PerceptionError
+
+from ..scan import PerceivedObject
+from .hand import Hand
+from .regions import TASKS
+from .scores import ScoreWeights, centre_preference
+from .synthesis import GraspPlan, SynthesisSettings, plan_grasp
+from .task_model import TaskModel, fit_task_model, score, transferred
+
+CONFIG = Path(__file__).resolve().parent / "grasping.yaml"
+BASELINE = "baseline"
+
+
+@dataclass(frozen=True)
+class GraspingConfig:
+    """Eq. 4 weights with and without the task term, the task functions of each task and
+    the synthesis settings."""
+
+    weights: ScoreWeights
+    baseline: ScoreWeights
+    functions: dict[str, tuple[str, ...]]
+    synthesis: SynthesisSettings
+
+    @staticmethod
+    def load(path: Path = CONFIG) -> GraspingConfig:
+        try:
+            data = yaml.safe_load(Path(path).read_text())
+            known = {f.name for f in fields(SynthesisSettings)}
+            unknown = set(data.get("synthesis", {})) - known
+            if unknown:
+                raise PerceptionError(f"{path}: unknown synthesis settings {sorted(unknown)}; known: {sorted(known)}")
+            functions = {task: tuple(names) for task, names in data["functions"].items()}
+            for task, names in functions.items():
+                if set(names) - {"model", "centre"}:
+                    raise PerceptionError(f"{path}: task {task}: unknown task functions {names}; known: model, centre")
+            return GraspingConfig(ScoreWeights(**data["weights"]), ScoreWeights(**data["baseline"]), functions,
+                                  SynthesisSettings(**data.get("synthesis", {})))
+        except (OSError, yaml.YAMLError, KeyError, TypeError) as error:
+            raise PerceptionError(f"{path}: cannot read the grasping settings ({error})") from error
+
+
+def tasks_of(object_class: str) -> tuple[str, ...]:
+    """Every task a grasp of the class can be planned for."""
+    if object_class not in TASKS:
+        raise PerceptionError(f"unknown class {object_class!r}; known: {', '.join(TASKS)}")
+    return (BASELINE, "stability") + TASKS[object_class]
+
+
+@lru_cache(maxsize=64)
+def task_model(object_class: str, task: str, transfer_from: str | None = None, seed: int = 0) -> TaskModel:
+    """The fitted task model (cached), the source class's relabelled one when transferring."""
+    if transfer_from is None:
+        return fit_task_model(object_class, task, seed)
+    return transferred(fit_task_model(transfer_from, task, seed), object_class)
+
+
+def task_scores(perceived: PerceivedObject, task: str, config: GraspingConfig,
+                transfer_from: str | None = None) -> np.ndarray | None:
+    """The task functions' scores (j, N) on the perceived cloud; None for the baseline."""
+    if task not in tasks_of(perceived.object_class):
+        raise PerceptionError(f"unknown task {task!r} for a {perceived.object_class}; "
+                              f"known: {', '.join(tasks_of(perceived.object_class))}")
+    if task == BASELINE:
+        return None
+    points = perceived.cloud.points
+    rows = []
+    for function in config.functions[task]:
+        if function == "centre":
+            centre = points.mean(axis=0)
+            rows.append(centre_preference(points, centre, float(np.max(np.linalg.norm(points - centre, axis=1)))))
+        else:
+            model = task_model(perceived.object_class, task, transfer_from)
+            rows.append(score(model, perceived.keypoints, perceived.links, points))
+    return np.array(rows)
+
+
+def plan_task_grasp(perceived: PerceivedObject, task: str, hand: Hand, config: GraspingConfig | None = None,
+                    seed: int = 0, transfer_from: str | None = None) -> tuple[GraspPlan, np.ndarray | None]:
+    """The best grasp of ``hand`` on the perceived object for ``task``, and the task scores used."""
+    config = config or GraspingConfig.load()
+    scores = task_scores(perceived, task, config, transfer_from)
+    weights = config.baseline if task == BASELINE else config.weights
+    settings = config.synthesis
+    if scores is None and settings.sampling == "task":
+        settings = replace(settings, sampling="uniform")
+    return plan_grasp(hand, perceived.cloud, scores, weights, settings, seed), scores
