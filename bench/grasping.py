@@ -28,6 +28,7 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO))
 
+from joinery.errors import PerceptionError  # noqa: E402
 from perception.grasping.hand import Hand  # noqa: E402
 from perception.grasping.planner import BASELINE  # noqa: E402
 from perception.grasping.regions import TASKS  # noqa: E402
@@ -54,11 +55,22 @@ def _trials(object_class: str, models: tuple[str, ...], instances: int, trials: 
             scanned = scan(instance, keypoints, seed=seed)
             for model in models:
                 start = time.perf_counter()
-                result = run_trial(instance, model, hand, keypoints, seed, transfer_from=transfer_from,
-                                   scanned=scanned)
+                try:
+                    result = run_trial(instance, model, hand, keypoints, seed, transfer_from=transfer_from,
+                                       scanned=scanned)
+                except PerceptionError as error:  # no valid grasp: a failed trial
+                    took = time.perf_counter() - start
+                    records.append({"class": object_class, "instance": index, "trial": trial, "model": model,
+                                    "stable": False, "reason": f"not planned ({error})",
+                                    "suits": {t: False for t in TASKS[object_class]}, "plan_s": took,
+                                    "trial_s": took})
+                    continue
                 records.append({"class": object_class, "instance": index, "trial": trial, "model": model,
                                 "stable": result.stable, "reason": result.lift.reason, "suits": result.suits,
                                 "plan_s": result.plan.seconds, "trial_s": time.perf_counter() - start})
+            print(f"{object_class} {index} trial {trial}: "
+                  + ", ".join(f"{r['model']} {r['reason']}" for r in records[-len(models):]), file=sys.stderr,
+                  flush=True)
     return records
 
 
