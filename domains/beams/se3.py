@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 
 @dataclass(frozen=True)
@@ -68,15 +69,8 @@ class Pose:
         return Pose(self.rotation, tuple(float(v) for v in self.position + np.asarray(offset, float)))  # type: ignore[arg-type]
 
     def quaternion_xyzw(self) -> tuple[float, float, float, float]:
-        m = np.asarray(self.rotation).reshape(3, 3)
-        w = np.sqrt(max(0.0, 1.0 + m[0, 0] + m[1, 1] + m[2, 2])) / 2
-        x = np.sqrt(max(0.0, 1.0 + m[0, 0] - m[1, 1] - m[2, 2])) / 2
-        y = np.sqrt(max(0.0, 1.0 - m[0, 0] + m[1, 1] - m[2, 2])) / 2
-        z = np.sqrt(max(0.0, 1.0 - m[0, 0] - m[1, 1] + m[2, 2])) / 2
-        x = float(np.copysign(x, m[2, 1] - m[1, 2]))
-        y = float(np.copysign(y, m[0, 2] - m[2, 0]))
-        z = float(np.copysign(z, m[1, 0] - m[0, 1]))
-        return (x, y, z, float(w))
+        x, y, z, w = Rotation.from_matrix(np.asarray(self.rotation).reshape(3, 3)).as_quat()
+        return (float(x), float(y), float(z), float(w))
 
     def as_dict(self) -> dict[str, list[float]]:
         return {"position": [round(v, 6) for v in self.translation],

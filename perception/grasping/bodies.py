@@ -2,11 +2,13 @@
 
 An object becomes one dynamic body whose collision shape is a compound of convex hulls
 made from its true mesh (object frame, metres). Every closed solid of the mesh is one
-hull when it is nearly convex (hull volume / solid volume below ``max_ratio``);
-otherwise it is split where its structure allows an exact split:
+hull when it is nearly convex (hull volume / solid volume below ``max_ratio``, and
+no part of the hull more than :data:`MAX_BULGE` outside the solid: a gently arched
+handle's hull is only a little bigger, but fills the space under the arch where a
+finger goes); otherwise it is split where its structure allows an exact split:
 
 * a tube (``primitives.tube``: rings of vertices along a path) into runs of consecutive
-  rings, halving a run until each run's hull is nearly convex;
+  rings, halving a run until each run's hull is nearly convex (by the same two tests);
 * a solid of revolution (``primitives.lathe``) by cutting its (radius, height) profile
   into convex polygons and each revolved polygon into angular sectors (a cup's wall
   into wedges, its floor into one disc);
@@ -33,13 +35,15 @@ import logging
 import os
 import time
 import xml.etree.ElementTree as ET
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import open3d as o3d
 import pybullet as pb
 from scipy.spatial import ConvexHull, QhullError
+from scipy.spatial.transform import Rotation
 
 from joinery.errors import PerceptionError
 
@@ -54,10 +58,12 @@ OBJECT_MASS: dict[str, float] = {"screwdriver": 0.12, "cup": 0.3, "hammer": 0.6,
 """Mass (kg) of an object of each class; other classes get :data:`DEFAULT_MASS`."""
 DEFAULT_MASS = 0.2
 MAX_RATIO = 1.15
-"""A piece is convex enough when its hull is at most this much bigger than the piece."""
+"""A piece is convex enough when its hull is at most this much bigger than the piece..."""
+MAX_BULGE = 0.001
+"""... and reaches at most this far (m) outside it."""
 LATERAL_FRICTION = 0.8
 SPINNING_FRICTION = 0.002
-_VERSION = "1"
+_VERSION = "2"
 """Bump when the decomposition changes, so that cached files are rebuilt."""
 
 
@@ -82,6 +88,24 @@ def _hull_volume(points: np.ndarray) -> float:
         return 0.0
 
 
+def _outside_reach(vertices: np.ndarray, triangles: np.ndarray) -> Callable[[np.ndarray], float]:
+    """For pieces of one closed solid: how far (m) a piece's hull reaches outside the solid,
+    measured at the centres and edge midpoints of the hull's facets."""
+    scene = o3d.t.geometry.RaycastingScene()
+    scene.add_triangles(o3d.core.Tensor(vertices.astype(np.float32)), o3d.core.Tensor(triangles.astype(np.uint32)))
+
+    def reach(points: np.ndarray) -> float:
+        try:
+            corners = points[ConvexHull(points).simplices]
+        except QhullError:
+            return 0.0
+        probes = np.concatenate([corners.mean(axis=1), (corners + np.roll(corners, 1, axis=1)).reshape(-1, 3) / 2])
+        distance = scene.compute_signed_distance(o3d.core.Tensor(probes.astype(np.float32))).numpy()
+        return float(max(0.0, distance.max()))
+
+    return reach
+
+
 def _tube_layout(triangles: np.ndarray, count: int) -> tuple[int, int] | None:
     """(rings, segments) when a solid's local triangles are exactly those of ``primitives.tube``."""
     segments = int(np.sum(np.any(triangles == count - 2, axis=1)))
@@ -103,7 +127,8 @@ def _tube_layout(triangles: np.ndarray, count: int) -> tuple[int, int] | None:
     return (rings, segments) if np.array_equal(np.concatenate(expected + [caps]), triangles) else None
 
 
-def _tube_pieces(vertices: np.ndarray, rings: int, segments: int, max_ratio: float) -> list[np.ndarray]:
+def _tube_pieces(vertices: np.ndarray, rings: int, segments: int, max_ratio: float,
+                 reach: Callable[[np.ndarray], float]) -> list[np.ndarray]:
     """Runs of consecutive rings (neighbouring runs share a ring), halved until nearly convex."""
     ring = vertices[: rings * segments].reshape(rings, segments, 3)
     start, end = vertices[-2], vertices[-1]
@@ -131,7 +156,7 @@ def _tube_pieces(vertices: np.ndarray, rings: int, segments: int, max_ratio: flo
 
     def split(i: int, j: int) -> list[np.ndarray]:
         piece = points(i, j)
-        if j - i <= 1 or _hull_volume(piece) <= max_ratio * volume(i, j):
+        if j - i <= 1 or (_hull_volume(piece) <= max_ratio * volume(i, j) and reach(piece) <= MAX_BULGE):
             return [piece]
         middle = (i + j) // 2
         return split(i, middle) + split(middle, j)
@@ -351,10 +376,11 @@ def decompose(mesh: Mesh, max_ratio: float = MAX_RATIO, folder: Path | None = No
         volume = _volume(vertices, local)
         if volume <= 0:
             raise PerceptionError(f"solid {solid} of the mesh has volume {volume:.3g} m³: not closed and outward")
-        if _hull_volume(vertices) <= max_ratio * volume:
+        reach = _outside_reach(vertices, local)
+        if _hull_volume(vertices) <= max_ratio * volume and reach(vertices) <= MAX_BULGE:
             found, method = [vertices], "hull"
         elif (tube := _tube_layout(local, len(used))) is not None:
-            found, method = _tube_pieces(vertices, *tube, max_ratio), "rings"
+            found, method = _tube_pieces(vertices, *tube, max_ratio, reach), "rings"
         else:
             found, method = [], "vhacd"
             if (lathe := _lathe_layout(vertices, local)) is not None:
@@ -440,16 +466,7 @@ def mass_properties(mesh: Mesh, mass: float) -> MassProperties:
 # -- pybullet bodies --------------------------------------------------------------
 def quaternion(rotation: np.ndarray) -> list[float]:
     """pybullet's (x, y, z, w) quaternion of a rotation matrix."""
-    m = np.asarray(rotation, dtype=float)
-    w = np.sqrt(max(0.0, 1 + m[0, 0] + m[1, 1] + m[2, 2])) / 2
-    x = np.sqrt(max(0.0, 1 + m[0, 0] - m[1, 1] - m[2, 2])) / 2
-    y = np.sqrt(max(0.0, 1 - m[0, 0] + m[1, 1] - m[2, 2])) / 2
-    z = np.sqrt(max(0.0, 1 - m[0, 0] - m[1, 1] + m[2, 2])) / 2
-    x = np.copysign(x, m[2, 1] - m[1, 2])
-    y = np.copysign(y, m[0, 2] - m[2, 0])
-    z = np.copysign(z, m[1, 0] - m[0, 1])
-    q = np.array([x, y, z, w])
-    return list(q / np.linalg.norm(q))
+    return [float(v) for v in Rotation.from_matrix(np.asarray(rotation, dtype=float)).as_quat()]
 
 
 def transform(position: Sequence[float], orientation: Sequence[float]) -> np.ndarray:

@@ -10,8 +10,8 @@ weights: {contact: 0.3, recovery: 0.2, task: 0.5}
 baseline: {contact: 0.6, recovery: 0.4, task: 0.0}
 functions:
   stability: [centre]
-  handover: [model]
-  tool_use: [model]
+  handover: [model, centre]
+  tool_use: [model, centre]
 synthesis:
   samples: 48
   rolls: 8

@@ -33,6 +33,12 @@ PAD_TOLERANCE = 0.0015
 CLEARANCE = 0.0015
 """How far (m) the opened hand keeps from the cloud on its way in (the cloud is thinned)."""
 
+RIM_RADIUS = 0.006
+"""The neighbourhood (m) in which a point is judged to lie on the open rim of the cloud."""
+
+UPWARD = 0.7
+"""The least normal z of a surface whose open rim is taken to hide an upright wall."""
+
 
 @dataclass(frozen=True)
 class SynthesisSettings:
@@ -52,7 +58,7 @@ class SynthesisSettings:
     spacing: float = 0.003
     depths: tuple[float, ...] = (0.0, 0.007)
     standoff: float = 0.001
-    table_clearance: float = 0.008
+    table_clearance: float = 0.003
     openings: tuple[float, ...] = (0.3, 0.15)
     approach: float = 0.10
     refine_rounds: int = 3
@@ -91,10 +97,34 @@ class Candidate:
     opening: float
 
 
+def contact_normals(points: np.ndarray, normals: np.ndarray, radius: float = RIM_RADIUS) -> np.ndarray:
+    """The outward normal a finger meets at each point: the surface normal, except at the open
+    rim of an upward-facing surface, where the unseen wall below (the side of a flat handle,
+    which no camera sees) is taken to be upright and facing away from the seen surface.
+
+    A point is on the rim when its neighbours within ``radius`` lie mostly to one side:
+    their centroid is more than a quarter radius away in the tangent plane (a half disc's
+    is 0.42 radius away, a full disc's at the centre).
+    """
+    neighbours = cKDTree(points).query_ball_point(points, radius)  # each point is its own neighbour
+    counts = np.array([len(indices) for indices in neighbours])
+    starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
+    centroids = np.add.reduceat(points[np.concatenate(neighbours)], starts, axis=0) / counts[:, None]
+    away = points - centroids
+    away -= np.einsum("ij,ij->i", away, normals)[:, None] * normals
+    away[:, 2] = 0.0
+    length = np.linalg.norm(away, axis=1)
+    rim = (length > radius / 4) & (normals[:, 2] > UPWARD)
+    result = normals.copy()
+    result[rim] = away[rim] / length[rim, None]
+    return result
+
+
 @dataclass(frozen=True)
 class Surface:
-    """The cloud prepared for synthesis: points, normals, σ, surface variation, the task
-    functions' scores per point (j, N) and a k-d tree."""
+    """The cloud prepared for synthesis: points, the normals fingers meet there
+    (:func:`contact_normals`), σ, surface variation, the task functions' scores per point
+    (j, N) and a k-d tree."""
 
     points: np.ndarray
     normals: np.ndarray
@@ -105,14 +135,16 @@ class Surface:
 
     @staticmethod
     def of(cloud: SurfaceCloud, task_scores: np.ndarray | None = None, spacing: float = 0.003) -> Surface:
-        """The cloud thinned to one point per ``spacing`` cube (surface variation from the full cloud)."""
+        """The cloud thinned to one point per ``spacing`` cube (surface variation and contact
+        normals from the full cloud)."""
         if len(cloud) < 10:
             raise PerceptionError(f"the perceived cloud has {len(cloud)} points: nothing to grasp")
         scores = np.ones((0, len(cloud))) if task_scores is None else np.atleast_2d(task_scores)
         variation = surface_variation(cloud.points)
+        normals = contact_normals(cloud.points, cloud.normals)
         _, keep = np.unique(np.floor(cloud.points / spacing).astype(np.int64), axis=0, return_index=True)
         keep = np.sort(keep)
-        return Surface(cloud.points[keep], cloud.normals[keep], cloud.sigma[keep], variation[keep],
+        return Surface(cloud.points[keep], normals[keep], cloud.sigma[keep], variation[keep],
                        scores[:, keep], cKDTree(cloud.points[keep]))
 
 
@@ -141,6 +173,8 @@ class Synthesiser:
     """Algorithm 1 for one hand on one prepared surface."""
 
     def __init__(self, hand: Hand, surface: Surface, weights: ScoreWeights, settings: SynthesisSettings):
+        if settings.sampling not in ("uniform", "task"):
+            raise PerceptionError(f"unknown sampling {settings.sampling!r}; known: uniform, task")
         self.hand, self.surface, self.weights, self.settings = hand, surface, weights, settings
         spec = hand.spec
         self._amplitudes = np.linspace(0.0, 1.0, spec.closing_steps)
@@ -236,16 +270,18 @@ class Synthesiser:
         opening = self._opening(final, eigengrasp, float(self._amplitudes[step]))
         if opening is None:
             return None
-        contacts, indices, pushes = [placement.point], [int(surface.tree.query(placement.point)[1])], [-placement.normal]
+        primary = int(surface.tree.query(placement.point)[1])
+        contacts, indices, pushes, normals = [placement.point], [primary], [-placement.normal], [surface.normals[primary]]
         for link, chosen in touching.items():
             point = surface.points[chosen].mean(axis=0)
             contacts.append(point)
             indices.append(int(chosen[np.argmin(np.linalg.norm(surface.points[chosen] - point, axis=1))]))
+            normals.append(surface.normals[chosen].mean(axis=0))  # the patch the finger holds
             before = poses[link][max(step - 1, 0), :3, 3]
             after = poses[link][min(step + 1, len(q) - 1), :3, 3]
             pushes.append(rotation @ (after - before))
         contacts, indices, pushes = np.array(contacts), np.array(indices), np.array(pushes)
-        p1 = contact_angle_score(pushes, surface.normals[indices])
+        p1 = contact_angle_score(pushes, np.array(normals))
         p2 = recovery_score(surface.sigma[indices], surface.variation[indices])
         p3 = task_product(surface.task_scores[:, indices]) if len(surface.task_scores) else 0.0
         score = grasp_score(p1, p2, p3, self.weights)
@@ -273,14 +309,12 @@ class Synthesiser:
                 return opening
         return None
 
-    def placements(self, rng: np.random.Generator) -> list[Placement]:
-        """Sampled surface points (uniformly, or in proportion to the task score), each with every
-        roll and depth."""
+    def placements(self, rng: np.random.Generator, sampling: str) -> list[Placement]:
+        """Sampled surface points (``uniform``, or in proportion to the ``task`` score), each with
+        every roll and depth."""
         s, surface = self.settings, self.surface
-        if s.sampling not in ("uniform", "task"):
-            raise PerceptionError(f"unknown sampling {s.sampling!r}; known: uniform, task")
         weights = None
-        if s.sampling == "task" and len(surface.task_scores):
+        if sampling == "task" and len(surface.task_scores):
             weights = np.prod(surface.task_scores, axis=0)
             weights = weights / weights.sum() if weights.sum() > 0 else None
         count = min(s.samples, len(surface.points))
@@ -291,10 +325,13 @@ class Synthesiser:
 
     def candidates(self, rng: np.random.Generator) -> list[Candidate]:
         """Every valid candidate of the sampled placements and eigengrasps, best first; up to
-        ``batches`` fresh samples are drawn while none is valid."""
+        ``batches`` fresh samples are drawn while none is valid, the last of several uniformly
+        (the task's favourite region may hold no grasp this hand can make)."""
         found: list[Candidate] = []
-        for _ in range(self.settings.batches):
-            found = [candidate for placement in self.placements(rng)
+        for batch in range(self.settings.batches):
+            last = batch > 0 and batch == self.settings.batches - 1
+            sampling = "uniform" if last else self.settings.sampling
+            found = [candidate for placement in self.placements(rng, sampling)
                      for eigengrasp in range(len(self.hand.spec.eigengrasps))
                      if (candidate := self.close(placement, eigengrasp)) is not None]
             if found:

@@ -19,7 +19,7 @@ from perception.grasping.hand_spec import load_hand_spec
 from perception.grasping.lift import HAND, OBJECT, Grasp, LiftResult, LiftWorld, lift_test
 from perception.mesh import Mesh
 from perception.objects import OBJECT_CLASSES, make_instance
-from perception.primitives import lathe
+from perception.primitives import lathe, tube
 
 
 @pytest.fixture(scope="module", autouse=True)
@@ -95,6 +95,27 @@ def test_a_solid_of_no_known_structure_goes_to_vhacd(tmp_path):
     parts = bodies.decompose(shuffled, folder=tmp_path)
     assert parts.methods == ("vhacd",) and len(parts.pieces) >= 3
     assert list(tmp_path.glob("vhacd_*.obj"))
+
+
+def test_a_gently_arched_tube_is_split_so_that_no_hull_fills_the_space_under_the_arch():
+    s = np.linspace(0, 1, 21)
+    arch = tube(np.stack([0.16 * s, 0 * s, 0.01 + 0.002 * np.sin(np.pi * s)], axis=1), 0.01)
+    volume = bodies._volume(arch.vertices, arch.triangles)
+    assert ConvexHull(arch.vertices).volume < bodies.MAX_RATIO * volume  # the volume test alone passes it
+    parts = bodies.decompose(arch)
+    assert parts.methods == ("rings",) and len(parts.pieces) > 1
+    below_the_middle = np.array([[0.08, 0.0, 0.001]])  # under the arch's crown, outside the tube
+    for points in parts.pieces:
+        hull = ConvexHull(points)
+        assert np.any(hull.equations[:, :3] @ below_the_middle[0] + hull.equations[:, 3] > 0)
+
+
+@pytest.mark.parametrize("axis", [(1, -1, 0.3), (0, 1, -1), (1, 0, 0), (-0.2, 0.5, 1)])
+def test_quaternions_of_half_turns_rotate_like_their_matrices(axis):
+    axis = np.asarray(axis, dtype=float) / np.linalg.norm(axis)
+    half_turn = 2 * np.outer(axis, axis) - np.eye(3)  # how grasp poses flip a finger onto a face
+    matrix = np.array(pb.getMatrixFromQuaternion(bodies.quaternion(half_turn))).reshape(3, 3)
+    assert np.allclose(matrix, half_turn, atol=1e-9)
 
 
 def test_body_files_are_cached_by_mesh():

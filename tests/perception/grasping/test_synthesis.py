@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -12,7 +13,8 @@ from joinery.errors import PerceptionError
 from perception.grasping.hand import Hand
 from perception.grasping.planner import GraspingConfig, plan_task_grasp, tasks_of
 from perception.grasping.scores import ScoreWeights
-from perception.grasping.synthesis import Placement, Surface, SynthesisSettings, Synthesiser, plan_grasp
+from perception.grasping.synthesis import (Placement, Surface, SynthesisSettings, Synthesiser, contact_normals,
+                                          plan_grasp)
 from perception.grasping.trial import run_trial
 from perception.keypoints.model import TrainSettings
 from perception.keypoints.training import train
@@ -73,6 +75,46 @@ def test_the_three_finger_hand_also_grasps_the_box(box_cloud):
     plan = plan_grasp(Hand.load("three_finger"), box_cloud, None, ScoreWeights(0.5, 0.5, 0.0),
                       SynthesisSettings(samples=24, rolls=4, sampling="uniform"), seed=1)
     assert plan.best.score > 0.3 and len(plan.best.contacts) >= 2
+
+
+def _top_of_bar(width: float, top: float) -> SurfaceCloud:
+    """Only the top face of a flat bar along x (80 mm long): what the cameras see of a spoon's handle."""
+    mesh = box((0.08, width, 0.004), (0.0, 0.0, top - 0.002))
+    points, normals, _ = mesh.sample_surface(20000, np.random.default_rng(0))
+    keep = normals[:, 2] > 0.9
+    return SurfaceCloud(points[keep], normals[keep], np.full(keep.sum(), 0.0005))
+
+
+def test_the_open_rim_of_an_upward_surface_hides_an_upright_wall():
+    bar = _top_of_bar(0.014, 0.008)
+    normals = contact_normals(bar.points, bar.normals)
+    inner = (np.abs(bar.points[:, 1]) < 0.003) & (np.abs(bar.points[:, 0]) < 0.03)
+    assert np.allclose(normals[inner], [0, 0, 1])
+    for side in (1, -1):
+        edge = (side * bar.points[:, 1] > 0.0065) & (np.abs(bar.points[:, 0]) < 0.03)
+        assert np.allclose(normals[edge], [0, side, 0], atol=0.2)
+    n = np.arange(4000) + 0.5  # a Fibonacci sphere: evenly spread, like marching-cubes vertices
+    z, azimuth = 1 - 2 * n / 4000, np.pi * (1 + 5 ** 0.5) * n
+    sphere = np.stack([np.sqrt(1 - z**2) * np.cos(azimuth), np.sqrt(1 - z**2) * np.sin(azimuth), z], axis=1)
+    assert np.allclose(contact_normals(0.03 * sphere, sphere), sphere)  # a closed surface has no rim
+
+
+def test_a_flat_bar_seen_only_from_above_is_pinched_across_its_edges(panda):
+    plan = plan_grasp(panda, _top_of_bar(0.014, 0.008), None, ScoreWeights(0.5, 0.5, 0.0),
+                      SynthesisSettings(samples=24, rolls=4, sampling="uniform"), seed=1)
+    across = np.abs(plan.best.contacts[:, 1])
+    assert across == pytest.approx([0.007, 0.007], abs=0.002)
+    assert plan.best.contact > 0.8  # pressing into the unseen walls, not onto the top
+
+
+def test_when_the_task_region_holds_no_grasp_the_last_batch_samples_uniformly(panda, box_cloud):
+    middle_of_top = (box_cloud.points[:, 2] > 0.039) & (np.abs(box_cloud.points[:, :2]) < 0.008).all(axis=1)
+    scores = np.where(middle_of_top, 1.0, 1e-9)[None]
+    settings = SynthesisSettings(samples=24, rolls=4, batches=1)
+    with pytest.raises(PerceptionError, match="no valid grasp"):
+        plan_grasp(panda, box_cloud, scores, ScoreWeights(), settings, seed=1)
+    plan = plan_grasp(panda, box_cloud, scores, ScoreWeights(), replace(settings, batches=2), seed=1)
+    assert plan.best.contacts[:, 2].max() < 0.039
 
 
 def test_an_empty_cloud_is_an_error(panda):
