@@ -196,7 +196,7 @@ def _scan(args: argparse.Namespace) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     model = keypoint_model(args.object_class, args.model)
-    result = scan(instance, model, ScanSettings(views=args.views), seed=args.seed)
+    result = scan(instance, model, ScanSettings(views=args.views), seed=args.seed, every_view=True)
     out = Path(args.out or f"runs/scan-{args.object_class}-{args.instance}")
     print(report_scan(result, instance, out))
     return EXIT_OK
@@ -204,7 +204,7 @@ def _scan(args: argparse.Namespace) -> int:
 
 def _grasp(args: argparse.Namespace) -> int:
     from perception.grasping.hand import Hand
-    from perception.grasping.planner import tasks_of
+    from perception.grasping.planner import check_task
     from perception.grasping.trial import run_trial
     from perception.objects import make_instance
 
@@ -212,9 +212,7 @@ def _grasp(args: argparse.Namespace) -> int:
 
     try:
         instance = make_instance(args.object_class, args.instance)
-        if args.task not in tasks_of(args.object_class):
-            raise PerceptionError(f"unknown task {args.task!r} for a {args.object_class}; "
-                                  f"known: {', '.join(tasks_of(args.object_class))}")
+        check_task(args.object_class, args.task)
         hand = Hand.load(args.hand)
     except PerceptionError as exc:
         print(f"error: {exc}", file=sys.stderr)

@@ -11,24 +11,17 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-import open3d as o3d
 from scipy.spatial import cKDTree
 
 from .camera import Camera
-from .mesh import Mesh
+from .mesh import Mesh, points_tensor
 from .noise import MAX_INCIDENCE
 from .render import Scene
 
 
-def _tensor(points: np.ndarray) -> o3d.core.Tensor:
-    return o3d.core.Tensor(np.ascontiguousarray(points, dtype=np.float32))
-
-
 def surface_distance(points: np.ndarray, mesh: Mesh) -> np.ndarray:
     """Unsigned distance (m) from each point (N, 3) to the mesh surface."""
-    raycaster = o3d.t.geometry.RaycastingScene()
-    raycaster.add_triangles(mesh.to_open3d())
-    return raycaster.compute_distance(_tensor(points)).numpy().astype(float)
+    return mesh.raycasting_scene().compute_distance(points_tensor(points)).numpy().astype(float)
 
 
 def exposed_samples(mesh: Mesh, count: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
@@ -37,11 +30,9 @@ def exposed_samples(mesh: Mesh, count: int, rng: np.random.Generator) -> tuple[n
     solid_of = mesh.solids[triangles]
     buried = np.zeros(len(points), dtype=bool)
     for solid in np.unique(mesh.solids):
-        raycaster = o3d.t.geometry.RaycastingScene()
-        piece = Mesh.solid(mesh.vertices, mesh.triangles[mesh.solids == solid])
-        raycaster.add_triangles(piece.to_open3d())
+        raycaster = Mesh.solid(mesh.vertices, mesh.triangles[mesh.solids == solid]).raycasting_scene()
         others = solid_of != solid
-        inside = raycaster.compute_signed_distance(_tensor(points[others])).numpy() < -1e-5
+        inside = raycaster.compute_signed_distance(points_tensor(points[others])).numpy() < -1e-5
         buried[np.flatnonzero(others)[inside]] = True
     return points[~buried], normals[~buried]
 

@@ -94,3 +94,18 @@ class Mesh:
         mesh.vertex.positions = o3d.core.Tensor(self.vertices.astype(np.float32))
         mesh.triangle.indices = o3d.core.Tensor(self.triangles.astype(np.int32))
         return mesh
+
+    def raycasting_scene(self):
+        """An ``open3d.t.geometry.RaycastingScene`` holding the mesh (distances, ray casts)."""
+        import open3d as o3d
+
+        scene = o3d.t.geometry.RaycastingScene()
+        scene.add_triangles(self.to_open3d())
+        return scene
+
+
+def points_tensor(points: np.ndarray):
+    """Points (N, 3) as the float32 ``open3d.core.Tensor`` that ray-casting queries take."""
+    import open3d as o3d
+
+    return o3d.core.Tensor(np.ascontiguousarray(points, dtype=np.float32))

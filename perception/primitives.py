@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 
 from .mesh import Mesh
@@ -26,8 +28,15 @@ def lathe(profile: np.ndarray, segments: int = 48) -> Mesh:
         else:
             ring_index.append(list(range(len(vertices), len(vertices) + segments)))
             vertices.extend(zip(radius * np.cos(angles), radius * np.sin(angles), np.full(segments, z)))
+    return Mesh.solid(np.array(vertices), lathe_triangles(ring_index))
+
+
+def lathe_triangles(rings: Sequence[Sequence[int]]) -> np.ndarray:
+    """Outward triangles joining consecutive rings of vertex indices (an axis vertex is a ring
+    of one index repeated), skipping the degenerate ones at the axis: the layout of :func:`lathe`."""
     triangles = []
-    for lower, upper in zip(ring_index, ring_index[1:]):
+    for lower, upper in zip(rings, rings[1:]):
+        segments = len(lower)
         for k in range(segments):
             k1 = (k + 1) % segments
             a, b, c, d = lower[k], lower[k1], upper[k1], upper[k]
@@ -35,7 +44,7 @@ def lathe(profile: np.ndarray, segments: int = 48) -> Mesh:
                 triangles.append((a, b, c))
             if c != d:
                 triangles.append((a, c, d))
-    return Mesh.solid(np.array(vertices), np.array(triangles))
+    return np.array(triangles)
 
 
 def _frames(path: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -68,19 +77,23 @@ def tube(path: np.ndarray, radius: float | np.ndarray, segments: int = 24,
         np.cos(angles)[None, :, None] * normals[:, None, :]
         + squash * np.sin(angles)[None, :, None] * binormals[:, None, :]))
     vertices = np.concatenate([rings.reshape(-1, 3), path[[0, -1]]])
-    start, end = len(vertices) - 2, len(vertices) - 1
-    triangles = []
-    for i in range(len(path) - 1):
-        for k in range(segments):
-            k1 = (k + 1) % segments
-            a, b = i * segments + k, i * segments + k1
-            c, d = b + segments, a + segments
-            triangles += [(a, b, c), (a, c, d)]
-    last = (len(path) - 1) * segments
-    for k in range(segments):
-        k1 = (k + 1) % segments
-        triangles += [(start, k1, k), (end, last + k, last + k1)]
-    return Mesh.solid(vertices, np.array(triangles))
+    return Mesh.solid(vertices, tube_triangles(len(path), segments))
+
+
+def tube_triangles(rings: int, segments: int) -> np.ndarray:
+    """Outward triangles of a capped tube whose vertices are ``rings`` rings of ``segments``
+    vertices and then the centres of its first and last cap: the layout of :func:`tube`."""
+    k = np.arange(segments)
+    k1 = (k + 1) % segments
+    sides = []
+    for i in range(rings - 1):
+        a, b = i * segments + k, i * segments + k1
+        sides.append(np.stack([np.stack([a, b, b + segments], 1), np.stack([a, b + segments, a + segments], 1)],
+                              1).reshape(-1, 3))
+    start, end, last = rings * segments, rings * segments + 1, (rings - 1) * segments
+    caps = np.stack([np.stack([np.full(segments, start), k1, k], 1),
+                     np.stack([np.full(segments, end), last + k, last + k1], 1)], 1).reshape(-1, 3)
+    return np.concatenate(sides + [caps])
 
 
 def box(size: tuple[float, float, float], centre: tuple[float, float, float] = (0, 0, 0)) -> Mesh:

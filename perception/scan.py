@@ -116,14 +116,12 @@ def locate_keypoints(model: TrainedModel, views: Sequence[View], tolerance: floa
     return np.array(points), tuple(used), tuple(detection.uv for detection in detections)
 
 
-def perceive(instance: ObjectInstance, views: Sequence[View], model: TrainedModel,
-             settings: ScanSettings = ScanSettings(), cloud: SurfaceCloud | None = None) -> PerceivedObject:
-    """The three-level representation of the object seen in ``views`` (class taken from ``instance``,
-    never its geometry)."""
+def perceive(instance: ObjectInstance, views: Sequence[View], cloud: SurfaceCloud, model: TrainedModel,
+             settings: ScanSettings = ScanSettings()) -> PerceivedObject:
+    """The three-level representation of the object seen in ``views`` and fused into ``cloud``
+    (class taken from ``instance``, never its geometry)."""
     if model.object_class != instance.object_class:
         raise PerceptionError(f"the keypoint model is for {model.object_class}, the object is a {instance.object_class}")
-    if cloud is None:
-        cloud = reconstruct(views, settings)[-1]
     keypoints, used, detected = locate_keypoints(model, views, settings.tolerance)
     frames = link_frames(keypoints, instance.links, cloud.points)
     return PerceivedObject(instance.object_class, cloud, model.keypoint_names, keypoints, instance.links,
@@ -132,7 +130,8 @@ def perceive(instance: ObjectInstance, views: Sequence[View], model: TrainedMode
 
 @dataclass(frozen=True)
 class Scan:
-    """A synthetic scan: the instance's pose, the views, the surface after each view and the result."""
+    """A synthetic scan: the instance's pose, the views, the surface (after each view, or after
+    the last one only) and the result."""
 
     pose: np.ndarray
     views: tuple[View, ...]
@@ -142,16 +141,17 @@ class Scan:
 
 
 def scan(instance: ObjectInstance, model: TrainedModel, settings: ScanSettings = ScanSettings(),
-         seed: int = 0) -> Scan:
-    """Place the instance, capture noisy views around it and perceive it."""
+         seed: int = 0, every_view: bool = False) -> Scan:
+    """Place the instance, capture noisy views around it and perceive it; ``every_view`` keeps
+    the surface after each view (for the uncertainty figure), not just the last."""
     start = time.perf_counter()
     rng = np.random.default_rng(seed)
     pose = place(instance, rng)
     scene = Scene(instance.mesh, pose, instance.colours)
     low, high = scene.mesh.bounds()
     views = capture(scene, scan_cameras((low + high) / 2, settings, rng), rng)
-    clouds = reconstruct(views, settings, every_view=True)
-    perceived = perceive(instance, views, model, settings, clouds[-1])
+    clouds = reconstruct(views, settings, every_view)
+    perceived = perceive(instance, views, clouds[-1], model, settings)
     seconds = time.perf_counter() - start
     log.info("scanned %s %d: %d views, %d surface points, %.2f s", instance.object_class, instance.index,
              len(views), len(clouds[-1]), seconds)

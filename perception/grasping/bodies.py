@@ -40,15 +40,15 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import open3d as o3d
 import pybullet as pb
 from scipy.spatial import ConvexHull, QhullError
 from scipy.spatial.transform import Rotation
 
 from joinery.errors import PerceptionError
 
-from ..mesh import Mesh
+from ..mesh import Mesh, points_tensor
 from ..objects import ObjectInstance
+from ..primitives import lathe_triangles, tube_triangles
 from .hand_spec import HandSpec
 
 log = logging.getLogger(__name__)
@@ -91,8 +91,7 @@ def _hull_volume(points: np.ndarray) -> float:
 def _outside_reach(vertices: np.ndarray, triangles: np.ndarray) -> Callable[[np.ndarray], float]:
     """For pieces of one closed solid: how far (m) a piece's hull reaches outside the solid,
     measured at the centres and edge midpoints of the hull's facets."""
-    scene = o3d.t.geometry.RaycastingScene()
-    scene.add_triangles(o3d.core.Tensor(vertices.astype(np.float32)), o3d.core.Tensor(triangles.astype(np.uint32)))
+    scene = Mesh.solid(vertices, triangles).raycasting_scene()
 
     def reach(points: np.ndarray) -> float:
         try:
@@ -100,7 +99,7 @@ def _outside_reach(vertices: np.ndarray, triangles: np.ndarray) -> Callable[[np.
         except QhullError:
             return 0.0
         probes = np.concatenate([corners.mean(axis=1), (corners + np.roll(corners, 1, axis=1)).reshape(-1, 3) / 2])
-        distance = scene.compute_signed_distance(o3d.core.Tensor(probes.astype(np.float32))).numpy()
+        distance = scene.compute_signed_distance(points_tensor(probes)).numpy()
         return float(max(0.0, distance.max()))
 
     return reach
@@ -112,19 +111,9 @@ def _tube_layout(triangles: np.ndarray, count: int) -> tuple[int, int] | None:
     if segments < 3 or (count - 2) % segments:
         return None
     rings = (count - 2) // segments
-    if rings < 2 or len(triangles) != 2 * rings * segments:
+    if rings < 2 or not np.array_equal(tube_triangles(rings, segments), triangles):
         return None
-    k = np.arange(segments)
-    k1 = (k + 1) % segments
-    expected = []
-    for i in range(rings - 1):
-        a, b = i * segments + k, i * segments + k1
-        expected.append(np.stack([np.stack([a, b, b + segments], 1), np.stack([a, b + segments, a + segments], 1)],
-                                 1).reshape(-1, 3))
-    last = (rings - 1) * segments
-    caps = np.stack([np.stack([np.full(segments, count - 2), k1, k], 1),
-                     np.stack([np.full(segments, count - 1), last + k, last + k1], 1)], 1).reshape(-1, 3)
-    return (rings, segments) if np.array_equal(np.concatenate(expected + [caps]), triangles) else None
+    return rings, segments
 
 
 def _tube_pieces(vertices: np.ndarray, rings: int, segments: int, max_ratio: float,
@@ -132,27 +121,16 @@ def _tube_pieces(vertices: np.ndarray, rings: int, segments: int, max_ratio: flo
     """Runs of consecutive rings (neighbouring runs share a ring), halved until nearly convex."""
     ring = vertices[: rings * segments].reshape(rings, segments, 3)
     start, end = vertices[-2], vertices[-1]
-    k = np.arange(segments)
-    k1 = (k + 1) % segments
 
     def points(i: int, j: int) -> np.ndarray:
         extra = [start] * (i == 0) + [end] * (j == rings - 1)
         return np.vstack([ring[i: j + 1].reshape(-1, 3), *([np.array(extra)] if extra else [])])
 
     def volume(i: int, j: int) -> float:
-        run = ring[i: j + 1].reshape(-1, 3)
-        n = j - i + 1
         first = start if i == 0 else ring[i].mean(axis=0)
         last = end if j == rings - 1 else ring[j].mean(axis=0)
-        local = np.vstack([run, first, last])
-        tris = []
-        for r in range(n - 1):
-            a, b = r * segments + k, r * segments + k1
-            tris += [np.stack([a, b, b + segments], 1), np.stack([a, b + segments, a + segments], 1)]
-        top = (n - 1) * segments
-        tris += [np.stack([np.full(segments, n * segments), k1, k], 1),
-                 np.stack([np.full(segments, n * segments + 1), top + k, top + k1], 1)]
-        return _volume(local, np.concatenate(tris))
+        local = np.vstack([ring[i: j + 1].reshape(-1, 3), first, last])
+        return _volume(local, tube_triangles(j - i + 1, segments))
 
     def split(i: int, j: int) -> list[np.ndarray]:
         piece = points(i, j)
@@ -182,17 +160,7 @@ def _lathe_layout(vertices: np.ndarray, triangles: np.ndarray) -> tuple[list[np.
             return None
         blocks.append(np.arange(index, index + size))
         index += size
-    expected = []
-    for lower, upper in zip(blocks, blocks[1:]):
-        lo, up = np.resize(lower, segments), np.resize(upper, segments)
-        for k in range(segments):
-            k1 = (k + 1) % segments
-            a, b, c, d = lo[k], lo[k1], up[k1], up[k]
-            if a != b:
-                expected.append((a, b, c))
-            if c != d:
-                expected.append((a, c, d))
-    if len(expected) != len(triangles) or not np.array_equal(np.array(expected), triangles):
+    if not np.array_equal(lathe_triangles([np.resize(block, segments) for block in blocks]), triangles):
         return None
     return blocks, segments
 

@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 from scipy.spatial import ConvexHull, QhullError
+from scipy.spatial.transform import Rotation
 
 from joinery.errors import PerceptionError
 
@@ -143,10 +144,7 @@ class _Joint:
 
 def _rpy(roll: float, pitch: float, yaw: float) -> np.ndarray:
     """URDF's fixed-axis roll-pitch-yaw: R = Rz(yaw) Ry(pitch) Rx(roll)."""
-    cr, sr, cp, sp, cy, sy = np.cos(roll), np.sin(roll), np.cos(pitch), np.sin(pitch), np.cos(yaw), np.sin(yaw)
-    return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-                     [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-                     [-sp, cp * sr, cp * cr]])
+    return Rotation.from_euler("xyz", [roll, pitch, yaw]).as_matrix()
 
 
 def _rotation_from_z(axis: np.ndarray) -> np.ndarray:
@@ -158,10 +156,8 @@ def _rotation_from_z(axis: np.ndarray) -> np.ndarray:
 
 
 def _axis_rotations(axis: np.ndarray, angles: np.ndarray) -> np.ndarray:
-    """Rotations (S, 3, 3) by ``angles`` (S,) about unit ``axis`` (Rodrigues)."""
-    k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
-    s, c = np.sin(angles)[:, None, None], np.cos(angles)[:, None, None]
-    return np.eye(3) + s * k + (1 - c) * (k @ k)
+    """Rotations (S, 3, 3) by ``angles`` (S,) about unit ``axis``."""
+    return Rotation.from_rotvec(np.asarray(angles, dtype=float)[:, None] * axis).as_matrix().reshape(-1, 3, 3)
 
 
 # --------------------------------------------------------------------------- URDF reading
@@ -517,10 +513,6 @@ class Hand:
             local = np.einsum("ki,kij->kj", chosen - shifts[pose_index], rotations[pose_index])
             inside[pose_index, point_index] = piece.contains(local, margin)
         return inside
-
-    def collides(self, link: str, points: np.ndarray, pose: np.ndarray, margin: float = 0.0) -> bool:
-        """Whether any of the points (N, 3, base frame) lies inside the link at its pose (4, 4, base frame)."""
-        return bool(self.touching(link, points, np.asarray(pose, dtype=float)[None], margin).any())
 
     def _link_shapes(self, link: str, need_shapes: bool = True) -> tuple[_Shape, ...]:
         if link not in self._shapes:

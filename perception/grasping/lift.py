@@ -37,6 +37,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import pybullet as pb
+from scipy.optimize import nnls
 
 from joinery.errors import PerceptionError
 
@@ -177,8 +178,6 @@ class LiftWorld:
         w >= 0 with sum 1 that cancel the links' closing directions (NNLS), the strongest link
         pressing with the hand's ``grip_force`` (the Panda: both fingers at 70 N; a thumb
         opposing two fingers: the thumb at the grip force, each finger at half of it)."""
-        from scipy.optimize import nnls
-
         spec = self.spec
         start = self._touch_positions(spec.joint_positions(eigengrasp, 0.0))
         end = self._touch_positions(spec.joint_positions(eigengrasp, 1.0))

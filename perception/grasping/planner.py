@@ -8,7 +8,7 @@ from ``grasping.yaml``.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass, fields
 from functools import lru_cache
 from pathlib import Path
 
@@ -56,6 +56,12 @@ class GraspingConfig:
             raise PerceptionError(f"{path}: cannot read the grasping settings ({error})") from error
 
 
+@lru_cache(maxsize=1)
+def default_config() -> GraspingConfig:
+    """``grasping.yaml`` beside this module, read once."""
+    return GraspingConfig.load()
+
+
 def tasks_of(object_class: str) -> tuple[str, ...]:
     """Every task a grasp of the class can be planned for."""
     if object_class not in TASKS:
@@ -63,20 +69,24 @@ def tasks_of(object_class: str) -> tuple[str, ...]:
     return (BASELINE, "stability") + TASKS[object_class]
 
 
+def check_task(object_class: str, task: str) -> None:
+    """A :class:`PerceptionError` unless a grasp of the class can be planned for ``task``."""
+    if task not in tasks_of(object_class):
+        raise PerceptionError(f"unknown task {task!r} for a {object_class}; known: {', '.join(tasks_of(object_class))}")
+
+
 @lru_cache(maxsize=64)
-def task_model(object_class: str, task: str, transfer_from: str | None = None, seed: int = 0) -> TaskModel:
+def task_model(object_class: str, task: str, transfer_from: str | None = None) -> TaskModel:
     """The fitted task model (cached), the source class's relabelled one when transferring."""
     if transfer_from is None:
-        return fit_task_model(object_class, task, seed)
-    return transferred(fit_task_model(transfer_from, task, seed), object_class)
+        return fit_task_model(object_class, task)
+    return transferred(task_model(transfer_from, task), object_class)
 
 
 def task_scores(perceived: PerceivedObject, task: str, config: GraspingConfig,
                 transfer_from: str | None = None) -> np.ndarray | None:
     """The task functions' scores (j, N) on the perceived cloud; None for the baseline."""
-    if task not in tasks_of(perceived.object_class):
-        raise PerceptionError(f"unknown task {task!r} for a {perceived.object_class}; "
-                              f"known: {', '.join(tasks_of(perceived.object_class))}")
+    check_task(perceived.object_class, task)
     if task == BASELINE:
         return None
     points = perceived.cloud.points
@@ -94,10 +104,7 @@ def task_scores(perceived: PerceivedObject, task: str, config: GraspingConfig,
 def plan_task_grasp(perceived: PerceivedObject, task: str, hand: Hand, config: GraspingConfig | None = None,
                     seed: int = 0, transfer_from: str | None = None) -> tuple[GraspPlan, np.ndarray | None]:
     """The best grasp of ``hand`` on the perceived object for ``task``, and the task scores used."""
-    config = config or GraspingConfig.load()
+    config = config or default_config()
     scores = task_scores(perceived, task, config, transfer_from)
     weights = config.baseline if task == BASELINE else config.weights
-    settings = config.synthesis
-    if scores is None and settings.sampling == "task":
-        settings = replace(settings, sampling="uniform")
-    return plan_grasp(hand, perceived.cloud, scores, weights, settings, seed), scores
+    return plan_grasp(hand, perceived.cloud, scores, weights, config.synthesis, seed), scores

@@ -18,12 +18,12 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import open3d as o3d
 import yaml
 
 from joinery.errors import PerceptionError
 
-from ..mesh import Mesh
+from ..evaluation import surface_distance
+from ..mesh import Mesh, points_tensor
 from ..objects import ObjectInstance
 
 RULES_PATH = Path(__file__).resolve().parent / "tasks.yaml"
@@ -93,19 +93,9 @@ def rules_for(object_class: str, task: str) -> tuple[Rule, ...]:
     return RULES[object_class][task]
 
 
-def _scene(mesh: Mesh, triangles: np.ndarray) -> o3d.t.geometry.RaycastingScene:
-    scene = o3d.t.geometry.RaycastingScene()
-    scene.add_triangles(Mesh.solid(mesh.vertices, triangles).to_open3d())
-    return scene
-
-
-def _tensor(points: np.ndarray) -> o3d.core.Tensor:
-    return o3d.core.Tensor(np.ascontiguousarray(points, dtype=np.float32))
-
-
 def nearest_parts(mesh: Mesh, points: np.ndarray) -> np.ndarray:
     """The part index (into ``mesh.part_names``) of the triangle nearest each point (N, 3)."""
-    found = _scene(mesh, mesh.triangles).compute_closest_points(_tensor(points))
+    found = mesh.raycasting_scene().compute_closest_points(points_tensor(points))
     return mesh.parts[found["primitive_ids"].numpy().astype(np.int64)]
 
 
@@ -129,8 +119,8 @@ def _rule_mask(instance: ObjectInstance, rule: Rule, points: np.ndarray, parts: 
         mask &= points[:, 2] >= z.min() + rule.z_above * (z.max() - z.min())
     if rule.clear_of is not None and mask.any():
         other = _part_index(instance, rule.clear_of, rule)
-        distance = _scene(mesh, mesh.triangles[mesh.parts == other]).compute_distance(_tensor(points[mask]))
-        mask[np.flatnonzero(mask)[distance.numpy() <= rule.clearance]] = False
+        distance = surface_distance(points[mask], Mesh.solid(mesh.vertices, mesh.triangles[mesh.parts == other]))
+        mask[np.flatnonzero(mask)[distance <= rule.clearance]] = False
     return mask
 
 

@@ -17,6 +17,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy.spatial import cKDTree
+from scipy.spatial.transform import Rotation
 
 from joinery.errors import PerceptionError
 
@@ -150,23 +151,11 @@ class Surface:
 
 def _rotation_onto(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """The smallest rotation taking unit vector a onto unit vector b."""
-    axis = np.cross(a, b)
-    s, c = np.linalg.norm(axis), float(a @ b)
-    if s < 1e-12:
-        if c > 0:
-            return np.eye(3)
-        other = np.array([1.0, 0, 0]) if abs(a[0]) < 0.9 else np.array([0, 1.0, 0])
-        axis = np.cross(a, other)
-        axis /= np.linalg.norm(axis)
-        return 2 * np.outer(axis, axis) - np.eye(3)
-    k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]]) / s
-    return np.eye(3) + s * k + (1 - c) * k @ k
+    return Rotation.align_vectors(b[None], a[None])[0].as_matrix()
 
 
 def _about(axis: np.ndarray, angle: float) -> np.ndarray:
-    axis = axis / np.linalg.norm(axis)
-    k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
-    return np.eye(3) + np.sin(angle) * k + (1 - np.cos(angle)) * k @ k
+    return Rotation.from_rotvec(angle * axis / np.linalg.norm(axis)).as_matrix()
 
 
 class Synthesiser:
@@ -260,7 +249,7 @@ class Synthesiser:
         final[:3, 3] += rotation @ shift[step]
         for link in hand.collision_links:
             margin = -PAD_TOLERANCE if link == spec.primary_link else 0.0
-            if link in touching and link != spec.primary_link:
+            if link in touching:
                 continue
             near = self._near(link, eigengrasp, rotation, origin, slice(step, step + 1))
             if len(near) and hand.touching(link, local(near), poses[link][step:step + 1], margin=margin).any():

@@ -162,16 +162,14 @@ def _segment_distances(points: np.ndarray, keypoints: np.ndarray, links: Sequenc
     return np.linalg.norm(points[:, None, :] - closest, axis=2)
 
 
-def score(model: TaskModel, keypoints: np.ndarray, links: Sequence[tuple[int, int]], points: np.ndarray,
-          cloud_for_frames: np.ndarray | None = None) -> np.ndarray:
+def score(model: TaskModel, keypoints: np.ndarray, links: Sequence[tuple[int, int]], points: np.ndarray) -> np.ndarray:
     """Task suitability T (N,) in [0, 1] of points (N, 3).
 
     ``keypoints`` (K, 3) in the model's keypoint order and ``points`` share one frame (for a
     perceived object: ``perceived.keypoints`` and ``perceived.cloud.points``); ``links`` is the
     object's skeleton, which must hold every link of the model (in either direction). Each
     point is scored by the two frames of its nearest link; a point nearest a link the model
-    lacks scores 0. ``cloud_for_frames`` orients frames of collinear skeletons (default: the
-    points).
+    lacks scores 0. The points also orient the frames of collinear skeletons.
     """
     keypoints = np.asarray(keypoints, dtype=float)
     points = np.asarray(points, dtype=float).reshape(-1, 3)
@@ -187,8 +185,7 @@ def score(model: TaskModel, keypoints: np.ndarray, links: Sequence[tuple[int, in
     result = np.zeros(len(points))
     if len(points) == 0:
         return result
-    frames = {(f.keypoint, f.link): f for f in link_frames(keypoints, links,
-                                                           points if cloud_for_frames is None else cloud_for_frames)}
+    frames = {(f.keypoint, f.link): f for f in link_frames(keypoints, links, points)}
     nearest = np.argmin(_segment_distances(points, keypoints, links), axis=1)
     chosen_by_link: dict[int, np.ndarray] = {}
     product: dict[int, np.ndarray] = {}

@@ -16,9 +16,9 @@ import numpy as np
 
 from ..keypoints.model import TrainedModel
 from ..objects import ObjectInstance
-from ..scan import Scan, ScanSettings, scan
+from ..scan import Scan, scan
 from .hand import Hand
-from .lift import Grasp, LiftResult, LiftSettings, lift_test
+from .lift import Grasp, LiftResult, lift_test
 from .planner import GraspingConfig, plan_task_grasp
 from .regions import TASKS, region_mask
 from .synthesis import GraspPlan
@@ -51,14 +51,13 @@ def suits(instance: ObjectInstance, task: str, contacts: dict[str, np.ndarray]) 
 
 def run_trial(instance: ObjectInstance, task: str, hand: Hand, model: TrainedModel, seed: int = 0,
               config: GraspingConfig | None = None, transfer_from: str | None = None,
-              scan_settings: ScanSettings = ScanSettings(), lift_settings: LiftSettings = LiftSettings(),
               scanned: Scan | None = None) -> TrialResult:
     """Scan the instance (or reuse ``scanned``), plan a grasp for ``task`` and lift it."""
-    scanned = scanned or scan(instance, model, scan_settings, seed)
+    scanned = scanned or scan(instance, model, seed=seed)
     plan, scores = plan_task_grasp(scanned.perceived, task, hand, config, seed, transfer_from)
     best = plan.best
     grasp = Grasp(hand.spec.name, best.pose, best.eigengrasp, best.amplitude, best.score, best.contacts, best.opening)
-    lifted = lift_test(instance, scanned.pose, grasp, hand.spec, lift_settings, seed)
+    lifted = lift_test(instance, scanned.pose, grasp, hand.spec, seed=seed)
     judged = {region_task: lifted.stable and suits(instance, region_task, lifted.contacts)
               for region_task in TASKS[instance.object_class]}
     log.info("%s %d, %s: %s (%s), suits %s, planned in %.2f s", instance.object_class, instance.index, task,

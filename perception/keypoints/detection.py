@@ -29,12 +29,11 @@ log = logging.getLogger(__name__)
 class Detection:
     """Keypoints of one view: ``uv`` (K, 2) full-image pixel coordinates (column, row) in
     the order of ``names``, ``confidence`` (K,) the network's heat at each peak (about 1
-    for a sure detection, near 0 for none) and the crop ``window`` (left, top, side)."""
+    for a sure detection, near 0 for none)."""
 
     names: tuple[str, ...]
     uv: np.ndarray
     confidence: np.ndarray
-    window: tuple[float, float, float]
 
 
 def detect(model: TrainedModel, view: View) -> Detection:
@@ -64,5 +63,5 @@ def detect_all(model: TrainedModel, views: Sequence[View]) -> list[Detection]:
     detections = []
     for window, points, score in zip(windows, uv.numpy(), confidence.numpy()):
         full = window.to_full(points * model.settings.stride + (model.settings.stride - 1) / 2, size)
-        detections.append(Detection(model.keypoint_names, full, score.astype(float), tuple(window)))
+        detections.append(Detection(model.keypoint_names, full, score.astype(float)))
     return detections

@@ -27,15 +27,12 @@ log = logging.getLogger(__name__)
 
 @dataclass(frozen=True)
 class PckResult:
-    """``pck`` the fraction of correct keypoints, ``median_px`` the median pixel error,
-    ``errors`` (views, K) pixel errors and ``diagonals`` (views,) bounding-box diagonals
-    in pixels, over ``views`` full images and ``count`` keypoints."""
+    """``pck`` the fraction of correct keypoints, ``median_px`` the median pixel error and
+    ``errors`` (views, K) pixel errors, over ``views`` full images and ``count`` keypoints."""
 
     pck: float
     median_px: float
     errors: np.ndarray
-    diagonals: np.ndarray
-    fraction: float
 
     @property
     def views(self) -> int:
@@ -44,10 +41,6 @@ class PckResult:
     @property
     def count(self) -> int:
         return self.errors.size
-
-    def per_keypoint(self) -> np.ndarray:
-        """PCK (K,) of each keypoint."""
-        return np.mean(self.errors <= self.fraction * self.diagonals[:, None], axis=0)
 
 
 def pck(model: TrainedModel, object_class: str, instances: int | Iterable[int] = 10,
@@ -71,7 +64,7 @@ def pck(model: TrainedModel, object_class: str, instances: int | Iterable[int] =
             diagonals.append(float(np.linalg.norm(high - low)))
     errors, diagonals = np.array(errors), np.array(diagonals)
     score = float(np.mean(errors <= fraction * diagonals[:, None]))
-    result = PckResult(score, float(np.median(errors)), errors, diagonals, fraction)
+    result = PckResult(score, float(np.median(errors)), errors)
     log.info("%s on %d held-out views: PCK@%.2g %.3f, median error %.2f px (%.0f s)", object_class, result.views,
              fraction, score, result.median_px, time.perf_counter() - start)
     return result

@@ -10,23 +10,12 @@ import pytest
 from joinery.errors import PerceptionError
 from perception.frames import KeypointFrame, link_frames
 from perception.objects import make_instance
+from tests.perception.helpers import pose_of, rotation_about
 
 HAMMER_LIKE = np.array([[0.0, 0.0, 0.0], [0.25, 0.0, 0.02], [0.25, 0.05, 0.02]])
 """Handle end, head centre, head face: three keypoints not on one line."""
 
 LINKS = ((0, 1), (1, 2))
-
-
-def _rotation(axis: np.ndarray, angle: float) -> np.ndarray:
-    axis = np.asarray(axis, dtype=float) / np.linalg.norm(axis)
-    k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
-    return np.eye(3) + math.sin(angle) * k + (1 - math.cos(angle)) * k @ k
-
-
-def _transform(rotation: np.ndarray, translation: np.ndarray) -> np.ndarray:
-    t = np.eye(4)
-    t[:3, :3], t[:3, 3] = rotation, translation
-    return t
 
 
 def _moved(points: np.ndarray, t: np.ndarray) -> np.ndarray:
@@ -137,7 +126,7 @@ def test_coincident_keypoints_raise() -> None:
 
 
 def test_three_keypoint_frames_move_rigidly() -> None:
-    t = _transform(_rotation([0.3, -1.0, 0.5], 2.1), np.array([0.4, -0.2, 0.7]))
+    t = pose_of(rotation_about([0.3, -1.0, 0.5], 2.1), np.array([0.4, -0.2, 0.7]))
     before = link_frames(HAMMER_LIKE, LINKS)
     after = link_frames(_moved(HAMMER_LIKE, t), LINKS)
     for old, new in zip(before, after):
@@ -150,7 +139,7 @@ def test_two_keypoint_frames_move_rigidly_about_the_vertical(angle: float) -> No
     """World up orients two-keypoint frames, so rigidity holds for motions that keep it:
     rotations about z and translations (an object moved on the table)."""
     keypoints, cloud = _stick_cloud(np.random.default_rng(3))
-    t = _transform(_rotation([0, 0, 1], angle), np.array([0.3, 0.1, 0.02]))
+    t = pose_of(rotation_about([0, 0, 1], angle), np.array([0.3, 0.1, 0.02]))
     before = link_frames(keypoints, [(0, 1)], cloud)
     after = link_frames(_moved(keypoints, t), [(0, 1)], _moved(cloud, t))
     for old, new in zip(before, after):
@@ -162,7 +151,7 @@ def test_frames_of_object_instances_are_rigid(object_class: str) -> None:
     obj = make_instance(object_class, 0)
     rng = np.random.default_rng(4)
     cloud, _, _ = obj.mesh.sample_surface(2000, rng)
-    t = _transform(_rotation([0, 0, 1], 1.2), np.array([0.5, -0.3, 0.0]))
+    t = pose_of(rotation_about([0, 0, 1], 1.2), np.array([0.5, -0.3, 0.0]))
     before = link_frames(obj.keypoints, obj.links, cloud)
     after = link_frames(_moved(obj.keypoints, t), obj.links, _moved(cloud, t))
     assert len(before) == 2 * len(obj.links)

@@ -16,9 +16,8 @@ from perception.keypoints.model import TrainedModel, TrainSettings, model_path
 from perception.keypoints.network import StackedHourglass
 from perception.keypoints.training import load_or_train, train
 from perception.render import View
+from tests.perception.helpers import TINY
 
-TINY = TrainSettings(instances=1, views=4, steps=3, batch=4, channels=8, stacks=2, depth=2,
-                     input_size=32, heatmap_size=16)
 
 
 def test_network_gives_one_heatmap_per_keypoint_and_stack():
@@ -68,6 +67,7 @@ def test_saved_model_loads_with_the_same_weights(tmp_path):
     assert path.is_file()
     loaded = load_or_train("spoon", TINY, seed=1, directory=tmp_path)
     assert loaded.keypoint_names == model.keypoint_names and loaded.settings == TINY
+    assert loaded.seconds == model.seconds  # read from the file: a retrained model would take its own time
     for a, b in zip(model.network.state_dict().values(), loaded.network.state_dict().values()):
         assert torch.equal(a, b)
 

@@ -10,13 +10,11 @@ import pytest
 from scipy.spatial import cKDTree
 
 from executive.cli import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_OK, main
-from perception.keypoints.model import TrainSettings
 from perception.keypoints.training import train
 from perception.objects import make_instance
 from perception.scan import ScanSettings, scan
+from tests.perception.helpers import TINY
 
-TINY = TrainSettings(instances=1, views=4, steps=3, batch=4, channels=8, stacks=2, depth=2,
-                     input_size=32, heatmap_size=16)
 
 
 @pytest.fixture(scope="module")
@@ -27,7 +25,7 @@ def cup_model(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def cup_scan(cup_model):
-    return scan(make_instance("cup", 1000), cup_model[0], ScanSettings(views=3), seed=1)
+    return scan(make_instance("cup", 1000), cup_model[0], ScanSettings(views=3), seed=1, every_view=True)
 
 
 def test_scan_gives_a_surface_near_the_true_cup_with_sigma(cup_scan):
@@ -57,7 +55,7 @@ def test_scan_result_is_the_three_level_representation(cup_scan):
 
 
 def test_scan_is_deterministic_for_a_seed(cup_model, cup_scan):
-    again = scan(make_instance("cup", 1000), cup_model[0], ScanSettings(views=3), seed=1)
+    again = scan(make_instance("cup", 1000), cup_model[0], ScanSettings(views=3), seed=1, every_view=True)
     assert np.array_equal(again.clouds[-1].points, cup_scan.clouds[-1].points)
     assert np.array_equal(again.perceived.keypoints, cup_scan.perceived.keypoints)
 

@@ -231,7 +231,7 @@ def test_points_inside_a_cylinder_along_its_z_axis(shapes):
     centre = pose[:3, 3]
     points = centre + np.array([0.029 * axis, 0.031 * axis, 0.0099 * across, 0.0101 * across,
                                 0.029 * axis + 0.0099 * across, 0.029 * axis + 0.009 * across + 0.005 * axis])
-    assert shapes.collides("tube", points[:1], pose)
+    assert shapes.touching("tube", points[:1], pose[None]).any()
     assert shapes.touching("tube", points, pose[None])[0].tolist() == [True, False, True, False, True, False]
 
 
@@ -270,9 +270,9 @@ def test_panda_pad_lies_on_the_inner_face_of_the_finger(panda):
     np.testing.assert_allclose(normal, [0, -1, 0])
     pose = panda.link_poses(panda.spec.open)["panda_leftfinger"]
     # the pad point is on the hull's boundary: 1 mm into the finger is inside, 1 mm out along the normal is not
-    assert panda.collides("panda_leftfinger", (point - 0.001 * normal)[None], pose)
-    assert not panda.collides("panda_leftfinger", (point + 0.001 * normal)[None], pose)
-    assert panda.collides("panda_leftfinger", point[None], pose, margin=2e-4)
+    assert panda.touching("panda_leftfinger", (point - 0.001 * normal)[None], pose[None]).any()
+    assert not panda.touching("panda_leftfinger", (point + 0.001 * normal)[None], pose[None]).any()
+    assert panda.touching("panda_leftfinger", point[None], pose[None], margin=2e-4).any()
 
 
 def test_panda_pads_close_towards_each_other_along_the_eigengrasp(panda):
@@ -335,7 +335,7 @@ def test_three_finger_hand_closes_around_a_cylinder(three, eigengrasp):
         side = cloud[inside[first[link]], 1]
         assert np.all(side < 0) if link == "thumb_distal" else np.all(side > 0)  # each finger on its own side
     assert len(set(first.values())) == 1  # symmetric hand, centred cylinder: all three at once
-    assert not three.collides("palm", cloud, poses["palm"][0])
+    assert not three.touching("palm", cloud, poses["palm"][:1]).any()
 
 
 # ------------------------------------------------------------------ extent
@@ -425,7 +425,9 @@ def test_missing_urdf(tmp_path):
 
 
 def test_shipped_hand_files_all_load():
-    for path in sorted(HANDS.glob("*.yaml")):
+    paths = sorted(HANDS.glob("*.yaml"))
+    assert len(paths) >= 2  # the Panda and our three-finger hand
+    for path in paths:
         hand = Hand.load(path)
         assert hand.spec.primary_link in hand.collision_links
 

@@ -20,6 +20,7 @@ from perception.grasping.lift import HAND, OBJECT, Grasp, LiftResult, LiftWorld,
 from perception.mesh import Mesh
 from perception.objects import OBJECT_CLASSES, make_instance
 from perception.primitives import lathe, tube
+from tests.perception.helpers import pose_of
 
 
 @pytest.fixture(scope="module", autouse=True)
@@ -44,12 +45,6 @@ def screwdriver():
     return make_instance("screwdriver", 0)
 
 
-def _pose(rotation, position) -> np.ndarray:
-    pose = np.eye(4)
-    pose[:3, :3], pose[:3, 3] = rotation, position
-    return pose
-
-
 TOP_DOWN = np.diag([-1.0, 1.0, -1.0])
 """Hand z (the approach) along world -z, fingers closing along world y."""
 
@@ -59,7 +54,7 @@ def _top_down_grasp(instance, hand, shift=(0.0, 0.0, 0.0)) -> Grasp:
     to the finger joints, then the pad centre along the finger) at the handle axis height."""
     middle = (instance.keypoint("handle_end") + instance.keypoint("handle_shaft")) / 2
     pad = 0.0584 + hand.primary_point[2]
-    return Grasp(hand.name, _pose(TOP_DOWN, middle + [0, 0, pad] + np.asarray(shift)), 0, 0.65, 1.0,
+    return Grasp(hand.name, pose_of(TOP_DOWN, middle + [0, 0, pad] + np.asarray(shift)), 0, 0.65, 1.0,
                  np.zeros((0, 3)))
 
 
@@ -84,8 +79,8 @@ def test_cup_is_split_into_wedges_a_floor_and_handle_segments():
     parts = bodies.decompose(make_instance("cup", 0).mesh)
     assert parts.methods == ("sectors", "rings")
     assert parts.solids.count(0) >= 9 and parts.solids.count(1) >= 4
-    for points in parts.pieces:     # every piece nearly convex on its own
-        assert len(points) >= 4
+    for points in parts.pieces:     # every piece a solid hull of its own
+        assert len(points) >= 4 and ConvexHull(points).volume > 0
 
 
 def test_a_solid_of_no_known_structure_goes_to_vhacd(tmp_path):
@@ -138,12 +133,12 @@ def test_mass_properties_of_a_box_match_the_formula():
 
 def test_cup_body_rests_on_the_table(panda):
     cup = make_instance("cup", 0)
-    start = _pose(np.eye(3), (0.3, -0.1, 0.0))
-    with LiftWorld(cup, start, panda, _pose(np.eye(3), (0, 0, 0.6))) as world:
+    start = pose_of(np.eye(3), (0.3, -0.1, 0.0))
+    with LiftWorld(cup, start, panda, pose_of(np.eye(3), (0, 0, 0.6))) as world:
         shapes = pb.getCollisionShapeData(world.object.uid, -1, physicsClientId=world.client)
         assert len(shapes) >= 10
         assert pb.getDynamicsInfo(world.object.uid, -1, physicsClientId=world.client)[0] == pytest.approx(0.3)
-        world.drive_hand(_pose(np.eye(3), (0, 0, 0.6)))
+        world.drive_hand(pose_of(np.eye(3), (0, 0, 0.6)))
         world.step(240)
         pose = world.pose(OBJECT)
         assert np.linalg.norm(pose[:3, 3] - start[:3, 3]) < 0.003
@@ -213,14 +208,14 @@ def test_a_grasp_below_the_table_is_refused(screwdriver, panda):
 
 def test_a_grasp_inside_the_object_is_refused(screwdriver, panda):
     grasp = _top_down_grasp(screwdriver, panda)
-    inside = replace(grasp, pose=_pose(np.array([[0, 1.0, 0], [1, 0, 0], [0, 0, -1]]), grasp.pose[:3, 3]))
+    inside = replace(grasp, pose=pose_of(np.array([[0, 1.0, 0], [1, 0, 0], [0, 0, -1]]), grasp.pose[:3, 3]))
     result = lift_test(screwdriver, np.eye(4), inside, panda)   # fingers closing along the handle: in it
     assert not result.stable and result.reason == "hand penetrates the object at the grasp pose"
 
 
 def test_a_moved_object_is_grasped_where_it_lies(screwdriver, panda):
     yaw = np.array([[0, -1.0, 0], [1, 0, 0], [0, 0, 1]])
-    placed = _pose(yaw, (0.2, 0.1, 0.0))
+    placed = pose_of(yaw, (0.2, 0.1, 0.0))
     grasp = _top_down_grasp(screwdriver, panda)
     moved = replace(grasp, pose=placed @ grasp.pose)
     result = lift_test(screwdriver, placed, moved, panda)
@@ -231,9 +226,9 @@ def test_three_finger_pinch_lifts_the_cup_from_the_side():
     hand = load_hand_spec("three_finger")
     cup = make_instance("cup", 0)
     # palm facing +x at mid height, 3 cm short of the cup's side; thumb towards -y, fingers +y
-    side = _pose(np.array([[0, 0, 1.0], [0, 1, 0], [-1, 0, 0]]),
+    side = pose_of(np.array([[0, 0, 1.0], [0, 1, 0], [-1, 0, 0]]),
                  (cup.keypoint("base_centre")[0] - 0.04 - 0.01 - 0.03, 0.0, 0.04))
-    with LiftWorld(cup, np.eye(4), hand, _pose(np.eye(3), (0, 0, 0.6))) as world:
+    with LiftWorld(cup, np.eye(4), hand, pose_of(np.eye(3), (0, 0, 0.6))) as world:
         thumb, index, middle = world.touch_forces(1)
         assert thumb == pytest.approx(hand.grip_force) and index == pytest.approx(thumb / 2, rel=0.05)
         assert middle == pytest.approx(index, rel=0.05)

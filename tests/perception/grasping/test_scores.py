@@ -59,8 +59,8 @@ def test_centre_preference_follows_eq8():
 
 
 def test_task_product_takes_geometric_means_per_function():
-    scores = np.array([[0.25, 1.0], [0.5, 0.5]])
-    assert task_product(scores) == pytest.approx(0.5 * 0.5)
+    scores = np.array([[0.25, 1.0, 1.0], [0.5, 0.5, 0.5]])  # two functions over three contacts
+    assert task_product(scores) == pytest.approx(0.25 ** (1 / 3) * 0.5)
 
 
 def test_grasp_score_is_the_normalised_weighted_sum():

@@ -16,15 +16,13 @@ from perception.grasping.scores import ScoreWeights
 from perception.grasping.synthesis import (Placement, Surface, SynthesisSettings, Synthesiser, contact_normals,
                                           plan_grasp)
 from perception.grasping.trial import run_trial
-from perception.keypoints.model import TrainSettings
 from perception.keypoints.training import train
 from perception.objects import make_instance
 from perception.primitives import box
 from perception.psdf import SurfaceCloud
+from tests.perception.helpers import TINY
 
 WIDTH = 0.03
-TINY = TrainSettings(instances=1, views=4, steps=3, batch=4, channels=8, stacks=2, depth=2,
-                     input_size=32, heatmap_size=16)
 
 
 @pytest.fixture(scope="module")
@@ -65,7 +63,11 @@ def test_a_pad_on_the_top_face_needs_a_finger_under_the_table(panda, box_cloud):
 def test_plan_grasp_refines_the_best_candidate_of_the_box(panda, box_cloud):
     plan = plan_grasp(panda, box_cloud, None, ScoreWeights(0.5, 0.5, 0.0),
                       SynthesisSettings(samples=24, rolls=4, sampling="uniform"), seed=1)
-    assert plan.candidates and plan.best.score >= plan.candidates[0].score
+    scores = [c.score for c in plan.candidates]
+    assert scores == sorted(scores, reverse=True)
+    fresh = Synthesiser(panda, Surface.of(box_cloud), ScoreWeights(0.5, 0.5, 0.0), SynthesisSettings())
+    assert plan.best.score == pytest.approx(fresh.refine(plan.candidates[0]).score)
+    assert plan.best.score >= scores[0]
     assert plan.best.pose[2, 3] > 0.04  # the hand stays above the box
     widths = np.ptp(plan.best.contacts, axis=0)
     assert max(widths[0], widths[1]) == pytest.approx(WIDTH, abs=0.004) or widths[1] == pytest.approx(0.06, abs=0.004)

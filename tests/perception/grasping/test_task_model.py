@@ -17,6 +17,7 @@ from perception.grasping.regions import TASKS, Rule, region_mask
 from perception.grasping.task_model import (TaskModel, fit_task_model, from_spherical, score, to_spherical,
                                             transferred)
 from perception.objects import OBJECT_CLASSES, make_instance
+from tests.perception.helpers import rotation_about
 
 
 def _auc(scores: np.ndarray, good: np.ndarray) -> float:
@@ -26,18 +27,12 @@ def _auc(scores: np.ndarray, good: np.ndarray) -> float:
     return float((ranks[good].sum() - n_good * (n_good + 1) / 2) / (n_good * n_bad))
 
 
-def _rotation(axis: np.ndarray, angle: float) -> np.ndarray:
-    axis = np.asarray(axis, dtype=float) / np.linalg.norm(axis)
-    k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
-    return np.eye(3) + math.sin(angle) * k + (1 - math.cos(angle)) * k @ k
-
-
 def _moved_scaled(seed: int, scale: float = 1.15) -> tuple[np.ndarray, np.ndarray]:
     """A random yaw, then a 0.2–0.5 rad tilt about a horizontal axis, times ``scale``; a shift."""
     rng = np.random.default_rng(seed)
     tilt_axis = rng.uniform(0, 2 * math.pi)
-    rotation = (_rotation([math.cos(tilt_axis), math.sin(tilt_axis), 0.0], rng.uniform(0.2, 0.5))
-                @ _rotation([0.0, 0.0, 1.0], rng.uniform(0, 2 * math.pi)))
+    rotation = (rotation_about([math.cos(tilt_axis), math.sin(tilt_axis), 0.0], rng.uniform(0.2, 0.5))
+                @ rotation_about([0.0, 0.0, 1.0], rng.uniform(0, 2 * math.pi)))
     return scale * rotation, rng.normal(0.0, 0.3, 3)
 
 
