@@ -13,16 +13,14 @@ from __future__ import annotations
 import argparse
 import json
 import statistics
-import sys
 import tempfile
 from dataclasses import replace
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(REPO))
 
-from executive.config import load_task  # noqa: E402
-from executive.run import run_task  # noqa: E402
+from joinery.executive.config import load_task
+from joinery.executive.run import run_task
 
 TASKS = REPO / "domains" / "beams" / "data" / "tasks"
 QUICK = ("d1", "easy_1", "medium_1", "hard_2")

@@ -26,17 +26,16 @@ import time
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(REPO))
 
-from joinery.errors import PerceptionError  # noqa: E402
-from perception.grasping.hand import Hand  # noqa: E402
-from perception.grasping.planner import BASELINE  # noqa: E402
-from perception.grasping.regions import TASKS  # noqa: E402
-from perception.grasping.trial import run_trial  # noqa: E402
-from perception.keypoints.data import held_out_indices  # noqa: E402
-from perception.keypoints.training import load_or_train  # noqa: E402
-from perception.objects import make_instance  # noqa: E402
-from perception.scan import scan  # noqa: E402
+from joinery.errors import PerceptionError
+from joinery.perception.grasping.hand import Hand
+from joinery.perception.grasping.planner import BASELINE
+from joinery.perception.grasping.regions import TASKS
+from joinery.perception.grasping.trial import run_trial
+from joinery.perception.keypoints.data import held_out_indices
+from joinery.perception.keypoints.training import load_or_train
+from joinery.perception.objects import make_instance
+from joinery.perception.scan import scan
 
 TABLE_CLASSES = ("brush", "cup", "dustpan", "screwdriver", "spoon")
 MODELS = (BASELINE, "handover", "tool_use")

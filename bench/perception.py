@@ -28,16 +28,16 @@ import numpy as np
 REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO))
 
-from perception.evaluation import exposed_samples, score_reconstruction, seen_by, surface_distance  # noqa: E402
-from perception.keypoints.cropping import mask_bounds  # noqa: E402
-from perception.keypoints.data import held_out_indices  # noqa: E402
-from perception.keypoints.training import load_or_train  # noqa: E402
-from perception.measurement import measure  # noqa: E402
-from perception.objects import OBJECT_CLASSES, make_instance  # noqa: E402
-from perception.psdf import PsdfVolume  # noqa: E402
-from perception.render import Scene  # noqa: E402
-from perception.scan import ScanSettings, capture, place, scan, scan_cameras  # noqa: E402
-from perception.tsdf_baseline import Open3dTsdf  # noqa: E402
+from joinery.perception.evaluation import exposed_samples, score_reconstruction, seen_by, surface_distance  # noqa: E402
+from joinery.perception.keypoints.cropping import mask_bounds  # noqa: E402
+from joinery.perception.keypoints.data import held_out_indices  # noqa: E402
+from joinery.perception.keypoints.training import load_or_train  # noqa: E402
+from joinery.perception.measurement import measure  # noqa: E402
+from joinery.perception.objects import OBJECT_CLASSES, make_instance  # noqa: E402
+from joinery.perception.psdf import PsdfVolume  # noqa: E402
+from joinery.perception.render import Scene  # noqa: E402
+from joinery.perception.scan import ScanSettings, capture, place, scan, scan_cameras  # noqa: E402
+from joinery.perception.tsdf_baseline import Open3dTsdf  # noqa: E402
 
 TIMING_REPEATS = 5
 OPEN3D_THRESHOLDS = (1.0, 2.0, 3.0)

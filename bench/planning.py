@@ -30,14 +30,14 @@ import time
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
-from domains.beams.ladder import write_ladder
-from domains.beams.pddl import coarse_actions, write_pddl
-from domains.beams.task import BeamTask
+from joinery.domains.beams.ladder import write_ladder
+from joinery.domains.beams.pddl import coarse_actions, write_pddl
+from joinery.domains.beams.task import BeamTask
 from joinery.errors import JoineryError
-from planners.peer import PeerResult, fast_downward, fast_downward_driver
-from planners.pipeline import PlanOptions, plan_task
-from planners.result import PlanResult, PlanStatus
-from planners.validate import replay
+from joinery.planners.peer import PeerResult, fast_downward, fast_downward_driver
+from joinery.planners.pipeline import PlanOptions, plan_task
+from joinery.planners.result import PlanResult, PlanStatus
+from joinery.planners.validate import replay
 
 log = logging.getLogger(__name__)
 

@@ -13,10 +13,10 @@ import traceback
 
 import py_trees
 
-from domains.beams.facts import ROBOT
-from planners.pipeline import Start, plan_task
-from planners.result import Action, PlanResult, PlanStatus
-from skills.api import SkillCall, SkillOutcome
+from joinery.domains.beams.facts import ROBOT
+from joinery.planners.pipeline import Start, plan_task
+from joinery.planners.result import Action, PlanResult, PlanStatus
+from joinery.skills.api import SkillCall, SkillOutcome
 
 from .observe import mismatches
 from .runtime import Runtime

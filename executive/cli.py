@@ -145,7 +145,7 @@ def _tree(args: argparse.Namespace) -> int:
 
 
 def _skills(args: argparse.Namespace) -> int:
-    from skills.registry import SkillRegistry
+    from joinery.skills.registry import SkillRegistry
 
     registry = SkillRegistry.discover()
     listing = registry.listing()
@@ -164,15 +164,15 @@ def _skills(args: argparse.Namespace) -> int:
 
 
 def _plan(args: argparse.Namespace) -> int:
-    from domains.beams.task import BeamTask
-    from planners.pipeline import PlanOptions, plan_task
-    from planners.result import PlanStatus
+    from joinery.domains.beams.task import BeamTask
+    from joinery.planners.pipeline import PlanOptions, plan_task
+    from joinery.planners.result import PlanStatus
 
     from .tables import render
 
     task = BeamTask.load(args.assembly, args.beams)  # input warnings go to the log (stderr)
     if args.pddl:
-        from domains.beams.pddl import write_pddl
+        from joinery.domains.beams.pddl import write_pddl
 
         for path in write_pddl(task, args.pddl):
             print(f"wrote {path}", file=sys.stderr)
@@ -185,8 +185,8 @@ def _plan(args: argparse.Namespace) -> int:
 
 
 def _scan(args: argparse.Namespace) -> int:
-    from perception.objects import make_instance
-    from perception.scan import ScanSettings, scan
+    from joinery.perception.objects import make_instance
+    from joinery.perception.scan import ScanSettings, scan
 
     from .perceive import keypoint_model, report_scan
 
@@ -203,10 +203,10 @@ def _scan(args: argparse.Namespace) -> int:
 
 
 def _grasp(args: argparse.Namespace) -> int:
-    from perception.grasping.hand import Hand
-    from perception.grasping.planner import check_task
-    from perception.grasping.trial import run_trial
-    from perception.objects import make_instance
+    from joinery.perception.grasping.hand import Hand
+    from joinery.perception.grasping.planner import check_task
+    from joinery.perception.grasping.trial import run_trial
+    from joinery.perception.objects import make_instance
 
     from .perceive import keypoint_model, report_grasp
 
@@ -225,7 +225,7 @@ def _grasp(args: argparse.Namespace) -> int:
 
 
 def _train_keypoints(args: argparse.Namespace) -> int:
-    from perception.keypoints.training import main as train_main
+    from joinery.perception.keypoints.training import main as train_main
 
     return train_main(args.arguments)
 

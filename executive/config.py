@@ -41,11 +41,11 @@ import yaml
 from joinery.errors import ConfigError
 
 if TYPE_CHECKING:
-    from planners.pipeline import PlanOptions
+    from joinery.planners.pipeline import PlanOptions
 
 
 def _default_tree() -> Path:
-    import trees
+    from joinery import trees
 
     return Path(trees.__file__).parent / "assembly.yaml"
 
@@ -59,7 +59,7 @@ class PlannerConfig:
     time_limit: float | None = 60.0
 
     def plan_options(self) -> PlanOptions:
-        from planners.pipeline import PlanOptions
+        from joinery.planners.pipeline import PlanOptions
 
         return PlanOptions(layers=self.layers, prune=self.prune, time_limit=self.time_limit)
 

@@ -12,10 +12,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from domains.beams.locations import LocationKind
-from domains.beams.se3 import Pose
-from domains.beams.task import BeamTask
-from skills.api import SkillCall
+from joinery.domains.beams.locations import LocationKind
+from joinery.domains.beams.se3 import Pose
+from joinery.domains.beams.task import BeamTask
+from joinery.skills.api import SkillCall
 
 log = logging.getLogger(__name__)
 

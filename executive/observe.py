@@ -12,12 +12,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from domains.beams.facts import ROBOT
-from domains.beams.locations import LocationKind
-from domains.beams.se3 import Pose, pose_error
-from domains.beams.task import BeamTask
-from planners.pipeline import Start
-from planners.result import Fluent, State
+from joinery.domains.beams.facts import ROBOT
+from joinery.domains.beams.locations import LocationKind
+from joinery.domains.beams.se3 import Pose, pose_error
+from joinery.domains.beams.task import BeamTask
+from joinery.planners.pipeline import Start
+from joinery.planners.result import Fluent, State
 
 POSITION_TOLERANCE = 0.003
 """A thing closer than this (m) to a pose is there."""

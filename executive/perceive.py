@@ -6,13 +6,13 @@ from pathlib import Path
 
 import numpy as np
 
-from perception.grasping.records import grasp_record, write_grasp
-from perception.grasping.trial import TrialResult
-from perception.keypoints.model import TrainedModel
-from perception.keypoints.training import load_or_train
-from perception.objects import ObjectInstance
-from perception.records import keypoint_record, write_scan
-from perception.scan import Scan
+from joinery.perception.grasping.records import grasp_record, write_grasp
+from joinery.perception.grasping.trial import TrialResult
+from joinery.perception.keypoints.model import TrainedModel
+from joinery.perception.keypoints.training import load_or_train
+from joinery.perception.objects import ObjectInstance
+from joinery.perception.records import keypoint_record, write_scan
+from joinery.perception.scan import Scan
 
 
 def keypoint_model(object_class: str, path: str | None) -> TrainedModel:

@@ -10,10 +10,10 @@ from collections.abc import Callable
 import numpy as np
 import py_trees
 
-from domains.beams.task import BeamTask
-from skills.context import SkillContext
-from skills.registry import SkillRegistry
-from skills.sim.world import SimSettings, SimWorld
+from joinery.domains.beams.task import BeamTask
+from joinery.skills.context import SkillContext
+from joinery.skills.registry import SkillRegistry
+from joinery.skills.sim.world import SimSettings, SimWorld
 
 from .behaviours import observe_world
 from .config import TaskConfig

@@ -8,8 +8,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from domains.beams.task import BeamTask
-from planners.pipeline import PlanOptions
+from joinery.domains.beams.task import BeamTask
+from joinery.planners.pipeline import PlanOptions
 
 from .faults import FaultInjector
 from .observe import Observer

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from planners.result import Action, PlanResult
+from joinery.planners.result import Action, PlanResult
 
 
 def _table(title: str, rows: list[tuple[str, ...]], header: tuple[str, ...]) -> str:

@@ -15,17 +15,17 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from domains.beams.locations import Location, LocationKind
-from domains.beams.model import Connection, FitKind
-from domains.beams.se3 import Pose
+from joinery.domains.beams.locations import Location, LocationKind
+from joinery.domains.beams.model import Connection, FitKind
+from joinery.domains.beams.se3 import Pose
 from joinery.errors import SkillError
 
 from .api import Skill, SkillCall, SkillOutcome
-from domains.beams.se3 import pose_error
+from joinery.domains.beams.se3 import pose_error
 from .sim.world import SimSettings, SimWorld
 
 if TYPE_CHECKING:
-    from domains.beams.task import BeamTask
+    from joinery.domains.beams.task import BeamTask
 
 
 @dataclass(frozen=True)

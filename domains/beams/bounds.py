@@ -9,7 +9,7 @@ from __future__ import annotations
 from collections import deque
 from collections.abc import Iterable
 
-from planners.result import Action, Fluent, State
+from joinery.planners.result import Action, Fluent, State
 
 from .facts import ROBOT
 from .locations import ASSEMBLY_AREA, LocationGraph, LocationKind, area_distance

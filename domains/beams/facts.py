@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 
-from planners.result import Fluent
+from joinery.planners.result import Fluent
 
 from .locations import AREA_LINKS, AREAS, ASSEMBLY_AREA, INPUT_AREA, INTERMEDIATE_AREA, LocationGraph, LocationKind, area_distance
 from .model import Assembly, FitKind

@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from joinery.errors import JoineryError
-from planners.result import Action, Fluent
+from joinery.planners.result import Action, Fluent
 
 from . import facts
 from .locations import ASSEMBLY_AREA

@@ -7,9 +7,9 @@ from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
 
-from planners import solver
-from planners.problem import Problem
-from planners.result import Action, Fluent, PlanStatus, State
+from joinery.planners import solver
+from joinery.planners.problem import Problem
+from joinery.planners.result import Action, Fluent, PlanStatus, State
 
 from . import facts
 from .bounds import coarse_lower_bound, coarse_upper_bound, fine_lower_bound

@@ -10,7 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from functools import cached_property
 
-from planners.result import Action, State
+from joinery.planners.result import Action, State
 
 from .facts import ROBOT
 from .locations import AREA_LINKS, ASSEMBLY_AREA, LocationGraph, LocationKind

@@ -8,7 +8,7 @@ the locations that belong to things outside that set.
 
 from __future__ import annotations
 
-from planners.result import Action, Fluent, State
+from joinery.planners.result import Action, Fluent, State
 
 from .facts import ROBOT
 from .locations import LocationGraph

@@ -1,6 +1,6 @@
 """The built-in skills, registered through the same entry point as any plugin.
 
-``joinery.skills`` entry point ``builtin = "skills.builtin"``: ``move_f``,
+``joinery.skills`` entry point ``builtin = "joinery.skills.builtin"``: ``move_f``,
 ``move_local``, ``pick_up_f``, ``putdown_f``, ``assemble_f_square``,
 ``assemble_f_cap``, ``assemble_f_through``, ``assemble_f_rotate``, ``fasten`` and
 ``push``, all executing in a ``skills.context.SkillContext``.

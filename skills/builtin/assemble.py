@@ -22,13 +22,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from domains.beams.locations import LocationKind
-from domains.beams.se3 import Pose
+from joinery.domains.beams.locations import LocationKind
+from joinery.domains.beams.se3 import Pose
 
 from ..api import SkillCall, SkillOutcome, SkillRun
 from ..context import SkillContext
 from ..sim.motion import TimedPath, arc, line
-from domains.beams.se3 import pose_error
+from joinery.domains.beams.se3 import pose_error
 from ..sim.world import ROBOT
 from ._args import unpack
 from ._drive import correct_held, follow_path, grip_transform, insert_limits, settle

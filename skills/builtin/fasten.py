@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from domains.beams.locations import LocationKind
+from joinery.domains.beams.locations import LocationKind
 
 from ..api import SkillCall, SkillOutcome, SkillRun
 from ..context import SkillContext

@@ -22,10 +22,10 @@ import numpy as np
 import pybullet as pb
 import pybullet_data
 
-from domains.beams.se3 import Pose
+from joinery.domains.beams.se3 import Pose
 from joinery.errors import SimulationError
 
-from domains.beams.se3 import pose_error
+from joinery.domains.beams.se3 import pose_error
 
 from .scene import from_pybullet
 

@@ -21,8 +21,8 @@ from dataclasses import dataclass
 import numpy as np
 import pybullet as pb
 
-from domains.beams.model import Beam
-from domains.beams.se3 import Pose
+from joinery.domains.beams.model import Beam
+from joinery.domains.beams.se3 import Pose
 
 PROFILE = 0.020
 """Side of the square extrusion (m)."""

@@ -33,16 +33,16 @@ import numpy as np
 import pybullet as pb
 import pybullet_data
 
-from domains.beams.locations import LocationKind
-from domains.beams.model import Connection
-from domains.beams.se3 import Pose
+from joinery.domains.beams.locations import LocationKind
+from joinery.domains.beams.model import Connection
+from joinery.domains.beams.se3 import Pose
 from joinery.errors import SimulationError
 
 from .panda import FINGERS, Panda
 from .scene import AXIS_HEIGHT, HOLE_CLEARANCE, PROFILE, Body, create_beam, create_peg, from_pybullet, touching_beams
 
 if TYPE_CHECKING:
-    from domains.beams.task import BeamTask
+    from joinery.domains.beams.task import BeamTask
 
 log = logging.getLogger(__name__)
 

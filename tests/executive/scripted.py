@@ -11,13 +11,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from domains.beams.facts import ROBOT
-from domains.beams.locations import LocationKind
-from domains.beams.se3 import Pose
-from domains.beams.task import BeamTask
-from planners.result import Action
-from skills.api import SkillCall, SkillOutcome
-from skills.hookspecs import hookimpl
+from joinery.domains.beams.facts import ROBOT
+from joinery.domains.beams.locations import LocationKind
+from joinery.domains.beams.se3 import Pose
+from joinery.domains.beams.task import BeamTask
+from joinery.planners.result import Action
+from joinery.skills.api import SkillCall, SkillOutcome
+from joinery.skills.hookspecs import hookimpl
 
 PERIOD = 0.1
 

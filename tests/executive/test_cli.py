@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from executive.cli import main
+from joinery.executive.cli import main
 from tests.planners._instances import write_unsolvable
 
 SECTIONS = ("abstract sequence", "coarse plan", "fine plan")

@@ -14,9 +14,9 @@ from pathlib import Path
 
 import pytest
 
-import skills.registry
-from executive.cli import main
-from executive.record import Summary
+import joinery.skills.registry as skill_registry
+from joinery.executive.cli import main
+from joinery.executive.record import Summary
 from tests.conftest import DATA
 
 TASKS = DATA / "tasks"
@@ -36,9 +36,9 @@ def fake_run(monkeypatch):
                        connections_total=4, beams_placed=4, beams_total=4, actions_executed=92, replans=1,
                        failures={"pick": 1}, sim_seconds=300.0, wall_seconds=12.5, seed=config.seed)
 
-    module = types.ModuleType("executive.run")
+    module = types.ModuleType("joinery.executive.run")
     module.run_task = run_task  # type: ignore[attr-defined]
-    monkeypatch.setitem(sys.modules, "executive.run", module)
+    monkeypatch.setitem(sys.modules, "joinery.executive.run", module)
     return calls, status
 
 
@@ -124,8 +124,8 @@ def _example_installed() -> bool:
 
 
 def test_skills_table_and_broken_plugins(capsys, monkeypatch):
-    real = skills.registry.entry_points
-    monkeypatch.setattr(skills.registry, "entry_points",
+    real = skill_registry.entry_points
+    monkeypatch.setattr(skill_registry, "entry_points",
                         lambda group: [*real(group=group), EntryPoint("broken", "nonexistent.module", group)])
     assert main(["skills"]) == 3
     captured = capsys.readouterr()
@@ -134,7 +134,7 @@ def test_skills_table_and_broken_plugins(capsys, monkeypatch):
 
 
 def test_tree_prints_the_tree_of_a_task(capsys):
-    pytest.importorskip("executive.tree")
+    pytest.importorskip("joinery.executive.tree")
     assert main(["tree", str(TASKS / "d1.yaml")]) == 0
     out = capsys.readouterr().out
     assert out.strip()

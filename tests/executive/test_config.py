@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from executive.config import (
+from joinery.executive.config import (
     Overrides,
     PlannerConfig,
     SimulationConfig,

@@ -10,15 +10,15 @@ import numpy as np
 import py_trees
 import pytest
 
-from domains.beams.task import BeamTask
-from executive.config import TaskConfig
-from executive.faults import FaultInjector
-from executive.observe import Observer
-from executive.record import RunRecord
-from executive.runtime import Runtime
-from executive.tree import build_tree
-from planners.pipeline import PlanOptions
-from skills.registry import SkillRegistry
+from joinery.domains.beams.task import BeamTask
+from joinery.executive.config import TaskConfig
+from joinery.executive.faults import FaultInjector
+from joinery.executive.observe import Observer
+from joinery.executive.record import RunRecord
+from joinery.executive.runtime import Runtime
+from joinery.executive.tree import build_tree
+from joinery.planners.pipeline import PlanOptions
+from joinery.skills.registry import SkillRegistry
 from tests.conftest import DATA
 
 from .scripted import ScriptedPlugin, ScriptedWorld

@@ -8,11 +8,11 @@ from importlib.metadata import EntryPoint
 import pluggy
 import pytest
 
-import skills.registry
+import joinery.skills.registry as skill_registry
 from joinery.errors import SkillError
-from skills.api import Skill, SkillCall, SkillOutcome
-from skills.hookspecs import hookimpl
-from skills.registry import GROUP, SkillRegistry
+from joinery.skills.api import Skill, SkillCall, SkillOutcome
+from joinery.skills.hookspecs import hookimpl
+from joinery.skills.registry import GROUP, SkillRegistry
 
 
 class Noop:
@@ -48,13 +48,13 @@ def example():
 
 
 def with_entry_points(monkeypatch, *extra: EntryPoint) -> None:
-    real = skills.registry.entry_points
+    real = skill_registry.entry_points
 
     def fake(group):
         assert group == GROUP
         return [*real(group=group), *extra]
 
-    monkeypatch.setattr(skills.registry, "entry_points", fake)
+    monkeypatch.setattr(skill_registry, "entry_points", fake)
 
 
 def test_discover_finds_the_example_skill_through_its_entry_point(example):

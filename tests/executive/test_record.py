@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from executive.record import EventKind, RunRecord, RunStatus, Summary, read_events
+from joinery.executive.record import EventKind, RunRecord, RunStatus, Summary, read_events
 
 SUMMARY_KEYS = ["status", "completion", "connections_fastened", "connections_total", "beams_placed",
                 "beams_total", "actions_executed", "replans", "failures", "sim_seconds", "wall_seconds", "seed"]

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from executive.report import plot_completion, plot_repeats, write_gif
+from joinery.executive.report import plot_completion, plot_repeats, write_gif
 
 
 def frames(n: int, height: int = 24, width: int = 32) -> list[np.ndarray]:

@@ -7,8 +7,8 @@ from dataclasses import replace
 
 import pytest
 
-from executive.config import TaskConfig
-from executive.run import run_task
+from joinery.executive.config import TaskConfig
+from joinery.executive.run import run_task
 from tests.conftest import DATA
 
 pytestmark = pytest.mark.slow

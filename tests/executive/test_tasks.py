@@ -7,10 +7,10 @@ from pathlib import Path
 
 import pytest
 
-from domains.beams.task import BeamTask
-from executive.config import load_task
-from planners.pipeline import PlanOptions, plan_task
-from planners.result import PlanStatus
+from joinery.domains.beams.task import BeamTask
+from joinery.executive.config import load_task
+from joinery.planners.pipeline import PlanOptions, plan_task
+from joinery.planners.result import PlanStatus
 from tests.conftest import DATA, PLANNABLE_RAMP
 
 TASKS = DATA / "tasks"

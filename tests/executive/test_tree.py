@@ -7,8 +7,8 @@ from dataclasses import replace
 import py_trees
 import pytest
 
-from executive.config import TaskConfig
-from executive.tree import build_tree
+from joinery.executive.config import TaskConfig
+from joinery.executive.tree import build_tree
 from joinery.errors import ConfigError
 from tests.conftest import DATA
 

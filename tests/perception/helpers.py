@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from perception.keypoints.model import TrainSettings
+from joinery.perception.keypoints.model import TrainSettings
 
 TINY = TrainSettings(instances=1, views=4, steps=3, batch=4, channels=8, stacks=2, depth=2,
                      input_size=32, heatmap_size=16)

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from perception.camera import D415, Camera, Intrinsics, look_at, orbit
+from joinery.perception.camera import D415, Camera, Intrinsics, look_at, orbit
 
 SMALL = Intrinsics(80, 60, 70.0, 72.0, 41.3, 28.9)
 """A small, deliberately non-centred camera with non-square pixels."""

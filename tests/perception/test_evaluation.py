@@ -5,11 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from perception.camera import D415, Camera, orbit
-from perception.evaluation import exposed_samples, score_reconstruction, seen_by, surface_distance
-from perception.mesh import Mesh
-from perception.primitives import box
-from perception.render import Scene
+from joinery.perception.camera import D415, Camera, orbit
+from joinery.perception.evaluation import exposed_samples, score_reconstruction, seen_by, surface_distance
+from joinery.perception.mesh import Mesh
+from joinery.perception.primitives import box
+from joinery.perception.render import Scene
 
 BOX = box((0.1, 0.08, 0.05), (0.0, 0.0, 0.025))
 """A 10 x 8 x 5 cm box resting on the table (z = 0)."""

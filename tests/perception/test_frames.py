@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from joinery.errors import PerceptionError
-from perception.frames import KeypointFrame, link_frames
-from perception.objects import make_instance
+from joinery.perception.frames import KeypointFrame, link_frames
+from joinery.perception.objects import make_instance
 from tests.perception.helpers import pose_of, rotation_about
 
 HAMMER_LIKE = np.array([[0.0, 0.0, 0.0], [0.25, 0.0, 0.02], [0.25, 0.05, 0.02]])

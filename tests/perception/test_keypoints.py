@@ -7,15 +7,15 @@ import pytest
 import torch
 
 from joinery.errors import PerceptionError
-from perception.camera import D415, Camera, orbit
-from perception.keypoints.cropping import Window, crop_window
-from perception.keypoints.data import training_samples
-from perception.keypoints.detection import detect
-from perception.keypoints.heatmaps import gaussians, peaks
-from perception.keypoints.model import TrainedModel, TrainSettings, model_path
-from perception.keypoints.network import StackedHourglass
-from perception.keypoints.training import load_or_train, train
-from perception.render import View
+from joinery.perception.camera import D415, Camera, orbit
+from joinery.perception.keypoints.cropping import Window, crop_window
+from joinery.perception.keypoints.data import training_samples
+from joinery.perception.keypoints.detection import detect
+from joinery.perception.keypoints.heatmaps import gaussians, peaks
+from joinery.perception.keypoints.model import TrainedModel, TrainSettings, model_path
+from joinery.perception.keypoints.network import StackedHourglass
+from joinery.perception.keypoints.training import load_or_train, train
+from joinery.perception.render import View
 from tests.perception.helpers import TINY
 
 

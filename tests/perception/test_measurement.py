@@ -10,11 +10,11 @@ import pytest
 from scipy import ndimage
 
 from joinery.errors import PerceptionError
-from perception.camera import D415, Camera, look_at, orbit
-from perception.measurement import MeasurementSettings, measure
-from perception.noise import add_noise, sigma_mm
-from perception.primitives import box
-from perception.render import Scene, render
+from joinery.perception.camera import D415, Camera, look_at, orbit
+from joinery.perception.measurement import MeasurementSettings, measure
+from joinery.perception.noise import add_noise, sigma_mm
+from joinery.perception.primitives import box
+from joinery.perception.render import Scene, render
 
 PLANE_TOP = 0.04
 RAW = MeasurementSettings(window_px=0)

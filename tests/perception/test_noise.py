@@ -7,10 +7,10 @@ import math
 import numpy as np
 import pytest
 
-from perception.camera import D415, Camera, look_at
-from perception.noise import MAX_INCIDENCE, add_noise, sigma_mm
-from perception.primitives import box, ellipsoid
-from perception.render import Scene, render
+from joinery.perception.camera import D415, Camera, look_at
+from joinery.perception.noise import MAX_INCIDENCE, add_noise, sigma_mm
+from joinery.perception.primitives import box, ellipsoid
+from joinery.perception.render import Scene, render
 
 F = 640 / math.tan(math.radians(32.5))
 """Eq. 10: f = 0.5 · 1280 px / tan(65°/2) ≈ 1004.6 px."""

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from joinery.errors import PerceptionError
-from perception.objects import OBJECT_CLASSES, ObjectInstance, make_instance
+from joinery.perception.objects import OBJECT_CLASSES, ObjectInstance, make_instance
 
 INDICES = (0, 1, 2, 7)
 

@@ -11,13 +11,13 @@ import pytest
 from scipy.spatial import cKDTree
 
 from joinery.errors import PerceptionError
-from perception.camera import D415, Camera, look_at, orbit
-from perception.evaluation import surface_distance
-from perception.measurement import measure
-from perception.noise import add_noise
-from perception.primitives import box, ellipsoid
-from perception.psdf import FusionSettings, PsdfVolume, SurfaceCloud, fuse
-from perception.render import Scene, render
+from joinery.perception.camera import D415, Camera, look_at, orbit
+from joinery.perception.evaluation import surface_distance
+from joinery.perception.measurement import measure
+from joinery.perception.noise import add_noise
+from joinery.perception.primitives import box, ellipsoid
+from joinery.perception.psdf import FusionSettings, PsdfVolume, SurfaceCloud, fuse
+from joinery.perception.render import Scene, render
 
 GREY = np.array([[0.8, 0.8, 0.8]])
 INTRINSICS = D415.scaled(0.25)

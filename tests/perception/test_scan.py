@@ -9,10 +9,10 @@ import open3d as o3d
 import pytest
 from scipy.spatial import cKDTree
 
-from executive.cli import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_OK, main
-from perception.keypoints.training import train
-from perception.objects import make_instance
-from perception.scan import ScanSettings, scan
+from joinery.executive.cli import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_OK, main
+from joinery.perception.keypoints.training import train
+from joinery.perception.objects import make_instance
+from joinery.perception.scan import ScanSettings, scan
 from tests.perception.helpers import TINY
 
 
@@ -32,7 +32,7 @@ def test_scan_gives_a_surface_near_the_true_cup_with_sigma(cup_scan):
     instance = make_instance("cup", 1000)
     cloud = cup_scan.clouds[-1]
     true_mesh = instance.mesh.transformed(cup_scan.pose)
-    from perception.evaluation import surface_distance
+    from joinery.perception.evaluation import surface_distance
 
     distance = surface_distance(cloud.points, true_mesh)
     assert len(cloud) > 5000 and np.median(distance) < 0.001

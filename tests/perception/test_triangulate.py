@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from joinery.errors import PerceptionError
-from perception.triangulate import midpoint, ray_distances, triangulate
+from joinery.perception.triangulate import midpoint, ray_distances, triangulate
 
 TARGET = np.array([0.03, -0.02, 0.05])
 

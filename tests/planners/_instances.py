@@ -5,9 +5,9 @@ from __future__ import annotations
 import functools
 from pathlib import Path
 
-from domains.beams.task import BeamTask
-from planners.pipeline import PlanOptions, plan_task
-from planners.result import PlanResult
+from joinery.domains.beams.task import BeamTask
+from joinery.planners.pipeline import PlanOptions, plan_task
+from joinery.planners.result import PlanResult
 
 UNSOLVABLE_BEAMS = """<?xml version="1.0"?>
 <!-- Four beams whose geometry closes but that no sequence can assemble. -->

@@ -6,12 +6,12 @@ from pathlib import Path
 
 import pytest
 
-from domains.beams.bounds import coarse_lower_bound
-from domains.beams.model import FitKind
-from domains.beams.task import BeamTask
-from planners.pipeline import PlanOptions, plan_task
-from planners.result import PlanResult, PlanStatus
-from planners.validate import replay, validate
+from joinery.domains.beams.bounds import coarse_lower_bound
+from joinery.domains.beams.model import FitKind
+from joinery.domains.beams.task import BeamTask
+from joinery.planners.pipeline import PlanOptions, plan_task
+from joinery.planners.result import PlanResult, PlanStatus
+from joinery.planners.validate import replay, validate
 from tests.conftest import PLANNABLE_RAMP
 from tests.planners._instances import planned, write_unsolvable
 

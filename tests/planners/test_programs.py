@@ -8,13 +8,13 @@ from pathlib import Path
 
 import pytest
 
-from domains.beams import facts as beam_facts
-from domains.beams.task import ABSTRACT, COARSE, DIAGNOSIS, DOMAINS, FINE_MOTION, FINE_TASK, BeamTask
-from domains.beams.transitions import Sequencing
-from planners.problem import Problem
-from planners.result import Action, PlanStatus
-from planners.solver import optimise, plan
-from planners.validate import replay
+from joinery.domains.beams import facts as beam_facts
+from joinery.domains.beams.task import ABSTRACT, COARSE, DIAGNOSIS, DOMAINS, FINE_MOTION, FINE_TASK, BeamTask
+from joinery.domains.beams.transitions import Sequencing
+from joinery.planners.problem import Problem
+from joinery.planners.result import Action, PlanStatus
+from joinery.planners.solver import optimise, plan
+from joinery.planners.validate import replay
 
 INCREMENTAL = DOMAINS / "core/incremental.lp"
 SEQUENCING = DOMAINS / "beams/sequencing.lp"

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import pytest
 
-from domains.beams.task import BeamTask
-from planners.pipeline import Start, plan_task
-from planners.result import PlanStatus
-from planners.validate import replay
+from joinery.domains.beams.task import BeamTask
+from joinery.planners.pipeline import Start, plan_task
+from joinery.planners.result import PlanStatus
+from joinery.planners.validate import replay
 from tests.conftest import DATA
 
 

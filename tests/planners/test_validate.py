@@ -7,10 +7,10 @@ from dataclasses import replace
 
 import pytest
 
-from domains.beams.task import BeamTask
+from joinery.domains.beams.task import BeamTask
 from joinery.errors import PlanValidationError
-from planners.result import Action, PlanResult, Refinement
-from planners.validate import validate
+from joinery.planners.result import Action, PlanResult, Refinement
+from joinery.planners.validate import validate
 from tests.planners._instances import planned
 
 

@@ -6,10 +6,10 @@ from collections.abc import Iterator, Sequence
 
 import pytest
 
-from domains.beams.task import BeamTask
-from skills.api import SkillCall, SkillOutcome
-from skills.builtin import builtin_skills
-from skills.context import SkillContext
+from joinery.domains.beams.task import BeamTask
+from joinery.skills.api import SkillCall, SkillOutcome
+from joinery.skills.builtin import builtin_skills
+from joinery.skills.context import SkillContext
 from tests.conftest import DATA
 
 D1 = DATA / "d1.xml"

@@ -8,11 +8,11 @@ import time
 import numpy as np
 import pytest
 
-from planners.pipeline import plan_task
-from planners.result import PlanStatus
-from skills.api import SkillCall
-from skills.context import SkillContext
-from skills.registry import SkillRegistry
+from joinery.planners.pipeline import plan_task
+from joinery.planners.result import PlanStatus
+from joinery.skills.api import SkillCall
+from joinery.skills.context import SkillContext
+from joinery.skills.registry import SkillRegistry
 
 log = logging.getLogger(__name__)
 

@@ -7,10 +7,10 @@ import math
 import numpy as np
 import pytest
 
-from domains.beams.se3 import Pose
+from joinery.domains.beams.se3 import Pose
 from joinery.errors import SimulationError
-from domains.beams.se3 import pose_error
-from skills.sim import HOME, JointLimits, JointTrajectory, LineLimits, SimWorld, arc, interpolate, line
+from joinery.domains.beams.se3 import pose_error
+from joinery.skills.sim import HOME, JointLimits, JointTrajectory, LineLimits, SimWorld, arc, interpolate, line
 
 
 def test_ik_is_sub_millimetre_at_every_reachable_location(d1_reachable):

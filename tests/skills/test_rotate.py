@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from domains.beams.task import BeamTask
-from skills.context import SkillContext
+from joinery.domains.beams.task import BeamTask
+from joinery.skills.context import SkillContext
 
 from .conftest import RAMP_BEAMS, execute, execute_all
 from tests.conftest import DATA

@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 
 from joinery.errors import SkillError
-from skills.api import Skill
-from skills.registry import SkillRegistry
-from domains.beams.se3 import pose_error
-from skills.sim.motion import LineLimits
+from joinery.skills.api import Skill
+from joinery.skills.registry import SkillRegistry
+from joinery.domains.beams.se3 import pose_error
+from joinery.skills.sim.motion import LineLimits
 
 from .conftest import FASTEN_C1, PEG_C1, PICK_B4, PLACE_B4, execute, execute_all
 
@@ -31,7 +31,7 @@ def test_move_f_to_an_unknown_location_is_misuse(context):
 
 
 def test_move_local_servos_onto_a_location_from_near_it(context):
-    from skills.builtin._drive import line_move
+    from joinery.skills.builtin._drive import line_move
     execute_all(context, [("move_f", "above_input_area")])
     near = context.location_pose("above_input_area").shifted(np.array([0.01, -0.008, 0.005]))
     run = line_move(context, near, LineLimits())
@@ -150,9 +150,9 @@ def test_builtin_entry_point_registers_every_skill():
 
 
 def test_builtin_skills_register_inline():
-    import skills.builtin
+    from joinery.skills import builtin
     registry = SkillRegistry()
-    registry.add(skills.builtin, "builtin")
+    registry.add(builtin, "builtin")
     assert set(registry.entries) == BUILTIN
 
 

@@ -6,12 +6,12 @@ import numpy as np
 import pybullet as pb
 import pytest
 
-from domains.beams.locations import LocationKind
-from domains.beams.se3 import Pose
+from joinery.domains.beams.locations import LocationKind
+from joinery.domains.beams.se3 import Pose
 from joinery.errors import SimulationError
-from skills.context import SkillContext
-from domains.beams.se3 import pose_error
-from skills.sim import PEG_LENGTH, PROFILE, SimSettings, SimWorld
+from joinery.skills.context import SkillContext
+from joinery.domains.beams.se3 import pose_error
+from joinery.skills.sim import PEG_LENGTH, PROFILE, SimSettings, SimWorld
 
 from .conftest import PICK_B4, execute_all
 

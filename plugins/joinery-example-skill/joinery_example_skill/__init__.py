@@ -9,8 +9,8 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
-from skills.api import Skill, SkillCall, SkillOutcome, SkillRun
-from skills.hookspecs import hookimpl
+from joinery.skills.api import Skill, SkillCall, SkillOutcome, SkillRun
+from joinery.skills.hookspecs import hookimpl
 
 __all__ = ["WaitSkill", "joinery_register_skills"]
 

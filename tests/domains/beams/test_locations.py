@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from domains.beams.geometry import solve_geometry
-from domains.beams.locations import AREAS, ASSEMBLY_AREA, INPUT_AREA, Layout, LocationKind, build_location_graph
-from domains.beams.xml_io import load_assembly, load_beamset
+from joinery.domains.beams.geometry import solve_geometry
+from joinery.domains.beams.locations import AREAS, ASSEMBLY_AREA, INPUT_AREA, Layout, LocationKind, build_location_graph
+from joinery.domains.beams.xml_io import load_assembly, load_beamset
 from tests.conftest import DATA
 
 

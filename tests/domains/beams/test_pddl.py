@@ -7,12 +7,12 @@ from pathlib import Path
 
 import pytest
 
-from domains.beams.pddl import coarse_actions, pddl_names, write_pddl
-from domains.beams.task import BeamTask
-from planners import solver
-from planners.peer import fast_downward, fast_downward_driver, parse_plan
-from planners.result import Action, PlanStatus
-from planners.validate import replay
+from joinery.domains.beams.pddl import coarse_actions, pddl_names, write_pddl
+from joinery.domains.beams.task import BeamTask
+from joinery.planners import solver
+from joinery.planners.peer import fast_downward, fast_downward_driver, parse_plan
+from joinery.planners.result import Action, PlanStatus
+from joinery.planners.validate import replay
 
 CASES = {
     "d1": ("data", "d1.xml", "ramp_beams.xml"),

@@ -6,7 +6,7 @@ import numpy as np
 import pybullet as pb
 import pytest
 
-from domains.beams.se3 import Pose
+from joinery.domains.beams.se3 import Pose
 
 
 @pytest.mark.parametrize("axis", [(1, -1, 0), (0, 1, -1), (0, 0, 1), (1, 2, 3)])

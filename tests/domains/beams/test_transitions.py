@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import pytest
 
-from domains.beams.facts import ROBOT, coarse_initial_state, fine_initial_state
-from domains.beams.geometry import solve_geometry
-from domains.beams.locations import build_location_graph
-from domains.beams.transitions import CoarseSystem, FineSystem, Sequencing
-from domains.beams.xml_io import load_assembly, load_beamset
-from planners.result import Action
+from joinery.domains.beams.facts import ROBOT, coarse_initial_state, fine_initial_state
+from joinery.domains.beams.geometry import solve_geometry
+from joinery.domains.beams.locations import build_location_graph
+from joinery.domains.beams.transitions import CoarseSystem, FineSystem, Sequencing
+from joinery.domains.beams.xml_io import load_assembly, load_beamset
+from joinery.planners.result import Action
 from tests.conftest import DATA
 
 

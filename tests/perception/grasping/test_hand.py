@@ -11,8 +11,8 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from joinery.errors import PerceptionError
-from perception.grasping.hand import Hand
-from perception.grasping.hand_spec import HANDS
+from joinery.perception.grasping.hand import Hand
+from joinery.perception.grasping.hand_spec import HANDS
 
 
 @pytest.fixture(scope="module")

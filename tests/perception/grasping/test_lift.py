@@ -14,12 +14,12 @@ import pytest
 from scipy.spatial import ConvexHull
 
 from joinery.errors import PerceptionError
-from perception.grasping import bodies
-from perception.grasping.hand_spec import load_hand_spec
-from perception.grasping.lift import HAND, OBJECT, Grasp, LiftResult, LiftWorld, lift_test
-from perception.mesh import Mesh
-from perception.objects import OBJECT_CLASSES, make_instance
-from perception.primitives import lathe, tube
+from joinery.perception.grasping import bodies
+from joinery.perception.grasping.hand_spec import load_hand_spec
+from joinery.perception.grasping.lift import HAND, OBJECT, Grasp, LiftResult, LiftWorld, lift_test
+from joinery.perception.mesh import Mesh
+from joinery.perception.objects import OBJECT_CLASSES, make_instance
+from joinery.perception.primitives import lathe, tube
 from tests.perception.helpers import pose_of
 
 
@@ -123,7 +123,7 @@ def test_body_files_are_cached_by_mesh():
 
 
 def test_mass_properties_of_a_box_match_the_formula():
-    from perception.primitives import box
+    from joinery.perception.primitives import box
 
     props = bodies.mass_properties(box((0.1, 0.2, 0.3), (1, 2, 3)), 6.0)
     assert np.allclose(props.centre, (1, 2, 3))

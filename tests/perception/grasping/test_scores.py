@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from joinery.errors import PerceptionError
-from perception.grasping.scores import (FRICTION_CONE, ScoreWeights, centre_preference, contact_angle_score,
+from joinery.perception.grasping.scores import (FRICTION_CONE, ScoreWeights, centre_preference, contact_angle_score,
                                         grasp_score, recovery_score, surface_variation, task_product)
 
 

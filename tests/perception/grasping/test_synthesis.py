@@ -8,18 +8,18 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from executive.cli import EXIT_BAD_INPUT, main
+from joinery.executive.cli import EXIT_BAD_INPUT, main
 from joinery.errors import PerceptionError
-from perception.grasping.hand import Hand
-from perception.grasping.planner import GraspingConfig, plan_task_grasp, tasks_of
-from perception.grasping.scores import ScoreWeights
-from perception.grasping.synthesis import (Placement, Surface, SynthesisSettings, Synthesiser, contact_normals,
+from joinery.perception.grasping.hand import Hand
+from joinery.perception.grasping.planner import GraspingConfig, plan_task_grasp, tasks_of
+from joinery.perception.grasping.scores import ScoreWeights
+from joinery.perception.grasping.synthesis import (Placement, Surface, SynthesisSettings, Synthesiser, contact_normals,
                                           plan_grasp)
-from perception.grasping.trial import run_trial
-from perception.keypoints.training import train
-from perception.objects import make_instance
-from perception.primitives import box
-from perception.psdf import SurfaceCloud
+from joinery.perception.grasping.trial import run_trial
+from joinery.perception.keypoints.training import train
+from joinery.perception.objects import make_instance
+from joinery.perception.primitives import box
+from joinery.perception.psdf import SurfaceCloud
 from tests.perception.helpers import TINY
 
 WIDTH = 0.03
@@ -139,7 +139,7 @@ def screwdriver_model():
 
 
 def test_an_unknown_task_is_an_error(panda, screwdriver_model):
-    from perception.scan import scan
+    from joinery.perception.scan import scan
 
     scanned = scan(make_instance("screwdriver", 1000), screwdriver_model, seed=0)
     with pytest.raises(PerceptionError, match="known: baseline"):

@@ -11,12 +11,12 @@ import pytest
 from scipy.stats import rankdata
 
 from joinery.errors import PerceptionError
-from perception.evaluation import exposed_samples
-from perception.grasping.heatmap import heatmap_figure
-from perception.grasping.regions import TASKS, Rule, region_mask
-from perception.grasping.task_model import (TaskModel, fit_task_model, from_spherical, score, to_spherical,
+from joinery.perception.evaluation import exposed_samples
+from joinery.perception.grasping.heatmap import heatmap_figure
+from joinery.perception.grasping.regions import TASKS, Rule, region_mask
+from joinery.perception.grasping.task_model import (TaskModel, fit_task_model, from_spherical, score, to_spherical,
                                             transferred)
-from perception.objects import OBJECT_CLASSES, make_instance
+from joinery.perception.objects import OBJECT_CLASSES, make_instance
 from tests.perception.helpers import rotation_about
 
 
