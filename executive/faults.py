@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from joinery.domains.beams.locations import LocationKind
-from joinery.domains.beams.se3 import Pose
+from joinery.se3 import Pose
 from joinery.domains.beams.task import BeamTask
 from joinery.skills.api import SkillCall
 

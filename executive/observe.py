@@ -14,7 +14,7 @@ import numpy as np
 
 from joinery.domains.beams.facts import ROBOT
 from joinery.domains.beams.locations import LocationKind
-from joinery.domains.beams.se3 import Pose, pose_error
+from joinery.se3 import Pose, pose_error
 from joinery.domains.beams.task import BeamTask
 from joinery.planners.pipeline import Start
 from joinery.planners.result import Fluent, State

@@ -17,11 +17,11 @@ import numpy as np
 
 from joinery.domains.beams.locations import Location, LocationKind
 from joinery.domains.beams.model import Connection, FitKind
-from joinery.domains.beams.se3 import Pose
+from joinery.se3 import Pose
 from joinery.errors import SkillError
 
 from .api import Skill, SkillCall, SkillOutcome
-from joinery.domains.beams.se3 import pose_error
+from joinery.se3 import pose_error
 from .sim.world import SimSettings, SimWorld
 
 if TYPE_CHECKING:

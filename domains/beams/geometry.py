@@ -19,7 +19,7 @@ import numpy as np
 from joinery.errors import GeometryError
 
 from .model import Assembly, Connection, FitKind
-from .se3 import Pose
+from joinery.se3 import Pose
 
 log = logging.getLogger(__name__)
 

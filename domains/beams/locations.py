@@ -17,7 +17,7 @@ import numpy as np
 
 from .geometry import AssemblyGeometry, Placement
 from .model import Assembly, Connection, FitKind
-from .se3 import Pose
+from joinery.se3 import Pose
 
 INPUT_AREA, INTERMEDIATE_AREA, ASSEMBLY_AREA = "input_area", "intermediate_area", "assembly_area"
 AREAS = (INPUT_AREA, INTERMEDIATE_AREA, ASSEMBLY_AREA)

@@ -12,12 +12,12 @@ from typing import TypeVar
 
 import numpy as np
 
-from joinery.domains.beams.se3 import Pose
+from joinery.se3 import Pose
 
 from ..context import SkillContext
 from ..sim.motion import JointLimits, JointTrajectory, LineLimits, TimedPath, interpolate, line
 from ..sim.panda import HOME
-from joinery.domains.beams.se3 import pose_error
+from joinery.se3 import pose_error
 
 from ..sim.scene import PROFILE
 

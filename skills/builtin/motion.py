@@ -17,7 +17,7 @@ from joinery.errors import SimulationError
 
 from ..api import SkillCall, SkillOutcome, SkillRun
 from ..context import SkillContext
-from joinery.domains.beams.se3 import pose_error
+from joinery.se3 import pose_error
 from ._args import unpack
 from ._drive import move_to, servo
 

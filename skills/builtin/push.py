@@ -15,7 +15,7 @@ import numpy as np
 
 from ..api import SkillCall, SkillOutcome, SkillRun
 from ..context import SkillContext
-from joinery.domains.beams.se3 import pose_error
+from joinery.se3 import pose_error
 from ._args import unpack
 from ._drive import (close_fingers, commanded_pose, correct_held, grip_transform, insert_limits, line_move,
                      open_fingers, ready_width)

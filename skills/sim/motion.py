@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 from ruckig import InputParameter, Result, Ruckig, Trajectory
 
-from joinery.domains.beams.se3 import Pose
+from joinery.se3 import Pose
 from joinery.errors import SimulationError
 
 

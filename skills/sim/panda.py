@@ -22,12 +22,11 @@ import numpy as np
 import pybullet as pb
 import pybullet_data
 
-from joinery.domains.beams.se3 import Pose
+from joinery.se3 import Pose
 from joinery.errors import SimulationError
 
-from joinery.domains.beams.se3 import pose_error
+from joinery.se3 import pose_error
 
-from .scene import from_pybullet
 
 log = logging.getLogger(__name__)
 
@@ -118,7 +117,7 @@ class Panda:
     def ee_pose(self) -> Pose:
         """World pose of the grasp target (link 11)."""
         s = pb.getLinkState(self.uid, EE_LINK, computeForwardKinematics=True, physicsClientId=self.client)
-        return from_pybullet(s[4], s[5])
+        return Pose.from_quaternion(s[4], s[5])
 
     def finger_width(self) -> float:
         """Gap between the finger pads (m)."""
@@ -148,7 +147,7 @@ class Panda:
         for j, v in zip(ARM, q):
             pb.resetJointState(self._ik_uid, j, float(v), physicsClientId=self._ik)
         s = pb.getLinkState(self._ik_uid, EE_LINK, computeForwardKinematics=True, physicsClientId=self._ik)
-        return from_pybullet(s[4], s[5])
+        return Pose.from_quaternion(s[4], s[5])
 
     def ik(self, pose: Pose, seed: np.ndarray | None = None, posture: np.ndarray | None = None) -> IKSolution:
         """Arm joints that put the grasp target at ``pose`` (world frame).

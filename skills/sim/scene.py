@@ -22,7 +22,7 @@ import numpy as np
 import pybullet as pb
 
 from joinery.domains.beams.model import Beam
-from joinery.domains.beams.se3 import Pose
+from joinery.se3 import Pose
 
 PROFILE = 0.020
 """Side of the square extrusion (m)."""
@@ -113,21 +113,6 @@ def create_peg(client: int, name: str, pose: Pose) -> Body:
     uid = pb.createMultiBody(PEG_MASS, collision, visual, list(com.translation), list(com.quaternion_xyzw()),
                              physicsClientId=client)
     return Body(name, "peg", uid, frame_in_com, 2 * PEG_RADIUS)
-
-
-
-
-
-
-
-
-def from_pybullet(position: tuple[float, ...], quaternion: tuple[float, ...]) -> Pose:
-    """A pose from a pybullet position and xyzw quaternion."""
-    m = np.eye(4)
-    m[:3, :3] = np.asarray(pb.getMatrixFromQuaternion(quaternion)).reshape(3, 3)
-    m[:3, 3] = position
-    return Pose.from_matrix(m)
-
 
 
 def touching_beams(task) -> list[tuple[str, str]]:

@@ -35,11 +35,11 @@ import pybullet_data
 
 from joinery.domains.beams.locations import LocationKind
 from joinery.domains.beams.model import Connection
-from joinery.domains.beams.se3 import Pose
+from joinery.se3 import Pose
 from joinery.errors import SimulationError
 
 from .panda import FINGERS, Panda
-from .scene import AXIS_HEIGHT, HOLE_CLEARANCE, PROFILE, Body, create_beam, create_peg, from_pybullet, touching_beams
+from .scene import AXIS_HEIGHT, HOLE_CLEARANCE, PROFILE, Body, create_beam, create_peg, touching_beams
 
 if TYPE_CHECKING:
     from joinery.domains.beams.task import BeamTask
@@ -228,7 +228,7 @@ class SimWorld:
         """World pose of a thing's own frame (beam frame at table level, peg bottom)."""
         body = self.body(name)
         position, orientation = pb.getBasePositionAndOrientation(body.uid, physicsClientId=self.client)
-        return from_pybullet(position, orientation) @ body.frame_in_com
+        return Pose.from_quaternion(position, orientation) @ body.frame_in_com
 
     def poses(self) -> dict[str, Pose]:
         """Poses of every beam and peg."""

@@ -13,7 +13,7 @@ import numpy as np
 
 from joinery.domains.beams.facts import ROBOT
 from joinery.domains.beams.locations import LocationKind
-from joinery.domains.beams.se3 import Pose
+from joinery.se3 import Pose
 from joinery.domains.beams.task import BeamTask
 from joinery.planners.result import Action
 from joinery.skills.api import SkillCall, SkillOutcome

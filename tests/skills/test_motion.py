@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from joinery.domains.beams.se3 import Pose
+from joinery.se3 import Pose
 from joinery.errors import SimulationError
-from joinery.domains.beams.se3 import pose_error
+from joinery.se3 import pose_error
 from joinery.skills.sim import HOME, JointLimits, JointTrajectory, LineLimits, SimWorld, arc, interpolate, line
 
 

@@ -8,7 +8,7 @@ import pytest
 from joinery.errors import SkillError
 from joinery.skills.api import Skill
 from joinery.skills.registry import SkillRegistry
-from joinery.domains.beams.se3 import pose_error
+from joinery.se3 import pose_error
 from joinery.skills.sim.motion import LineLimits
 
 from .conftest import FASTEN_C1, PEG_C1, PICK_B4, PLACE_B4, execute, execute_all

@@ -7,10 +7,10 @@ import pybullet as pb
 import pytest
 
 from joinery.domains.beams.locations import LocationKind
-from joinery.domains.beams.se3 import Pose
+from joinery.se3 import Pose
 from joinery.errors import SimulationError
 from joinery.skills.context import SkillContext
-from joinery.domains.beams.se3 import pose_error
+from joinery.se3 import pose_error
 from joinery.skills.sim import PEG_LENGTH, PROFILE, SimSettings, SimWorld
 
 from .conftest import PICK_B4, execute_all
