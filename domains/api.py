@@ -1,0 +1,151 @@
+"""What a task domain hands the executive: the protocols of a domain plugin.
+
+A domain plugin (entry-point group ``joinery.domains``, see ``domains.hookspecs``)
+registers one ``Domain`` per task family. The executive knows nothing else of a
+task: it reads the generic keys of a task file itself and hands the rest to the
+domain (``Domain.read``), loads the task (``Domain.load``), and from the loaded
+``DomainTask`` takes the planning problems, the simulated world, the skill
+context, the observer, the completion measure and the names of the skills the
+fine plans need.
+
+Frames and units are the domain's own; the executive only steps the world,
+captures frames of it and compares fluents.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, Protocol
+
+import numpy as np
+
+if TYPE_CHECKING:
+    from joinery.planners.domain import TaskDomain
+    from joinery.planners.pipeline import Start
+    from joinery.planners.result import Action, State
+    from joinery.skills.api import SkillCall
+    from joinery.skills.sim.settings import SimSettings
+
+
+class World(Protocol):
+    """A simulated cell as the executive drives it (one control period per ``step``)."""
+
+    @property
+    def time(self) -> float:
+        """Simulated seconds since the world was built."""
+        ...
+
+    @property
+    def steps(self) -> int:
+        """Control periods stepped since the world was built."""
+        ...
+
+    def step(self) -> None:
+        """Advance one control period."""
+
+    def capture(self, width: int, height: int) -> np.ndarray:
+        """An RGB picture (height x width x 3, uint8) of the cell for the run's GIF."""
+        ...
+
+    def close(self) -> None:
+        """Free the physics client."""
+
+
+@dataclass(frozen=True)
+class Progress:
+    """How far a task is, read from an observed state.
+
+    ``completion`` is 0..1 (what the completion plot shows); ``complete`` is the goal
+    reached; ``counts`` are the domain's own summary figures (e.g. beams placed).
+    """
+
+    completion: float
+    complete: bool
+    counts: Mapping[str, int] = field(default_factory=dict)
+
+
+class TaskSettings(Protocol):
+    """A domain's part of a task file, read and checked (frozen)."""
+
+    @property
+    def name(self) -> str:
+        """The run's name: the default record directory is ``runs/<name>``."""
+        ...
+
+    def as_dict(self) -> dict[str, Any]:
+        """A JSON-ready copy for the run record."""
+        ...
+
+
+class DomainTask(Protocol):
+    """One loaded task of a domain: everything task-specific the executive needs."""
+
+    @property
+    def name(self) -> str: ...
+
+    @property
+    def planning(self) -> TaskDomain:
+        """The abstract, coarse and fine problems for ``planners``."""
+        ...
+
+    @property
+    def skills(self) -> frozenset[str]:
+        """Names of the skills the task's fine actions need."""
+        ...
+
+    def build_world(self, settings: SimSettings, seed: int) -> World:
+        """The simulated cell for ``seed`` (rebuilt per run: the same seed repeats exactly)."""
+        ...
+
+    def skill_context(self, world: World, rng: np.random.Generator) -> object:
+        """What the domain's skills run with in ``world``."""
+        ...
+
+    def observe(self, world: World) -> Start:
+        """The world in the planner's vocabulary: the fine state and its coarse projection."""
+        ...
+
+    def mismatches(self, expected: State, observed: State) -> list[str]:
+        """Why the world is off plan after an action (empty: it is on plan)."""
+        ...
+
+    def needless(self, action: Action, observed: State) -> str | None:
+        """Why a planned action may be skipped in the observed state (None: run it)."""
+        ...
+
+    def progress(self, state: State) -> Progress:
+        """Completion and summary counts of an observed fine state."""
+        ...
+
+    def describe(self, state: State) -> dict[str, Any]:
+        """What the run record's observation events show of a fine state (JSON-ready)."""
+        ...
+
+    def inject_fault(self, call: SkillCall, world: World, rng: np.random.Generator) -> str | None:
+        """Perturb the world after ``call`` succeeded, as a fault of it; what was done (None: nothing)."""
+        ...
+
+
+class Domain(Protocol):
+    """A task family: reads its part of task files and loads tasks.
+
+    ``keys`` are the top-level task-file keys the domain reads (beside the generic
+    ones: ``domain``, ``planner``, ``tree``, ``seed``, ``simulation``, ``faults``,
+    ``max_replans``, ``output``).
+    """
+
+    name: str
+    keys: tuple[str, ...]
+
+    def read(self, section: Mapping[str, Any], base: Path, source: str) -> TaskSettings:
+        """Check the domain's keys of the task file ``source`` (relative paths from ``base``).
+
+        Raises ``ConfigError`` naming ``source`` and every bad key; does no expensive work.
+        """
+        ...
+
+    def load(self, settings: TaskSettings) -> DomainTask:
+        """The task the settings describe (``InputError`` for bad task input)."""
+        ...
