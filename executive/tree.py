@@ -1,110 +1,199 @@
 """Behaviour trees from YAML descriptions (trees/*.yaml), built by factory functions.
 
-A node is a one-key mapping ``{type: {settings}}``. Composites: ``sequence`` and
-``selector`` (``name``, ``memory``, ``children``), ``parallel`` (``name``, ``policy``:
-success_on_all | success_on_one, ``children``). Decorators: ``retry`` (``name``,
-``attempts``, ``child``), ``timeout`` (``name``, ``seconds``, ``child``), ``inverter``.
-Behaviours: ``observe``, ``plan``, ``execute``. A setting may name a task-file value
-(``max_replans``).
+A node is a one-key mapping ``{type: {settings}}`` (empty settings may be left out:
+``plan:``). Composites: ``sequence`` and ``selector`` (``name``, ``memory``: a
+boolean, default true; ``children``: a non-empty list of nodes), ``parallel``
+(``name``, ``policy``: success_on_all | success_on_one, ``children``). Decorators:
+``retry`` (``name``, ``attempts``: an integer >= 0, failures retried; ``child``),
+``timeout`` (``name``, ``seconds`` > 0; ``child``), ``inverter`` (``name``,
+``child``). Behaviours: ``observe``, ``plan``, ``execute`` (``name``). ``attempts``
+and ``seconds`` may name a number of the task file (``attempts: max_replans``).
+
+A tree file is checked as strictly as a task file: every problem of every node (an
+unknown key, a wrong type, a node that is no one-key mapping) is reported at once in
+one ``ConfigError`` that names the file and the node's path, e.g.
+``root.retry.child.sequence.children[1]``.
 """
 
 from __future__ import annotations
 
+import difflib
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Annotated, Any, Literal
 
 import py_trees
-import yaml
+from annotated_types import Ge, Gt, MinLen
 
 from joinery.errors import ConfigError
+from joinery.settings import kind, parse, read_yaml
 
 from . import behaviours
-from .config import TaskConfig
 
-_BEHAVIOURS: dict[str, type[py_trees.behaviour.Behaviour]] = {
-    "observe": behaviours.Observe, "plan": behaviours.Plan, "execute": behaviours.Execute}
+if TYPE_CHECKING:
+    from .config import TaskConfig
+
+Behaviour = py_trees.behaviour.Behaviour
+Nodes = Annotated[tuple[object, ...], MinLen(1)]
+
+
+@dataclass(frozen=True)
+class _Leaf:
+    name: str | None = None
+
+
+@dataclass(frozen=True)
+class _Composite:
+    children: Nodes
+    name: str | None = None
+    memory: bool = True
+
+
+@dataclass(frozen=True)
+class _Parallel:
+    children: Nodes
+    name: str | None = None
+    policy: Literal["success_on_all", "success_on_one"] = "success_on_all"
+
+
+@dataclass(frozen=True)
+class _Decorator:
+    child: object
+    name: str | None = None
+
+
+@dataclass(frozen=True)
+class _Retry:
+    child: object
+    name: str | None = None
+    attempts: Annotated[int, Ge(0)] = 1
+    """Failures retried: the child runs at most ``attempts + 1`` times."""
+
+
+@dataclass(frozen=True)
+class _Timeout:
+    child: object
+    seconds: Annotated[float, Gt(0)]
+    name: str | None = None
+
+
+def _sequence(s: _Composite, children: list[Behaviour]) -> Behaviour:
+    return py_trees.composites.Sequence(name=s.name or "Sequence", memory=s.memory, children=children)
+
+
+def _selector(s: _Composite, children: list[Behaviour]) -> Behaviour:
+    return py_trees.composites.Selector(name=s.name or "Selector", memory=s.memory, children=children)
+
+
+def _parallel(s: _Parallel, children: list[Behaviour]) -> Behaviour:
+    policy = {"success_on_all": py_trees.common.ParallelPolicy.SuccessOnAll,
+              "success_on_one": py_trees.common.ParallelPolicy.SuccessOnOne}[s.policy]()
+    return py_trees.composites.Parallel(name=s.name or "Parallel", policy=policy, children=children)
+
+
+def _retry(s: _Retry, children: list[Behaviour]) -> Behaviour:
+    return py_trees.decorators.Retry(name=s.name or "Retry", child=children[0], num_failures=s.attempts + 1)
+
+
+def _timeout(s: _Timeout, children: list[Behaviour]) -> Behaviour:
+    return py_trees.decorators.Timeout(name=s.name or "Timeout", child=children[0], duration=s.seconds)
+
+
+def _inverter(s: _Decorator, children: list[Behaviour]) -> Behaviour:
+    return py_trees.decorators.Inverter(name=s.name or "Inverter", child=children[0])
+
+
+def _leaf(cls: type[Behaviour], default: str) -> Callable[[_Leaf, list[Behaviour]], Behaviour]:
+    return lambda s, _: cls(name=s.name or default)
+
+
+_NODES: dict[str, tuple[type, Callable[[Any, list[Behaviour]], Behaviour]]] = {
+    "sequence": (_Composite, _sequence), "selector": (_Composite, _selector), "parallel": (_Parallel, _parallel),
+    "retry": (_Retry, _retry), "timeout": (_Timeout, _timeout), "inverter": (_Decorator, _inverter),
+    "observe": (_Leaf, _leaf(behaviours.Observe, "Observe")), "plan": (_Leaf, _leaf(behaviours.Plan, "Plan")),
+    "execute": (_Leaf, _leaf(behaviours.Execute, "Execute"))}
+"""Node type → (its settings, its factory taking the settings and the built children)."""
+_NAMED = ("attempts", "seconds")
+"""Settings that may name a number of the task file."""
 
 
 class _Builder:
-    def __init__(self, path: Path, config: TaskConfig):
+    """Builds the nodes of one tree file, collecting every problem on the way."""
+
+    def __init__(self, path: Path, config: TaskConfig) -> None:
         self.path, self.config = path, config
-        self.factories: dict[str, Callable[[str, dict[str, Any]], py_trees.behaviour.Behaviour]] = {
-            "sequence": self._sequence, "selector": self._selector, "parallel": self._parallel,
-            "retry": self._retry, "timeout": self._timeout, "inverter": self._inverter}
+        self.problems: list[str] = []
 
-    def fail(self, where: str, message: str) -> ConfigError:
-        return ConfigError(str(self.path), [f"{where}: {message}"])
-
-    def value(self, where: str, settings: dict[str, Any], key: str, kind: type, default: Any = None) -> Any:
-        raw = settings.get(key, default)
-        if isinstance(raw, str) and kind is not str:
-            raw = getattr(self.config, raw, raw)
-        if raw is None or not isinstance(raw, kind):
-            raise self.fail(where, f"{key} must be a {getattr(kind, '__name__', 'number')}, found {raw!r}")
-        return raw
-
-    def node(self, spec: Any, where: str) -> py_trees.behaviour.Behaviour:
+    def node(self, spec: object, where: str) -> Behaviour | None:
+        """The node ``spec`` at path ``where`` (``root``, ``root.sequence.children[1]``); None on problems."""
         if not isinstance(spec, dict) or len(spec) != 1:
-            raise self.fail(where, "a node is a mapping with exactly one key, its type")
-        (kind, settings), = spec.items()
-        settings = settings or {}
-        where = f"{where}.{kind}"
-        if kind in _BEHAVIOURS:
-            return _BEHAVIOURS[kind](name=settings.get("name", kind.capitalize()))
-        if kind not in self.factories:
-            known = ", ".join(sorted([*self.factories, *_BEHAVIOURS]))
-            raise self.fail(where, f"unknown node type {kind!r} (known: {known})")
-        return self.factories[kind](where, settings)
+            self.problems.append(f"node {where}: expected a mapping with exactly one key, the node type "
+                                 f"(one of {', '.join(_NODES)}), found {_describe(spec)}")
+            return None
+        (type_, settings), = spec.items()
+        if type_ not in _NODES:
+            close = difflib.get_close_matches(str(type_), _NODES, n=1)
+            hint = f"did you mean {close[0]}?" if close else f"known: {', '.join(sorted(_NODES))}"
+            self.problems.append(f"node {where}: unknown node type {type_!r} ({hint})")
+            return None
+        where = f"{where}.{type_}"
+        cls, factory = _NODES[type_]
+        values = self.settings(settings)
+        try:
+            parsed: Any = parse(cls, values, str(self.path), where)
+        except ConfigError as error:
+            self.problems += error.problems
+            parsed = None
+        children = self.children(settings, where) if isinstance(settings, dict) else []
+        built = [child for child in children if child is not None]
+        if parsed is None or len(built) < len(children):
+            return None
+        return factory(parsed, built)
 
-    def children(self, where: str, settings: dict[str, Any]) -> list[py_trees.behaviour.Behaviour]:
-        specs = settings.get("children")
-        if not isinstance(specs, list) or not specs:
-            raise self.fail(where, "children must be a non-empty list")
-        return [self.node(c, f"{where}[{i}]") for i, c in enumerate(specs)]
+    def settings(self, settings: object) -> object:
+        """``settings`` with named task-file numbers in place of their names, and the child
+        nodes as placeholders (they are checked on their own, with their own paths)."""
+        if not isinstance(settings, dict):
+            return settings
+        values = dict(settings)
+        for key in _NAMED:
+            if isinstance(values.get(key), str):
+                values[key] = self.named(values[key])
+        if isinstance(values.get("children"), list):
+            values["children"] = [0] * len(values["children"])
+        if "child" in values:
+            values["child"] = 0
+        return values
 
-    def _sequence(self, where: str, s: dict[str, Any]) -> py_trees.behaviour.Behaviour:
-        return py_trees.composites.Sequence(name=s.get("name", "Sequence"), memory=bool(s.get("memory", True)),
-                                            children=self.children(where, s))
+    def named(self, name: str) -> object:
+        """The number the task file gives ``name`` (``max_replans``); ``name`` itself when none."""
+        value = getattr(self.config, name, None) if not name.startswith("_") else None
+        return value if isinstance(value, (int, float)) and not isinstance(value, bool) else name
 
-    def _selector(self, where: str, s: dict[str, Any]) -> py_trees.behaviour.Behaviour:
-        return py_trees.composites.Selector(name=s.get("name", "Selector"), memory=bool(s.get("memory", True)),
-                                            children=self.children(where, s))
+    def children(self, settings: dict[Any, Any], where: str) -> list[Behaviour | None]:
+        if isinstance(settings.get("children"), list):
+            return [self.node(c, f"{where}.children[{i}]") for i, c in enumerate(settings["children"])]
+        if "child" in settings:
+            return [self.node(settings["child"], f"{where}.child")]
+        return []
 
-    def _parallel(self, where: str, s: dict[str, Any]) -> py_trees.behaviour.Behaviour:
-        policies = {"success_on_all": py_trees.common.ParallelPolicy.SuccessOnAll(),
-                    "success_on_one": py_trees.common.ParallelPolicy.SuccessOnOne()}
-        policy = s.get("policy", "success_on_all")
-        if policy not in policies:
-            raise self.fail(where, f"policy must be one of {', '.join(policies)}")
-        return py_trees.composites.Parallel(name=s.get("name", "Parallel"), policy=policies[policy],
-                                            children=self.children(where, s))
 
-    def _child(self, where: str, s: dict[str, Any]) -> py_trees.behaviour.Behaviour:
-        if "child" not in s:
-            raise self.fail(where, "a decorator needs a child")
-        return self.node(s["child"], where)
-
-    def _retry(self, where: str, s: dict[str, Any]) -> py_trees.behaviour.Behaviour:
-        attempts = self.value(where, s, "attempts", int, 1)
-        return py_trees.decorators.Retry(name=s.get("name", "Retry"), child=self._child(where, s),
-                                         num_failures=attempts + 1)
-
-    def _timeout(self, where: str, s: dict[str, Any]) -> py_trees.behaviour.Behaviour:
-        seconds = float(self.value(where, s, "seconds", (int, float)))  # type: ignore[arg-type]
-        return py_trees.decorators.Timeout(name=s.get("name", "Timeout"), child=self._child(where, s), duration=seconds)
-
-    def _inverter(self, where: str, s: dict[str, Any]) -> py_trees.behaviour.Behaviour:
-        return py_trees.decorators.Inverter(name=s.get("name", "Inverter"), child=self._child(where, s))
+def _describe(spec: object) -> str:
+    if isinstance(spec, dict):
+        return f"a mapping with {len(spec)} keys ({', '.join(map(str, spec))})" if spec else "an empty mapping"
+    text = repr(spec)
+    return f"{kind(spec)} ({text if len(text) <= 60 else text[:57] + '...'})"
 
 
 def build_tree(config: TaskConfig) -> py_trees.trees.BehaviourTree:
-    """The tree the task file names (default ``trees/assembly.yaml``)."""
+    """The tree the task file names (default ``trees/assembly.yaml``); ``ConfigError`` on a bad file.
+
+    Only ``config.tree``, and the task-file numbers a tree names (``max_replans``), are used.
+    """
     path = Path(config.tree)
-    try:
-        spec = yaml.safe_load(path.read_text())
-    except OSError as exc:
-        raise ConfigError(str(config.path), [f"tree: cannot read {path}: {exc.strerror}"]) from exc
-    except yaml.YAMLError as exc:
-        raise ConfigError(str(path), [f"YAML syntax: {exc}"]) from exc
-    return py_trees.trees.BehaviourTree(_Builder(path, config).node(spec, "root"))
+    builder = _Builder(path, config)
+    root = builder.node(read_yaml(path), "root")
+    if builder.problems or root is None:
+        raise ConfigError(str(path), builder.problems)
+    return py_trees.trees.BehaviourTree(root)
