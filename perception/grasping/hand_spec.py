@@ -9,20 +9,54 @@ moves along it towards the object), the open joint positions and the eigengrasps
 joint position q(a) = open + a · e for amplitude a in [0, 1] (clipped to the joint
 limits), closing over ``closing_steps`` steps. ``links`` optionally keeps only some
 URDF links (the Panda hand out of the whole arm). Lengths in metres.
+
+A hand file is read with ``joinery.settings``: every problem of it (an unknown key, a
+wrong type, a vector without one value per joint, a missing URDF) is reported at once in
+one ``ConfigError`` naming the file and the key.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Annotated
 
 import numpy as np
-import yaml
+from annotated_types import Gt, MinLen
 
-from joinery.errors import PerceptionError
+from joinery.errors import ConfigError, PerceptionError
+from joinery.settings import parse, read_yaml
 
 HANDS = Path(__file__).resolve().parent / "hands"
 """Shipped hand files: ``panda.yaml`` (pybullet_data's Franka hand) and ``three_finger.yaml`` (ours)."""
+
+Vector = tuple[float, float, float]
+Names = Annotated[tuple[Annotated[str, MinLen(1)], ...], MinLen(1)]
+
+
+@dataclass(frozen=True)
+class _Contact:
+    point: Vector
+    normal: Vector
+
+
+@dataclass(frozen=True)
+class _HandFile:
+    """A hand file as written (the keys, types and ranges a hand file may have)."""
+
+    urdf: Annotated[str, MinLen(1)]
+    base_link: Annotated[str, MinLen(1)]
+    joints: Names
+    touch_links: Names
+    primary_link: Annotated[str, MinLen(1)]
+    primary_contact: _Contact
+    approach: Vector
+    open: tuple[float, ...]
+    eigengrasps: Annotated[tuple[tuple[float, ...], ...], MinLen(1)]
+    name: Annotated[str, MinLen(1)] | None = None
+    links: tuple[Annotated[str, MinLen(1)], ...] = ()
+    closing_steps: Annotated[int, Gt(0)] = 40
+    grip_force: Annotated[float, Gt(0)] = 70.0
 
 
 @dataclass(frozen=True)
@@ -56,47 +90,50 @@ def _resolve(path: str, beside: Path) -> Path:
     return (beside / path).resolve()
 
 
-def _vector(data: dict, key: str, size: int, path: Path) -> np.ndarray:
-    value = np.asarray(data.get(key, []), dtype=float)
-    if value.shape != (size,):
-        raise PerceptionError(f"{path}: {key} must be a list of {size} numbers, got {data.get(key)!r}")
-    return value
-
-
 def load_hand_spec(name_or_path: str | Path) -> HandSpec:
-    """A shipped hand by name (``panda``, ``three_finger``) or a hand YAML file."""
+    """A shipped hand by name (``panda``, ``three_finger``) or a hand YAML file.
+
+    Raises PerceptionError for an unknown name and ``ConfigError`` listing every problem
+    of a hand file: unreadable, no mapping, an unknown key, a wrong type, a joint vector
+    without one value per joint, a primary link that is no touch link, a missing URDF.
+    """
     path = Path(name_or_path)
     if path.suffix not in (".yaml", ".yml"):
         path = HANDS / f"{name_or_path}.yaml"
         if not path.is_file():
             known = sorted(p.stem for p in HANDS.glob("*.yaml"))
             raise PerceptionError(f"unknown hand {name_or_path!r}; known: {', '.join(known)}")
-    try:
-        data = yaml.safe_load(path.read_text())
-    except (OSError, yaml.YAMLError) as error:
-        raise PerceptionError(f"{path}: cannot read the hand file ({error})") from error
-    problems = [f"missing key {key}" for key in ("urdf", "base_link", "joints", "touch_links", "primary_link",
-                                                    "eigengrasps", "open") if not data.get(key)]
+    hand = parse(_HandFile, read_yaml(path), str(path))
+    urdf = _resolve(hand.urdf, path.parent)
+    problems = _problems(hand, urdf)
     if problems:
-        raise PerceptionError(f"{path}: {'; '.join(problems)} (a hand needs touch links and eigengrasps)")
-    joints = tuple(data["joints"])
-    touch = tuple(data["touch_links"])
-    if data["primary_link"] not in touch:
-        raise PerceptionError(f"{path}: primary_link {data['primary_link']!r} is not one of the touch links {touch}")
-    primary = data.get("primary_contact", {})
-    eigengrasps = tuple(np.asarray(e, dtype=float) for e in data["eigengrasps"])
-    for index, eigengrasp in enumerate(eigengrasps):
-        if eigengrasp.shape != (len(joints),) or not np.any(eigengrasp):
-            raise PerceptionError(f"{path}: eigengrasp {index} must give a non-zero value for each of the "
-                                  f"{len(joints)} joints {joints}")
-    urdf = _resolve(str(data["urdf"]), path.parent)
+        raise ConfigError(str(path), problems)
+    point, normal = np.asarray(hand.primary_contact.point), np.asarray(hand.primary_contact.normal)
+    approach = np.asarray(hand.approach)
+    return HandSpec(name=hand.name or path.stem, urdf=urdf, base_link=hand.base_link, links=hand.links,
+                    joints=hand.joints, touch_links=hand.touch_links, primary_link=hand.primary_link,
+                    primary_point=point, primary_normal=normal / np.linalg.norm(normal),
+                    approach=approach / np.linalg.norm(approach), open=np.asarray(hand.open),
+                    eigengrasps=tuple(np.asarray(e) for e in hand.eigengrasps), closing_steps=hand.closing_steps,
+                    grip_force=hand.grip_force)
+
+
+def _problems(hand: _HandFile, urdf: Path) -> list[str]:
+    """What is wrong with a well-typed hand file as a whole."""
+    joints = f"{len(hand.joints)} joint{'s' if len(hand.joints) > 1 else ''} ({', '.join(hand.joints)})"
+    problems = []
+    if hand.primary_link not in hand.touch_links:
+        problems.append(f"key primary_link: {hand.primary_link!r} is not one of the touch links "
+                        f"({', '.join(hand.touch_links)})")
+    if len(hand.open) != len(hand.joints):
+        problems.append(f"key open: expected one value for each of the {joints}, found {list(hand.open)}")
+    for index, eigengrasp in enumerate(hand.eigengrasps):
+        if len(eigengrasp) != len(hand.joints) or not any(eigengrasp):
+            problems.append(f"key eigengrasps[{index}]: expected a non-zero value for each of the {joints}, "
+                            f"found {list(eigengrasp)}")
+    for key, vector in (("primary_contact.normal", hand.primary_contact.normal), ("approach", hand.approach)):
+        if not any(vector):
+            problems.append(f"key {key}: expected a non-zero vector, found {list(vector)}")
     if not urdf.is_file():
-        raise PerceptionError(f"{path}: URDF {urdf} does not exist")
-    normal = _vector(primary, "normal", 3, path)
-    approach = _vector(data, "approach", 3, path)
-    return HandSpec(name=str(data.get("name", path.stem)), urdf=urdf, base_link=str(data["base_link"]),
-                    links=tuple(data.get("links", ())), joints=joints, touch_links=touch,
-                    primary_link=str(data["primary_link"]), primary_point=_vector(primary, "point", 3, path),
-                    primary_normal=normal / np.linalg.norm(normal), approach=approach / np.linalg.norm(approach),
-                    open=_vector(data, "open", len(joints), path), eigengrasps=eigengrasps,
-                    closing_steps=int(data.get("closing_steps", 40)), grip_force=float(data.get("grip_force", 70.0)))
+        problems.append(f"key urdf: {'is not a file' if urdf.exists() else 'file not found'}: {urdf}")
+    return problems

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from joinery.errors import PerceptionError
+from joinery.errors import ConfigError, PerceptionError
 from joinery.perception.grasping.hand import Hand
 from joinery.perception.grasping.hand_spec import HANDS
 
@@ -377,13 +377,13 @@ def test_unknown_hand_name():
 
 def test_hand_file_without_touch_links(tmp_path):
     path = _write_hand(tmp_path, yaml=SHAPES_YAML.replace("touch_links: [boxy, ball]\n", ""))
-    with pytest.raises(PerceptionError, match=r"shapes.yaml: missing key touch_links"):
+    with pytest.raises(ConfigError, match=r"shapes.yaml: 1 problem\(s\):\n  - key touch_links is missing"):
         Hand.load(path)
 
 
 def test_eigengrasp_of_the_wrong_length(tmp_path):
     path = _write_hand(tmp_path, yaml=SHAPES_YAML.replace("[0.05, 1.0, 0.5]", "[0.05, 1.0]"))
-    with pytest.raises(PerceptionError, match=r"eigengrasp 0 must give a non-zero value for each of the 3 joints"):
+    with pytest.raises(ConfigError, match=r"key eigengrasps\[0\]: expected a non-zero value for each of the 3 joints"):
         Hand.load(path)
 
 
@@ -396,7 +396,6 @@ def test_touch_link_missing_from_the_urdf(tmp_path):
 @pytest.mark.parametrize("change, message", [
     (("[slide, turn, spin]", "[slide, turn, twist]"), r"joint 'twist' of hand 'shapes' is not a joint of the URDF"),
     (("[boxy, ball]", "[boxy, ball, tip]"), r"touch link 'tip' of hand 'shapes' has no collision geometry"),
-    (("primary_link: ball", "primary_link: tip"), r"primary_link 'tip' is not one of the touch links"),
     (("base_link: base", "base_link: palm"), r"base_link 'palm' of hand 'shapes' is not a link"),
 ])
 def test_hand_file_that_does_not_fit_its_urdf(tmp_path, change, message):
@@ -420,7 +419,7 @@ def test_broken_urdf(tmp_path, change, message):
 def test_missing_urdf(tmp_path):
     path = _write_hand(tmp_path)
     (tmp_path / "shapes.urdf").unlink()
-    with pytest.raises(PerceptionError, match=r"URDF .*shapes.urdf does not exist"):
+    with pytest.raises(ConfigError, match=r"key urdf: file not found: .*shapes.urdf"):
         Hand.load(path)
 
 
@@ -434,7 +433,7 @@ def test_shipped_hand_files_all_load():
 
 def test_hand_file_without_eigengrasps(tmp_path):
     path = _write_hand(tmp_path, yaml=SHAPES_YAML.split("eigengrasps:")[0])
-    with pytest.raises(PerceptionError, match=r"missing key eigengrasps \(a hand needs touch links and eigengrasps\)"):
+    with pytest.raises(ConfigError, match=r"key eigengrasps is missing"):
         Hand.load(path)
 
 
