@@ -10,7 +10,7 @@ The arm is position-controlled (pybullet's joint PD motors at the URDF's effort
 limits, with velocity feed-forward): unlike setting joint states kinematically,
 contacts then push back on the hand, so forces on held objects are physical and
 the arm cannot tunnel through the table. IK and FK run on a kinematic copy of the
-robot in a private DIRECT client, so solving never disturbs the simulated robot.
+robot in a ``Physics`` of its own, so solving never disturbs the simulated robot.
 """
 
 from __future__ import annotations
@@ -19,13 +19,11 @@ import logging
 from dataclasses import dataclass
 
 import numpy as np
-import pybullet as pb
-import pybullet_data
 
-from joinery.se3 import Pose
 from joinery.errors import SimulationError
+from joinery.se3 import Pose, pose_error
 
-from joinery.se3 import pose_error
+from .physics import Physics
 
 
 log = logging.getLogger(__name__)
@@ -72,56 +70,59 @@ class IKSolution:
 
 
 class Panda:
-    """The robot in the world's pybullet client (``client``), base fixed at the origin."""
+    """The robot as body ``name`` of the world's ``physics``, base fixed at the origin."""
 
-    def __init__(self, client: int, home: tuple[float, ...] = HOME, finger_gap: float = 2 * FINGER_OPEN):
-        self.client = client
-        pb.setAdditionalSearchPath(pybullet_data.getDataPath(), physicsClientId=client)
-        self.uid = pb.loadURDF(URDF, [0, 0, 0], useFixedBase=True, physicsClientId=client)
-        info = [pb.getJointInfo(self.uid, j, physicsClientId=client) for j in ARM]
+    def __init__(self, physics: Physics, home: tuple[float, ...] = HOME, finger_gap: float = 2 * FINGER_OPEN,
+                 name: str = "panda"):
+        self.physics, self.name = physics, name
+        bullet = physics.bullet
+        self.uid = physics.load_urdf(name, URDF, fixed=True)
+        info = [bullet.getJointInfo(self.uid, j) for j in ARM]
         self.lower = np.array([i[8] for i in info])
         self.upper = np.array([i[9] for i in info])
         self.max_force = np.array([i[10] for i in info])
         self.max_velocity = np.array([i[11] for i in info])
         self.home = np.asarray(home, float)
-        for j, q in zip(ARM, self.home):
-            pb.resetJointState(self.uid, j, q, physicsClientId=client)
-        for j in FINGERS:
-            pb.resetJointState(self.uid, j, finger_gap / 2, physicsClientId=client)
-        gear = pb.createConstraint(self.uid, FINGERS[0], self.uid, FINGERS[1], pb.JOINT_GEAR, [1, 0, 0],
-                                   [0, 0, 0], [0, 0, 0], physicsClientId=client)
-        pb.changeConstraint(gear, gearRatio=-1, erp=0.1, maxForce=50, physicsClientId=client)
-        pb.setJointMotorControl2(self.uid, FINGERS[1], pb.VELOCITY_CONTROL, force=0, physicsClientId=client)
+        physics.reset_joints(name, ARM, self.home)
+        physics.reset_joints(name, FINGERS, [finger_gap / 2] * len(FINGERS))
+        gear = bullet.createConstraint(self.uid, FINGERS[0], self.uid, FINGERS[1], bullet.JOINT_GEAR, [1, 0, 0],
+                                       [0, 0, 0], [0, 0, 0])
+        bullet.changeConstraint(gear, gearRatio=-1, erp=0.1, maxForce=50)
+        bullet.setJointMotorControl2(self.uid, FINGERS[1], bullet.VELOCITY_CONTROL, force=0)
+        self._motors = bullet.setJointMotorControlArray
+        self._motor = bullet.setJointMotorControl2
+        self._position_control = bullet.POSITION_CONTROL
         self.target = self.home.copy()
         self.finger_target = finger_gap / 2
         self.command(self.home)
         self.command_fingers(finger_gap)
-        self._ik = pb.connect(pb.DIRECT)
-        pb.setAdditionalSearchPath(pybullet_data.getDataPath(), physicsClientId=self._ik)
-        self._ik_uid = pb.loadURDF(URDF, [0, 0, 0], useFixedBase=True, physicsClientId=self._ik)
+        self._ik = Physics()
+        """A kinematic copy of the robot in a world of its own, for IK and FK."""
+        self._ik_uid = self._ik.load_urdf(name, URDF, fixed=True)
+        self._ik_reset = self._ik.bullet.resetJointStatesMultiDof
+        self._ik_solve = self._ik.bullet.calculateInverseKinematics
+        self._ik_link = self._ik.bullet.getLinkState
 
     def close(self) -> None:
-        if self._ik >= 0:
-            pb.disconnect(self._ik)
-            self._ik = -1
+        """Close the kinematic copy's world (the robot's own world belongs to its owner)."""
+        self._ik.close()
 
     # -- state ----------------------------------------------------------------
     def q(self) -> np.ndarray:
         """Arm joint positions (rad)."""
-        return np.array([s[0] for s in pb.getJointStates(self.uid, ARM, physicsClientId=self.client)])
+        return self.physics.joint_positions(self.name, ARM)
 
     def qd(self) -> np.ndarray:
         """Arm joint velocities (rad/s)."""
-        return np.array([s[1] for s in pb.getJointStates(self.uid, ARM, physicsClientId=self.client)])
+        return self.physics.joint_velocities(self.name, ARM)
 
     def ee_pose(self) -> Pose:
         """World pose of the grasp target (link 11)."""
-        s = pb.getLinkState(self.uid, EE_LINK, computeForwardKinematics=True, physicsClientId=self.client)
-        return Pose.from_quaternion(s[4], s[5])
+        return self.physics.link_pose(self.name, EE_LINK)
 
     def finger_width(self) -> float:
         """Gap between the finger pads (m)."""
-        return float(sum(s[0] for s in pb.getJointStates(self.uid, FINGERS, physicsClientId=self.client)))
+        return float(sum(self.physics.joint_positions(self.name, FINGERS)))
 
     # -- commands -------------------------------------------------------------
     def command(self, q: np.ndarray, qd: np.ndarray | None = None) -> None:
@@ -129,24 +130,21 @@ class Panda:
         q = np.clip(np.asarray(q, float), self.lower, self.upper)
         self.target = q
         velocities = np.zeros(7) if qd is None else np.asarray(qd, float)
-        pb.setJointMotorControlArray(self.uid, ARM, pb.POSITION_CONTROL, targetPositions=q.tolist(),
-                                     targetVelocities=velocities.tolist(), forces=self.max_force.tolist(),
-                                     positionGains=[POSITION_GAIN] * 7, velocityGains=[VELOCITY_GAIN] * 7,
-                                     physicsClientId=self.client)
+        self._motors(self.uid, ARM, self._position_control, targetPositions=q.tolist(),
+                     targetVelocities=velocities.tolist(), forces=self.max_force.tolist(),
+                     positionGains=[POSITION_GAIN] * 7, velocityGains=[VELOCITY_GAIN] * 7)
 
     def command_fingers(self, width: float, force: float = FINGER_FORCE) -> None:
         """Drive the finger gap towards ``width`` (m) with at most ``force`` (N)."""
         half = float(np.clip(width / 2, 0.0, FINGER_OPEN))
         self.finger_target = half
-        pb.setJointMotorControl2(self.uid, FINGERS[0], pb.POSITION_CONTROL, targetPosition=half, force=force,
-                                 maxVelocity=0.1, physicsClientId=self.client)
+        self._motor(self.uid, FINGERS[0], self._position_control, targetPosition=half, force=force, maxVelocity=0.1)
 
     # -- kinematics -----------------------------------------------------------
     def fk(self, q: np.ndarray) -> Pose:
         """Grasp-target pose for arm joints ``q`` (computed on the kinematic copy)."""
-        for j, v in zip(ARM, q):
-            pb.resetJointState(self._ik_uid, j, float(v), physicsClientId=self._ik)
-        s = pb.getLinkState(self._ik_uid, EE_LINK, computeForwardKinematics=True, physicsClientId=self._ik)
+        self._ik_reset(self._ik_uid, ARM, [[float(v)] for _, v in zip(ARM, q)])
+        s = self._ik_link(self._ik_uid, EE_LINK, computeForwardKinematics=True)
         return Pose.from_quaternion(s[4], s[5])
 
     def ik(self, pose: Pose, seed: np.ndarray | None = None, posture: np.ndarray | None = None) -> IKSolution:
@@ -162,16 +160,14 @@ class Panda:
         position, orientation = list(pose.translation), list(pose.quaternion_xyzw())
         best: IKSolution | None = None
         for round_ in range(IK_ROUNDS):
-            for j, v in zip(ARM, q):
-                pb.resetJointState(self._ik_uid, j, float(v), physicsClientId=self._ik)
+            self._ik_reset(self._ik_uid, ARM, [[float(v)] for _, v in zip(ARM, q)])
             extra = {}
             if posture is not None and round_ == 0:
                 extra = dict(lowerLimits=[*self.lower, 0, 0], upperLimits=[*self.upper, 0.04, 0.04],
                              jointRanges=[*(self.upper - self.lower), 0.04, 0.04],
                              restPoses=[*np.asarray(posture, float), 0.02, 0.02])
-            out = pb.calculateInverseKinematics(self._ik_uid, EE_LINK, position, orientation,
-                                                maxNumIterations=IK_ITERATIONS, residualThreshold=IK_RESIDUAL,
-                                                physicsClientId=self._ik, **extra)
+            out = self._ik_solve(self._ik_uid, EE_LINK, position, orientation, maxNumIterations=IK_ITERATIONS,
+                                 residualThreshold=IK_RESIDUAL, **extra)
             q = np.clip(np.asarray(out[:7], float), self.lower, self.upper)
             d, a = pose_error(self.fk(q), pose)
             if best is None or d + 0.1 * a < best.position_error + 0.1 * best.angle_error:

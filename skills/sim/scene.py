@@ -19,10 +19,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import pybullet as pb
 
 from joinery.domains.beams.model import Beam
 from joinery.se3 import Pose
+
+from .physics import Physics
 
 PROFILE = 0.020
 """Side of the square extrusion (m)."""
@@ -55,7 +56,7 @@ class Box:
 
 @dataclass(frozen=True)
 class Body:
-    """A body in the world: ``uid`` in its pybullet client, ``frame_in_com`` as described above."""
+    """A body in the world: ``uid`` in its ``Physics``, ``frame_in_com`` as described above."""
 
     name: str
     kind: str
@@ -84,34 +85,34 @@ def beam_frame_in_com(beam: Beam, z_sign: int) -> Pose:
     return Pose.translation_only(-beam.span_mm / 2000, 0.0, -z_sign * AXIS_HEIGHT)
 
 
-def create_beam(client: int, beam: Beam, pose: Pose, z_sign: int, fixed: bool) -> Body:
-    """A beam body whose own frame lies at ``pose``; ``fixed`` makes it static (mass 0)."""
+def create_beam(physics: Physics, beam: Beam, pose: Pose, z_sign: int, fixed: bool) -> Body:
+    """A beam body named after the beam whose own frame lies at ``pose``; ``fixed`` makes it
+    static (mass 0)."""
     boxes = beam_boxes(beam)
     middle = beam.span_mm / 2000
     positions = [[b.centre_x - middle, 0.0, 0.0] for b in boxes]
     extents = [list(b.half_extents) for b in boxes]
     colours = [(JOINT_COLOUR if b.joint else (BASE_COLOUR if fixed else LINK_COLOUR)) for b in boxes]
-    collision = pb.createCollisionShapeArray([pb.GEOM_BOX] * len(boxes), halfExtents=extents,
-                                             collisionFramePositions=positions, physicsClientId=client)
-    visual = pb.createVisualShapeArray([pb.GEOM_BOX] * len(boxes), halfExtents=extents,
-                                       visualFramePositions=positions, rgbaColors=colours, physicsClientId=client)
+    bullet = physics.bullet
+    collision = bullet.createCollisionShapeArray([bullet.GEOM_BOX] * len(boxes), halfExtents=extents,
+                                                 collisionFramePositions=positions)
+    visual = bullet.createVisualShapeArray([bullet.GEOM_BOX] * len(boxes), halfExtents=extents,
+                                           visualFramePositions=positions, rgbaColors=colours)
     length = sum(b.half_extents[0] * 2 for b in boxes)
     frame_in_com = beam_frame_in_com(beam, z_sign)
     com = pose @ frame_in_com.inverse()
-    uid = pb.createMultiBody(0.0 if fixed else BEAM_DENSITY * length, collision, visual,
-                             list(com.translation), list(com.quaternion_xyzw()), physicsClientId=client)
+    uid = physics.create_body(beam.name, 0.0 if fixed else BEAM_DENSITY * length, collision, visual, com)
     return Body(beam.name, "beam", uid, frame_in_com, PROFILE)
 
 
-def create_peg(client: int, name: str, pose: Pose) -> Body:
-    """A cylindrical peg standing with its bottom face at ``pose``."""
-    collision = pb.createCollisionShape(pb.GEOM_CYLINDER, radius=PEG_RADIUS, height=PEG_LENGTH, physicsClientId=client)
-    visual = pb.createVisualShape(pb.GEOM_CYLINDER, radius=PEG_RADIUS, length=PEG_LENGTH, rgbaColor=PEG_COLOUR,
-                                  physicsClientId=client)
+def create_peg(physics: Physics, name: str, pose: Pose) -> Body:
+    """A cylindrical peg named ``name`` standing with its bottom face at ``pose``."""
+    bullet = physics.bullet
+    collision = bullet.createCollisionShape(bullet.GEOM_CYLINDER, radius=PEG_RADIUS, height=PEG_LENGTH)
+    visual = bullet.createVisualShape(bullet.GEOM_CYLINDER, radius=PEG_RADIUS, length=PEG_LENGTH, rgbaColor=PEG_COLOUR)
     frame_in_com = Pose.translation_only(0.0, 0.0, -PEG_LENGTH / 2)
     com = pose @ frame_in_com.inverse()
-    uid = pb.createMultiBody(PEG_MASS, collision, visual, list(com.translation), list(com.quaternion_xyzw()),
-                             physicsClientId=client)
+    uid = physics.create_body(name, PEG_MASS, collision, visual, com)
     return Body(name, "peg", uid, frame_in_com, 2 * PEG_RADIUS)
 
 

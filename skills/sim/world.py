@@ -1,4 +1,4 @@
-"""``SimWorld``: the one facade that owns the pybullet client of an execution.
+"""``SimWorld``: the simulated cell of an execution, on the ``Physics`` facade it owns.
 
 The world is built from a ``BeamTask`` and rebuilt per seed (``resetSimulation``
 and loading everything again), which makes it repeat exactly: the same seed and
@@ -30,16 +30,16 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
-import pybullet as pb
-import pybullet_data
 
 from joinery.domains.beams.locations import LocationKind
 from joinery.domains.beams.model import Connection
-from joinery.se3 import Pose
 from joinery.errors import SimulationError
+from joinery.se3 import Pose
 
-from .panda import FINGERS, Panda
+from .panda import EE_LINK, FINGERS, Panda
+from .physics import Contact, Physics
 from .scene import AXIS_HEIGHT, HOLE_CLEARANCE, PROFILE, Body, create_beam, create_peg, touching_beams
+from .settings import SimSettings
 
 if TYPE_CHECKING:
     from joinery.domains.beams.task import BeamTask
@@ -56,34 +56,6 @@ HOLE_CAPTURE = 0.010
 """A peg farther than this (m) from its hole axis is not at its hole at all."""
 SEAT_FORCE = 2000.0
 GRASP_FORCE = 500.0
-
-
-@dataclass(frozen=True)
-class SimSettings:
-    """How to simulate: GUI or headless, physics step (s), control rate (Hz), camera."""
-
-    gui: bool = False
-    time_step: float = 1.0 / 240.0
-    control_rate: float = 240.0
-    """Skills yield once per control period; each period is one or more physics steps."""
-    solver_iterations: int = 50
-    finger_gap: float = 0.032
-    """Finger gap at the start (m): a 20 mm beam fits between the fingers with margin,
-    and the fingers clear the beams presented beside it."""
-    input_jitter: float = 0.0
-    """Uniform lateral noise (m) on where beams and pegs are presented, drawn from the seed."""
-    camera_target: tuple[float, float, float] = (0.15, -0.15, 0.0)
-    camera_distance: float = 1.6
-    camera_yaw: float = 90.0
-    camera_pitch: float = -65.0
-
-    @property
-    def substeps(self) -> int:
-        return max(1, round(1.0 / (self.control_rate * self.time_step)))
-
-    @property
-    def control_period(self) -> float:
-        return self.substeps * self.time_step
 
 
 @dataclass(frozen=True)
@@ -114,26 +86,21 @@ class SimWorld:
         self.settings = settings
         self.seed = seed
         self.rng = np.random.default_rng(seed)
-        self.client = pb.connect(pb.GUI if settings.gui else pb.DIRECT)
-        if self.client < 0:
-            raise SimulationError("cannot connect to pybullet (a GUI needs a display)")
-        c = self.client
-        pb.resetSimulation(physicsClientId=c)
-        pb.setAdditionalSearchPath(pybullet_data.getDataPath(), physicsClientId=c)
-        pb.setGravity(0, 0, -9.81, physicsClientId=c)
-        pb.setTimeStep(settings.time_step, physicsClientId=c)
-        pb.setPhysicsEngineParameter(numSolverIterations=settings.solver_iterations,
-                                     deterministicOverlappingPairs=1, physicsClientId=c)
+        self.physics = Physics(gui=settings.gui, time_step=settings.time_step,
+                               solver_iterations=settings.solver_iterations)
+        """The pybullet world; bodies in it are named like the world's things."""
         self.bodies: dict[str, Body] = {}
-        self._by_uid: dict[int, str] = {}
-        table = pb.loadURDF("plane.urdf", [0, 0, 0], useFixedBase=True, physicsClientId=c)
-        self._add(Body(TABLE, "table", table))
-        self.panda = Panda(c, finger_gap=settings.finger_gap)
-        self._add(Body(ROBOT, "robot", self.panda.uid))
-        self._build_beams()
-        self._build_pegs()
-        self._filter_connections()
-        self._warn_overlaps()
+        try:
+            self._add(Body(TABLE, "table", self.physics.load_urdf(TABLE, "plane.urdf", fixed=True)))
+            self.panda = Panda(self.physics, finger_gap=settings.finger_gap, name=ROBOT)
+            self._add(Body(ROBOT, "robot", self.panda.uid))
+            self._build_beams()
+            self._build_pegs()
+            self._filter_connections()
+            self._warn_overlaps()
+        except BaseException:
+            self.close()
+            raise
         self._steps = 0
         self._grasp: tuple[str, int] | None = None
         self._seats: dict[str, int] = {}
@@ -145,7 +112,6 @@ class SimWorld:
     # -- building -------------------------------------------------------------
     def _add(self, body: Body) -> None:
         self.bodies[body.name] = body
-        self._by_uid[body.uid] = body.name
 
     def _jitter(self, pose: Pose) -> Pose:
         if self.settings.input_jitter <= 0:
@@ -161,30 +127,29 @@ class SimWorld:
                 pose = graph.object_poses[(name, graph.of(name, LocationKind.TARGET))]
             else:
                 pose = self._jitter(graph.object_poses[(name, graph.of(name, LocationKind.INPUT))])
-            self._add(create_beam(self.client, assembly.beam(name), pose, z_sign, name == assembly.base))
+            self._add(create_beam(self.physics, assembly.beam(name), pose, z_sign, name == assembly.base))
 
     def _build_pegs(self) -> None:
         graph = self.task.graph
         for peg in self.task.assembly.pegs:
             pose = self._jitter(graph.object_poses[(peg, graph.of(peg, LocationKind.INPUT))])
-            self._add(create_peg(self.client, peg, pose))
+            self._add(create_peg(self.physics, peg, pose))
 
     def _filter_connections(self) -> None:
         for c in self.task.assembly.connections:
-            male, female, peg = (self.bodies[n].uid for n in (c.male_beam, c.female_beam, c.peg))
-            for a, b in ((male, female), (peg, male), (peg, female)):
-                pb.setCollisionFilterPair(a, b, -1, -1, 0, physicsClientId=self.client)
+            for a, b in ((c.male_beam, c.female_beam), (c.peg, c.male_beam), (c.peg, c.female_beam)):
+                self.physics.set_collision(a, b, False)
         for a, b in touching_beams(self.task):
-            pb.setCollisionFilterPair(self.bodies[a].uid, self.bodies[b].uid, -1, -1, 0, physicsClientId=self.client)
+            self.physics.set_collision(a, b, False)
 
     def _warn_overlaps(self) -> None:
         """Log things presented inside one another (the layout puts them there)."""
-        pb.performCollisionDetection(physicsClientId=self.client)
+        self.physics.detect_collisions()
         things = [b for b in self.bodies.values() if b.kind in ("beam", "peg")]
         for i, a in enumerate(things):
             for b in things[i + 1:]:
-                points = pb.getClosestPoints(a.uid, b.uid, 0.0, physicsClientId=self.client)
-                depth = min((p[8] for p in points), default=0.0)
+                points = self.physics.closest(a.name, b.name, 0.0)
+                depth = min((p.distance for p in points), default=0.0)
                 if depth < -0.001:
                     log.warning("%s: %s and %s start %.1f mm inside one another (check the layout)",
                                 self.task.name, a.name, b.name, -depth * 1000)
@@ -192,9 +157,8 @@ class SimWorld:
     # -- time -----------------------------------------------------------------
     def step(self) -> None:
         """Advance one control period."""
-        for _ in range(self.settings.substeps):
-            pb.stepSimulation(physicsClientId=self.client)
-            self._steps += 1
+        self.physics.step(self.settings.substeps)
+        self._steps += self.settings.substeps
         if self._released:
             self._restore_collisions()
 
@@ -226,9 +190,7 @@ class SimWorld:
 
     def pose(self, name: str) -> Pose:
         """World pose of a thing's own frame (beam frame at table level, peg bottom)."""
-        body = self.body(name)
-        position, orientation = pb.getBasePositionAndOrientation(body.uid, physicsClientId=self.client)
-        return Pose.from_quaternion(position, orientation) @ body.frame_in_com
+        return self.physics.pose(name) @ self.body(name).frame_in_com
 
     def poses(self) -> dict[str, Pose]:
         """Poses of every beam and peg."""
@@ -236,8 +198,8 @@ class SimWorld:
 
     def velocity(self, name: str) -> tuple[np.ndarray, np.ndarray]:
         """Linear (m/s) and angular (rad/s) velocity of a body's base."""
-        v, w = pb.getBaseVelocity(self.body(name).uid, physicsClientId=self.client)
-        return np.asarray(v), np.asarray(w)
+        self.body(name)
+        return self.physics.velocity(name)
 
     def set_pose(self, name: str, pose: Pose) -> None:
         """Teleport a free beam or peg (scenario set-up); constrained things cannot be moved."""
@@ -246,10 +208,7 @@ class SimWorld:
             raise SimulationError(f"{name} is not a beam or a peg")
         if self.held() == name or name in self._seats or self._pinned_with(name):
             raise SimulationError(f"{name} is held, seated or pinned: unseat or release it before moving it")
-        com = pose @ body.frame_in_com.inverse()
-        pb.resetBasePositionAndOrientation(body.uid, list(com.translation), list(com.quaternion_xyzw()),
-                                           physicsClientId=self.client)
-        pb.resetBaseVelocity(body.uid, [0, 0, 0], [0, 0, 0], physicsClientId=self.client)
+        self.physics.set_pose(name, pose @ body.frame_in_com.inverse())
 
     # -- robot ----------------------------------------------------------------
     def gripper_pose(self) -> Pose:
@@ -261,11 +220,11 @@ class SimWorld:
 
     def finger_distance(self, name: str) -> float:
         """Larger of the two fingers' distances to a body (0 when both touch it), metres."""
-        uid = self.body(name).uid
+        self.body(name)
         worst = 0.0
         for finger in FINGERS:
-            points = pb.getClosestPoints(self.panda.uid, uid, 0.05, linkIndexA=finger, physicsClientId=self.client)
-            d = min((p[8] for p in points), default=math.inf)
+            points = self.physics.closest(ROBOT, name, 0.05, link_a=finger)
+            d = min((p.distance for p in points), default=math.inf)
             worst = max(worst, max(d, 0.0))
         return worst
 
@@ -278,13 +237,14 @@ class SimWorld:
             return False
         if self.finger_distance(name) > tolerance:
             return False
-        ee = pb.getLinkState(self.panda.uid, 11, computeForwardKinematics=True, physicsClientId=self.client)
-        com = pb.getBasePositionAndOrientation(body.uid, physicsClientId=self.client)
-        inv_p, inv_q = pb.invertTransform(ee[4], ee[5])
-        rel_p, rel_q = pb.multiplyTransforms(inv_p, inv_q, com[0], com[1])
-        cid = pb.createConstraint(self.panda.uid, 11, body.uid, -1, pb.JOINT_FIXED, [0, 0, 0], rel_p, [0, 0, 0],
-                                  parentFrameOrientation=rel_q, physicsClientId=self.client)
-        pb.changeConstraint(cid, maxForce=GRASP_FORCE, physicsClientId=self.client)
+        bullet = self.physics.bullet
+        ee = bullet.getLinkState(self.panda.uid, EE_LINK, computeForwardKinematics=True)
+        com = bullet.getBasePositionAndOrientation(body.uid)
+        inv_p, inv_q = bullet.invertTransform(ee[4], ee[5])
+        rel_p, rel_q = bullet.multiplyTransforms(inv_p, inv_q, com[0], com[1])
+        cid = bullet.createConstraint(self.panda.uid, EE_LINK, body.uid, -1, bullet.JOINT_FIXED, [0, 0, 0], rel_p,
+                                      [0, 0, 0], parentFrameOrientation=rel_q)
+        bullet.changeConstraint(cid, maxForce=GRASP_FORCE)
         self._set_robot_collision(name, False)
         self._released.discard(name)
         self.panda.command_fingers(self.panda.finger_width())
@@ -296,20 +256,19 @@ class SimWorld:
         if self._grasp is None:
             return None
         name, cid = self._grasp
-        pb.removeConstraint(cid, physicsClientId=self.client)
+        self.physics.bullet.removeConstraint(cid)
         self._grasp = None
         self._released.add(name)
         return name
 
     def _set_robot_collision(self, name: str, enabled: bool) -> None:
-        uid = self.body(name).uid
-        for link in range(-1, pb.getNumJoints(self.panda.uid, physicsClientId=self.client)):
-            pb.setCollisionFilterPair(self.panda.uid, uid, link, -1, int(enabled), physicsClientId=self.client)
+        self.body(name)
+        for link in range(-1, self.physics.bullet.getNumJoints(self.panda.uid)):
+            self.physics.set_collision(ROBOT, name, enabled, link_a=link)
 
     def _restore_collisions(self) -> None:
         for name in sorted(self._released):
-            uid = self.body(name).uid
-            if not pb.getClosestPoints(self.panda.uid, uid, 0.002, physicsClientId=self.client):
+            if not self.physics.closest(ROBOT, name, 0.002):
                 self._set_robot_collision(name, True)
                 self._released.discard(name)
 
@@ -318,23 +277,25 @@ class SimWorld:
         return name == self.task.assembly.base
 
     def _fix_to_world(self, uid: int, com: Pose | None = None) -> int:
+        bullet = self.physics.bullet
         if com is None:
-            position, orientation = pb.getBasePositionAndOrientation(uid, physicsClientId=self.client)
+            position, orientation = bullet.getBasePositionAndOrientation(uid)
         else:
             position, orientation = com.translation, com.quaternion_xyzw()
-        cid = pb.createConstraint(uid, -1, -1, -1, pb.JOINT_FIXED, [0, 0, 0], [0, 0, 0], position,
-                                  childFrameOrientation=orientation, physicsClientId=self.client)
-        pb.changeConstraint(cid, maxForce=SEAT_FORCE, physicsClientId=self.client)
+        cid = bullet.createConstraint(uid, -1, -1, -1, bullet.JOINT_FIXED, [0, 0, 0], [0, 0, 0], position,
+                                      childFrameOrientation=orientation)
+        bullet.changeConstraint(cid, maxForce=SEAT_FORCE)
         return cid
 
     def _fix_together(self, parent: int, child: int) -> int:
-        a = pb.getBasePositionAndOrientation(parent, physicsClientId=self.client)
-        b = pb.getBasePositionAndOrientation(child, physicsClientId=self.client)
-        inv_p, inv_q = pb.invertTransform(a[0], a[1])
-        rel_p, rel_q = pb.multiplyTransforms(inv_p, inv_q, b[0], b[1])
-        cid = pb.createConstraint(parent, -1, child, -1, pb.JOINT_FIXED, [0, 0, 0], rel_p, [0, 0, 0],
-                                  parentFrameOrientation=rel_q, physicsClientId=self.client)
-        pb.changeConstraint(cid, maxForce=SEAT_FORCE, physicsClientId=self.client)
+        bullet = self.physics.bullet
+        a = bullet.getBasePositionAndOrientation(parent)
+        b = bullet.getBasePositionAndOrientation(child)
+        inv_p, inv_q = bullet.invertTransform(a[0], a[1])
+        rel_p, rel_q = bullet.multiplyTransforms(inv_p, inv_q, b[0], b[1])
+        cid = bullet.createConstraint(parent, -1, child, -1, bullet.JOINT_FIXED, [0, 0, 0], rel_p, [0, 0, 0],
+                                      parentFrameOrientation=rel_q)
+        bullet.changeConstraint(cid, maxForce=SEAT_FORCE)
         return cid
 
     def seat(self, beam: str, at: Pose | None = None) -> None:
@@ -354,7 +315,7 @@ class SimWorld:
     def unseat(self, beam: str) -> None:
         cid = self._seats.pop(beam, None)
         if cid is not None:
-            pb.removeConstraint(cid, physicsClientId=self.client)
+            self.physics.bullet.removeConstraint(cid)
 
     @property
     def seated(self) -> frozenset[str]:
@@ -380,7 +341,7 @@ class SimWorld:
     def unpin(self, peg: str) -> None:
         """Undo ``pin`` (the peg and the beams keep their seats, if any)."""
         for cid in self._pins.pop(peg, ()):
-            pb.removeConstraint(cid, physicsClientId=self.client)
+            self.physics.bullet.removeConstraint(cid)
 
     @property
     def pinned(self) -> frozenset[str]:
@@ -403,24 +364,24 @@ class SimWorld:
         return tuple(sorted(self.seated))
 
     # -- sensing --------------------------------------------------------------
-    def _contacts(self, a: str, b: str | None) -> list[tuple]:
-        uid = self.body(a).uid
-        if b is None:
-            return list(pb.getContactPoints(bodyA=uid, physicsClientId=self.client))
-        return list(pb.getContactPoints(bodyA=uid, bodyB=self.body(b).uid, physicsClientId=self.client))
+    def _contacts(self, a: str, b: str | None) -> list[Contact]:
+        self.body(a)
+        if b is not None:
+            self.body(b)
+        return self.physics.contacts(a, b)
 
     def contact_force(self, a: str, b: str | None = None, exclude: tuple[str, ...] = ()) -> float:
         """Sum of the normal contact forces (N) on ``a`` from ``b`` (default: from anything)."""
         skip = {self.body(n).uid for n in exclude}
-        return float(sum(p[9] for p in self._contacts(a, b) if p[2] not in skip))
+        return float(sum(p.normal_force for p in self._contacts(a, b) if p.body_b not in skip))
 
     def contact_force_vector(self, a: str, exclude: tuple[str, ...] = ()) -> np.ndarray:
         """Net normal contact force (N, world frame) that everything but ``exclude`` exerts on ``a``."""
         skip = {self.body(n).uid for n in exclude}
         total = np.zeros(3)
         for p in self._contacts(a, None):
-            if p[2] not in skip:
-                total += p[9] * np.asarray(p[7])
+            if p.body_b not in skip:
+                total += p.normal_force * np.asarray(p.normal_on_b)
         return total
 
     def hole_axes(self, peg: str) -> list[tuple[np.ndarray, np.ndarray, float]]:
@@ -454,21 +415,21 @@ class SimWorld:
 
     def capture(self, width: int = 320, height: int = 240) -> np.ndarray:
         """RGB image (height × width × 3, uint8) from the fixed camera (tiny renderer)."""
-        s = self.settings
-        view = pb.computeViewMatrixFromYawPitchRoll(list(s.camera_target), s.camera_distance, s.camera_yaw,
-                                                    s.camera_pitch, 0.0, 2, physicsClientId=self.client)
-        projection = pb.computeProjectionMatrixFOV(50.0, width / height, 0.05, 5.0, physicsClientId=self.client)
-        image = pb.getCameraImage(width, height, view, projection, renderer=pb.ER_TINY_RENDERER,
-                                  physicsClientId=self.client)
+        s, bullet = self.settings, self.physics.bullet
+        view = bullet.computeViewMatrixFromYawPitchRoll(list(s.camera_target), s.camera_distance, s.camera_yaw,
+                                                        s.camera_pitch, 0.0, 2)
+        projection = bullet.computeProjectionMatrixFOV(50.0, width / height, 0.05, 5.0)
+        image = bullet.getCameraImage(width, height, view, projection, renderer=bullet.ER_TINY_RENDERER)
         rgba = np.reshape(np.asarray(image[2], dtype=np.uint8), (height, width, 4))
         return rgba[:, :, :3].copy()
 
     # -- lifetime -------------------------------------------------------------
     def close(self) -> None:
-        if self.client >= 0:
-            self.panda.close()
-            pb.disconnect(self.client)
-            self.client = -1
+        """Close the world (and the Panda's kinematic copy); idempotent."""
+        panda = getattr(self, "panda", None)
+        if panda is not None:
+            panda.close()
+        self.physics.close()
 
     def __enter__(self) -> SimWorld:
         return self

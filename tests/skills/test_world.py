@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import numpy as np
-import pybullet as pb
 import pytest
 
 from joinery.domains.beams.locations import LocationKind
@@ -34,14 +33,14 @@ def test_d1_things_start_at_their_input_poses_and_the_base_at_its_target(d1_task
         base = d1_task.assembly.base
         d, a = pose_error(world.pose(base), graph.object_poses[(base, graph.of(base, LocationKind.TARGET))])
         assert d < 1e-9 and a < 1e-9
-        assert pb.getDynamicsInfo(world.body(base).uid, -1, physicsClientId=world.client)[0] == 0.0
+        assert world.physics.bullet.getDynamicsInfo(world.body(base).uid, -1)[0] == 0.0
 
 
 def test_beam_axis_lies_ten_millimetres_above_the_table(d1_task):
     with SimWorld(d1_task) as world:
         for _ in range(60):
             world.step()
-        aabb = pb.getAABB(world.body("b4").uid, physicsClientId=world.client)
+        aabb = world.physics.bullet.getAABB(world.body("b4").uid)
         assert aabb[0][2] == pytest.approx(0.0, abs=1.5e-3)
         assert aabb[1][2] == pytest.approx(PROFILE, abs=1.5e-3)
 
@@ -93,7 +92,7 @@ def test_contact_force_of_a_resting_beam_is_its_weight(d1_task):
     with SimWorld(d1_task) as world:
         for _ in range(120):
             world.step()
-        mass = pb.getDynamicsInfo(world.body("b4").uid, -1, physicsClientId=world.client)[0]
+        mass = world.physics.bullet.getDynamicsInfo(world.body("b4").uid, -1)[0]
         assert world.contact_force("b4", "table") == pytest.approx(mass * 9.81, rel=0.05)
         assert world.contact_force_vector("b4")[2] == pytest.approx(mass * 9.81, rel=0.05)
 

@@ -1,0 +1,265 @@
+"""``Physics``: the one facade on a pybullet client, shared by assembly runs and lift tests.
+
+A ``Physics`` owns one ``pybullet_utils.bullet_client.BulletClient`` (DIRECT, or GUI),
+so nothing in the project passes client ids around or touches the global ``pybullet``
+module's client state: two facades in one process are two separate worlds. It sets
+gravity, the time step, the solver iterations, deterministic overlapping pairs and
+``pybullet_data``'s search path, and keeps the bodies by name (name → uid and back).
+
+Frames and units: world frame, z up, metres, seconds, newtons. A body's *base frame*
+is the frame pybullet reports and resets for the base: its centre-of-mass (inertial)
+frame, which is the link frame only when the inertial origin is the identity. Worlds
+that address another frame of a body (a beam's own frame, an object's mesh frame)
+keep the fixed transform between the two themselves. Quaternions are ``(x, y, z, w)``.
+
+The common queries (poses, velocities, link poses, joint states, contacts, closest
+points) are methods here; anything more specialised (shapes, constraints, motors,
+the camera) goes through :attr:`Physics.bullet`, the client itself, which binds the
+client id to every pybullet function.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+from collections.abc import Sequence
+from typing import NamedTuple
+
+import numpy as np
+import pybullet
+import pybullet_data
+from pybullet_utils.bullet_client import BulletClient
+
+from joinery.errors import SimulationError
+from joinery.se3 import Pose
+
+log = logging.getLogger(__name__)
+
+GRAVITY = (0.0, 0.0, -9.81)
+"""Gravity (m/s², world frame) unless told otherwise."""
+
+
+class Contact(NamedTuple):
+    """One contact or closest point, as pybullet gives it (world frame, metres, newtons).
+
+    ``body_a``/``body_b`` are uids (``Physics.name`` names them), links -1 for the base;
+    ``normal_on_b`` points from B towards A; ``distance`` is negative when the bodies
+    interpenetrate; ``normal_force`` is 0 for closest points.
+    """
+
+    flag: int
+    body_a: int
+    body_b: int
+    link_a: int
+    link_b: int
+    position_on_a: tuple[float, float, float]
+    position_on_b: tuple[float, float, float]
+    normal_on_b: tuple[float, float, float]
+    distance: float
+    normal_force: float
+    lateral_friction_1: float
+    lateral_friction_direction_1: tuple[float, float, float]
+    lateral_friction_2: float
+    lateral_friction_direction_2: tuple[float, float, float]
+
+
+class _Client(BulletClient):
+    """A ``BulletClient`` connected without an options string: the stock constructor always
+    passes ``options=''``, for which pybullet prints ``argv[0]=`` on the C-level stdout
+    (where it would break a command's JSON output)."""
+
+    def __init__(self, connection_mode: int):
+        self._shapes: dict = {}
+        self._pid = os.getpid()
+        self._client = pybullet.connect(connection_mode)
+
+
+class Physics:
+    """One pybullet world: the client, its settings and its bodies by name.
+
+    ``gui`` opens the pybullet GUI (needs a display); ``time_step`` is the simulated
+    seconds per :meth:`step`. Raises :class:`SimulationError` when pybullet cannot
+    connect. Use it as a context manager, or call :meth:`close`.
+    """
+
+    def __init__(self, gui: bool = False, time_step: float = 1.0 / 240.0, solver_iterations: int = 50,
+                 gravity: Sequence[float] = GRAVITY, deterministic: bool = True):
+        mode = pybullet.GUI if gui else pybullet.DIRECT
+        try:
+            bullet = _Client(mode)
+        except pybullet.error as error:
+            raise SimulationError(f"cannot connect to pybullet in {'GUI' if gui else 'DIRECT'} mode ({error})") \
+                from error
+        if not bullet.getConnectionInfo()["isConnected"]:
+            raise SimulationError(f"cannot connect to pybullet in {'GUI' if gui else 'DIRECT'} mode"
+                                  + (" (a GUI needs a display)" if gui else ""))
+        self.bullet: BulletClient = bullet
+        """The client: every pybullet function, bound to this world."""
+        self.time_step = float(time_step)
+        self._names: dict[str, int] = {}
+        self._uids: dict[int, str] = {}
+        self._open = True
+        bullet.resetSimulation()
+        bullet.setAdditionalSearchPath(pybullet_data.getDataPath())
+        bullet.setGravity(*(float(g) for g in gravity))
+        bullet.setTimeStep(self.time_step)
+        bullet.setPhysicsEngineParameter(numSolverIterations=int(solver_iterations),
+                                         deterministicOverlappingPairs=int(deterministic))
+        # bound once: BulletClient builds a new partial on every attribute access
+        self._step = bullet.stepSimulation
+        self._base = bullet.getBasePositionAndOrientation
+        self._reset_base = bullet.resetBasePositionAndOrientation
+        self._base_velocity = bullet.getBaseVelocity
+        self._reset_velocity = bullet.resetBaseVelocity
+        self._link_state = bullet.getLinkState
+        self._joint_states = bullet.getJointStates
+        self._contact_points = bullet.getContactPoints
+        self._closest_points = bullet.getClosestPoints
+
+    # -- bodies by name -------------------------------------------------------
+    def add(self, name: str, uid: int) -> int:
+        """Name a body that is already in this client; returns its uid."""
+        if uid < 0:
+            raise SimulationError(f"pybullet could not create the body {name}")
+        if name in self._names:
+            raise SimulationError(f"a body named {name} is already in this world")
+        self._names[name] = uid
+        self._uids[uid] = name
+        return uid
+
+    def load_urdf(self, name: str, path: str, pose: Pose = Pose(), fixed: bool = False, **options: object) -> int:
+        """Load a URDF (a path, or one inside ``pybullet_data``) as ``name`` with its base frame at ``pose``."""
+        position, orientation = pose.to_pybullet()
+        try:
+            uid = self.bullet.loadURDF(str(path), position, orientation, useFixedBase=fixed, **options)
+        except pybullet.error as error:
+            raise SimulationError(f"pybullet cannot load {path} as {name} ({error})") from error
+        return self.add(name, uid)
+
+    def create_body(self, name: str, mass: float, collision: int, visual: int = -1, pose: Pose = Pose(),
+                    **options: object) -> int:
+        """A multibody of the given shapes (mass 0: static) as ``name``, its base frame at ``pose``."""
+        position, orientation = pose.to_pybullet()
+        uid = self.bullet.createMultiBody(float(mass), collision, visual, position, orientation, **options)
+        return self.add(name, uid)
+
+    def uid(self, name: str) -> int:
+        """The uid of the body ``name``; :class:`SimulationError` naming it when there is none."""
+        try:
+            return self._names[name]
+        except KeyError:
+            raise SimulationError(f"no body named {name} in this world (bodies: {', '.join(self._names)})") from None
+
+    def name(self, uid: int) -> str | None:
+        """The name of body ``uid``, None for a body that was never named."""
+        return self._uids.get(uid)
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """Named bodies in the order they were added."""
+        return tuple(self._names)
+
+    def __contains__(self, name: object) -> bool:
+        return name in self._names
+
+    # -- state ----------------------------------------------------------------
+    def pose(self, name: str) -> Pose:
+        """World pose of the body's base frame (its centre-of-mass frame, see the module docstring)."""
+        position, orientation = self._base(self.uid(name))
+        return Pose.from_quaternion(position, orientation)
+
+    def position(self, name: str) -> np.ndarray:
+        """World position (3,) of the body's base frame, metres."""
+        return np.asarray(self._base(self.uid(name))[0])
+
+    def set_pose(self, name: str, pose: Pose, at_rest: bool = True) -> None:
+        """Teleport the body's base frame to ``pose``; ``at_rest`` also zeroes its velocity."""
+        uid = self.uid(name)
+        position, orientation = pose.to_pybullet()
+        self._reset_base(uid, position, orientation)
+        if at_rest:
+            self._reset_velocity(uid, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0])
+
+    def velocity(self, name: str) -> tuple[np.ndarray, np.ndarray]:
+        """Linear (m/s) and angular (rad/s) velocity of the body's base, world frame."""
+        v, w = self._base_velocity(self.uid(name))
+        return np.asarray(v), np.asarray(w)
+
+    def link_pose(self, name: str, link: int) -> Pose:
+        """World pose of link ``link``'s URDF frame (forward kinematics computed now)."""
+        state = self._link_state(self.uid(name), link, computeForwardKinematics=True)
+        return Pose.from_quaternion(state[4], state[5])
+
+    def link_centre(self, name: str, link: int) -> np.ndarray:
+        """World position (3,) of link ``link``'s centre of mass (forward kinematics computed now)."""
+        return np.asarray(self._link_state(self.uid(name), link, computeForwardKinematics=True)[0])
+
+    def joint_positions(self, name: str, joints: Sequence[int]) -> np.ndarray:
+        """Positions (rad or m) of the body's ``joints``."""
+        return np.array([s[0] for s in self._joint_states(self.uid(name), joints)])
+
+    def joint_velocities(self, name: str, joints: Sequence[int]) -> np.ndarray:
+        """Velocities (rad/s or m/s) of the body's ``joints``."""
+        return np.array([s[1] for s in self._joint_states(self.uid(name), joints)])
+
+    def reset_joints(self, name: str, joints: Sequence[int], values: Sequence[float]) -> None:
+        """Set the body's ``joints`` to ``values`` at rest (kinematically, no dynamics)."""
+        uid, reset = self.uid(name), self.bullet.resetJointState
+        for joint, value in zip(joints, values):
+            reset(uid, joint, float(value), 0.0)
+
+    # -- contacts -------------------------------------------------------------
+    def contacts(self, a: str, b: str | None = None, link_a: int | None = None) -> list[Contact]:
+        """Contact points of the last step between ``a`` (its link ``link_a``, default any) and
+        ``b`` (default: anything)."""
+        options: dict[str, int] = {"bodyA": self.uid(a)}
+        if b is not None:
+            options["bodyB"] = self.uid(b)
+        if link_a is not None:
+            options["linkIndexA"] = link_a
+        return [Contact._make(p) for p in self._contact_points(**options)]
+
+    def closest(self, a: str, b: str, distance: float, link_a: int | None = None,
+                link_b: int | None = None) -> list[Contact]:
+        """Closest points between ``a`` and ``b`` (their links ``link_a``/``link_b``, default
+        every link) that are nearer than ``distance`` (m), computed now."""
+        options = {}
+        if link_a is not None:
+            options["linkIndexA"] = link_a
+        if link_b is not None:
+            options["linkIndexB"] = link_b
+        return [Contact._make(p) for p in self._closest_points(self.uid(a), self.uid(b), distance, **options)]
+
+    def detect_collisions(self) -> None:
+        """Update the contact points without stepping (after teleporting bodies)."""
+        self.bullet.performCollisionDetection()
+
+    def set_collision(self, a: str, b: str, enabled: bool, link_a: int = -1, link_b: int = -1) -> None:
+        """Enable or disable collisions between link ``link_a`` of ``a`` and ``link_b`` of ``b``."""
+        self.bullet.setCollisionFilterPair(self.uid(a), self.uid(b), link_a, link_b, int(enabled))
+
+    # -- time and lifetime ----------------------------------------------------
+    def step(self, count: int = 1) -> None:
+        """Advance ``count`` physics steps of ``time_step`` seconds."""
+        step = self._step
+        for _ in range(count):
+            step()
+
+    @property
+    def connected(self) -> bool:
+        return self._open
+
+    def close(self) -> None:
+        """Disconnect the client; idempotent."""
+        if self._open:
+            self._open = False
+            try:
+                self.bullet.disconnect()
+            except pybullet.error:
+                pass
+
+    def __enter__(self) -> Physics:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
