@@ -1,6 +1,6 @@
 """What a task domain hands the executive: the protocols of a domain plugin.
 
-A domain plugin (entry-point group ``joinery.domains``, see ``domains.hookspecs``)
+A domain plugin (entry-point group ``joinery.domains``, see ``joinery.hookspecs``)
 registers one ``Domain`` per task family. The executive knows nothing else of a
 task: it reads the generic keys of a task file itself and hands the rest to the
 domain (``Domain.read``), loads the task (``Domain.load``), and from the loaded
@@ -17,7 +17,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Protocol
+from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -148,4 +148,13 @@ class Domain(Protocol):
 
     def load(self, settings: TaskSettings) -> DomainTask:
         """The task the settings describe (``InputError`` for bad task input)."""
+        ...
+
+
+@runtime_checkable
+class PddlExport(Protocol):
+    """A domain task that can write its coarse problem as PDDL (for outside planners)."""
+
+    def write_pddl(self, directory: Path) -> list[Path]:
+        """Write the domain and problem files into ``directory``; return their paths."""
         ...

@@ -3,6 +3,10 @@
 Lifecycle (py_trees): ``__init__`` is cheap so a tree renders without a world;
 ``setup(runtime=...)`` receives the run's ``Runtime``; ``update`` never blocks:
 planning runs in a worker thread, each skill advances one control period per tick.
+``terminate`` cleans up: a pre-empted ``Plan`` (status INVALID: the tree stopped, a
+``timeout`` decorator fired) cancels its worker and waits for it, so no thread is
+left running; a pre-empted ``Execute`` closes the running skill, which gets the
+chance to release what it holds (its generator sees ``GeneratorExit``).
 """
 
 from __future__ import annotations
@@ -10,89 +14,101 @@ from __future__ import annotations
 import logging
 import threading
 import traceback
+from typing import Any
 
 import py_trees
+from py_trees.common import Status
 
-from joinery.domains.beams.facts import ROBOT
 from joinery.planners.pipeline import Start, plan_task
-from joinery.planners.result import Action, PlanResult, PlanStatus
-from joinery.skills.api import SkillCall, SkillOutcome
+from joinery.planners.result import Action, PlanResult, PlanStatus, State
+from joinery.skills.api import SkillCall, SkillOutcome, SkillRun
 
-from .observe import mismatches
 from .runtime import Runtime
 
 log = logging.getLogger(__name__)
 
 OBSERVED, PLAN = "observed", "plan"
+JOIN_SECONDS = 30.0
+"""Longest wait for a cancelled planner thread to stop (clingo is interrupted at once)."""
 
 
 class _Behaviour(py_trees.behaviour.Behaviour):
-    def setup(self, **kwargs) -> None:
+    def setup(self, **kwargs: Any) -> None:
         self.runtime: Runtime = kwargs["runtime"]
         self.blackboard = self.attach_blackboard_client(name=self.name)
         self._register(self.blackboard)
 
-    def _register(self, blackboard) -> None:
+    def _register(self, blackboard: py_trees.blackboard.Client) -> None:
         raise NotImplementedError
 
 
 class Observe(_Behaviour):
     """Reads the world into the planner's vocabulary (blackboard ``observed``)."""
 
-    def _register(self, blackboard) -> None:
+    def _register(self, blackboard: py_trees.blackboard.Client) -> None:
         blackboard.register_key(OBSERVED, access=py_trees.common.Access.WRITE)
 
-    def update(self) -> py_trees.common.Status:
+    def update(self) -> Status:
         rt = self.runtime
-        self.blackboard.set(OBSERVED, observe_world(rt))
-        return py_trees.common.Status.SUCCESS
-
-
-def observe_world(rt: Runtime) -> Start:
-    world = rt.world
-    things = (*rt.task.assembly.movable, *rt.task.assembly.pegs)
-    return rt.observer.observe({t: world.pose(t) for t in things}, world.gripper_pose(), world.held())
+        self.blackboard.set(OBSERVED, rt.task.observe(rt.world))
+        return Status.SUCCESS
 
 
 class Plan(_Behaviour):
     """Plans from the observed state in a worker thread; the plan goes on the blackboard."""
 
-    def _register(self, blackboard) -> None:
+    def _register(self, blackboard: py_trees.blackboard.Client) -> None:
         blackboard.register_key(OBSERVED, access=py_trees.common.Access.READ)
         blackboard.register_key(PLAN, access=py_trees.common.Access.WRITE)
+        self.thread: threading.Thread | None = None
 
     def initialise(self) -> None:
         self.result: PlanResult | None = None
         self.error: str | None = None
+        self.cancel = threading.Event()
         start = self.blackboard.get(OBSERVED)
-        self.thread = threading.Thread(target=self._plan, args=(start,), name=self.name, daemon=True)
+        self.thread = threading.Thread(target=self._plan, args=(start, self.cancel), name=self.name, daemon=True)
         self.thread.start()
 
-    def _plan(self, start: Start) -> None:
+    def _plan(self, start: Start, cancel: threading.Event) -> None:
         try:
-            self.result = plan_task(self.runtime.task, self.runtime.options, start)
+            self.result = plan_task(self.runtime.task.planning, self.runtime.options, start, cancel=cancel)
         except Exception:  # reported on the blackboard's behalf, never lost
             self.error = traceback.format_exc()
 
-    def update(self) -> py_trees.common.Status:
-        if self.thread.is_alive():
-            return py_trees.common.Status.RUNNING
+    def update(self) -> Status:
+        if self.thread is not None and self.thread.is_alive():
+            return Status.RUNNING
         rt = self.runtime
         if self.error is not None or self.result is None:
             rt.event("error", where="plan", message=self.error)
-            return py_trees.common.Status.FAILURE
+            return Status.FAILURE
         result = self.result
         rt.event("plan", status=result.status.value, reason=result.reason, abstract=len(result.abstract),
                  coarse=len(result.coarse), fine=len(result.fine), seconds=result.seconds)
         rt.record.write_plan(result.as_dict())
-        rt.progress(f"plan: {result.status.value}, {len(result.fine)} fine actions ({result.seconds.get('total', 0):.2f} s)")
+        rt.progress(f"plan: {result.status.value}, {len(result.fine)} fine actions "
+                    f"({result.seconds.get('total', 0):.2f} s)")
         if result.status is not PlanStatus.SOLVED:
-            return py_trees.common.Status.FAILURE
+            return Status.FAILURE
         self.blackboard.set(PLAN, result)
-        return py_trees.common.Status.SUCCESS
+        return Status.SUCCESS
+
+    def terminate(self, new_status: Status) -> None:
+        """Cancel a planner still thinking (pre-emption) and wait for its thread."""
+        thread = self.thread
+        if thread is None or not thread.is_alive():
+            return
+        self.cancel.set()
+        thread.join(JOIN_SECONDS)
+        if thread.is_alive():
+            log.error("%s: the planner thread did not stop within %.0f s of its cancellation", self.name,
+                      JOIN_SECONDS)
+        else:
+            log.info("%s: planning cancelled (%s)", self.name, new_status.value)
 
 
-def _failed(message: str):
+def _failed(message: str) -> SkillRun:
     """A skill run that fails at once."""
     return SkillOutcome(False, message)
     yield  # pragma: no cover - makes this a generator
@@ -103,46 +119,62 @@ class Execute(_Behaviour):
     the world against what the plan expects. FAILURE (so: replan) on a skill failure or
     a mismatch; SUCCESS when the plan is done."""
 
-    def _register(self, blackboard) -> None:
+    def _register(self, blackboard: py_trees.blackboard.Client) -> None:
         blackboard.register_key(OBSERVED, access=py_trees.common.Access.READ)
         blackboard.register_key(PLAN, access=py_trees.common.Access.READ)
+        self.run: SkillRun | None = None
 
     def initialise(self) -> None:
         self.plan: PlanResult = self.blackboard.get(PLAN)
         self.index = 0
-        self.expected = self.blackboard.get(OBSERVED).fine
+        self.expected: State = self.blackboard.get(OBSERVED).fine
         self.run = None
         self.call: SkillCall | None = None
 
-    def update(self) -> py_trees.common.Status:
+    def update(self) -> Status:
         rt = self.runtime
         if self.run is None:
             if self.index >= len(self.plan.fine):
-                return py_trees.common.Status.SUCCESS
+                return Status.SUCCESS
             action = self.plan.fine[self.index]
-            if self._needless_push(action):
-                rt.event("action_end", action=str(action), step=action.step, status="skipped",
-                         message="the beam is aligned: no push needed")
+            reason = rt.task.needless(action, rt.task.observe(rt.world).fine)
+            if reason is not None:
+                rt.event("action_end", action=str(action), step=action.step, status="skipped", message=reason)
                 self._advance(action)
-                return py_trees.common.Status.RUNNING
+                return Status.RUNNING
             self._start(action)
+        assert self.run is not None
         try:
             next(self.run)
         except StopIteration as done:
-            return self._finish(done.value if isinstance(done.value, SkillOutcome) else SkillOutcome(False, "no outcome"))
+            outcome = done.value if isinstance(done.value, SkillOutcome) else SkillOutcome(False, "no outcome")
+            return self._finish(outcome)
         except Exception as exc:  # a raising skill fails its action, the executive goes on
-            return self._finish(SkillOutcome(False, f"skill raised {type(exc).__name__}: {exc}"))
+            return self._finish(self._raised(exc))
         rt.step_world()
-        return py_trees.common.Status.RUNNING
+        return Status.RUNNING
 
-    def _needless_push(self, action: Action) -> bool:
-        if action.name != "push":
-            return False
-        observed = observe_world(self.runtime).fine
-        return ("misaligned", action.args[1]) not in observed
+    def terminate(self, new_status: Status) -> None:
+        """Close a skill still running when the node is pre-empted, so that it can let go."""
+        if self.run is not None:
+            run, self.run = self.run, None
+            try:
+                run.close()
+            except Exception:
+                log.exception("%s: %s raised while being interrupted", self.name, self.call)
+            self.runtime.event("action_end", action=str(self.call), status="interrupted",
+                               message=f"stopped ({new_status.value})")
+
+    def _raised(self, exc: Exception) -> SkillOutcome:
+        """The failure of a skill that raised: its plugin named, its traceback in the record."""
+        rt, call = self.runtime, self.call
+        assert call is not None
+        where = rt.skills.where(call.name, rt.domain)
+        rt.event("error", where="skill", skill=call.name, plugin=where, message=traceback.format_exc())
+        return SkillOutcome(False, f"skill {call.name} ({where}) raised {type(exc).__name__}: {exc}")
 
     def _advance(self, action: Action) -> None:
-        system = self.runtime.task.fine_system
+        system = self.runtime.task.planning.fine_system
         if system.check(self.expected, action) is None:
             self.expected = system.apply(self.expected, action)
         self.index += 1
@@ -153,36 +185,46 @@ class Execute(_Behaviour):
         rt.event("action_start", action=str(action), step=action.step)
         rt.progress(f"[{rt.world.time:7.1f} s] {action}")
         try:
-            self.run = rt.skills.get(action.name).run(rt.skill_context, self.call)
+            self.run = rt.skills.get(action.name, rt.domain).run(rt.skill_context, self.call)
         except Exception as exc:  # an unknown or broken skill fails its action
             self.run = _failed(f"{type(exc).__name__}: {exc}")
 
-    def _finish(self, outcome: SkillOutcome) -> py_trees.common.Status:
-        rt = self.runtime
+    def _finish(self, outcome: SkillOutcome) -> Status:
+        """Record the action's end, check the world against the plan; FAILURE means replan."""
         action = self.plan.fine[self.index]
         self.run = None
-        rt.actions_executed += 1
-        fault = rt.faults.after(self.call, rt.world, rt.task) if outcome.success else None
+        self.runtime.actions_executed += 1
+        self._inject_fault(action, outcome)
+        self._advance(action)
+        problems = self._observe(action, outcome)
+        if outcome.success and not problems:
+            return Status.RUNNING
+        self._replan(action, outcome, problems)
+        return Status.FAILURE
+
+    def _inject_fault(self, action: Action, outcome: SkillOutcome) -> None:
+        rt, call = self.runtime, self.call
+        assert call is not None
+        fault = rt.faults.after(call, rt.world, rt.task) if outcome.success else None
         if fault:
             rt.event("fault", action=str(action), message=fault)
-        self._advance(action)
-        observed = observe_world(rt)
-        problems = mismatches(self.expected, observed.fine)
+
+    def _observe(self, action: Action, outcome: SkillOutcome) -> list[str]:
+        """Observe the world after the action; what differs from what the plan expects."""
+        rt = self.runtime
+        observed = rt.task.observe(rt.world).fine
+        problems = rt.task.mismatches(self.expected, observed)
         rt.event("action_end", action=str(action), step=action.step, status="success" if outcome.success else "failure",
                  message=outcome.message)
-        rt.event("observation", action=str(action), mismatches=problems,
-                 fastened=sorted(f[3] for f in observed.fine if f[0] == "fastened_f"),
-                 misaligned=sorted(f[1] for f in observed.fine if f[0] == "misaligned"),
-                 held=next((f[2] for f in observed.fine if f[0] == "in_hand_f" and f[1] == ROBOT), None))
-        completion = sum(1 for f in observed.fine if f[0] == "fastened_f") / max(1, len(rt.task.assembly.connections))
-        if not rt.completion or rt.completion[-1][1] != completion:
-            rt.completion.append((rt.world.time, completion))
-        if not outcome.success or problems:
-            if not outcome.success:
-                rt.failures[action.name] = rt.failures.get(action.name, 0) + 1
-            rt.progress(f"  {action} {'failed: ' + outcome.message if not outcome.success else 'left the world off plan'}"
-                        + (f" ({'; '.join(problems)})" if problems else ""))
-            rt.replans += 1
-            rt.event("replan", action=str(action), reason=outcome.message if not outcome.success else "; ".join(problems))
-            return py_trees.common.Status.FAILURE
-        return py_trees.common.Status.RUNNING
+        rt.event("observation", action=str(action), mismatches=problems, **rt.task.describe(observed))
+        rt.note_completion(rt.task.progress(observed).completion)
+        return problems
+
+    def _replan(self, action: Action, outcome: SkillOutcome, problems: list[str]) -> None:
+        rt = self.runtime
+        if not outcome.success:
+            rt.failures[action.name] = rt.failures.get(action.name, 0) + 1
+        what = "failed: " + outcome.message if not outcome.success else "left the world off plan"
+        rt.progress(f"  {action} {what}" + (f" ({'; '.join(problems)})" if problems else ""))
+        rt.replans += 1
+        rt.event("replan", action=str(action), reason=outcome.message if not outcome.success else "; ".join(problems))

@@ -8,11 +8,13 @@ import logging
 import sys
 from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from joinery.errors import ConfigError, InputError, JoineryError, PerceptionError
 
 if TYPE_CHECKING:
+    from joinery.plugins import PluginHost
+
     from .config import TaskConfig
 
 log = logging.getLogger(__name__)
@@ -84,6 +86,10 @@ def _parser() -> argparse.ArgumentParser:
     skills = commands.add_parser("skills", help="list the installed skills and the plugins that failed to load",
                                  description="Exit 0, or 3 when a plugin failed to load.")
     skills.add_argument("--json", action="store_true", help="print one JSON object")
+
+    domains = commands.add_parser("domains", help="list the installed task domains and the plugins that failed to load",
+                                  description="Exit 0, or 3 when a plugin failed to load.")
+    domains.add_argument("--json", action="store_true", help="print one JSON object")
     return parser
 
 
@@ -94,7 +100,7 @@ def _task_arguments(parser: argparse.ArgumentParser) -> None:
 
 def _task_config(args: argparse.Namespace) -> TaskConfig:
     """The task named on the command line, with its overrides (``ConfigError`` on bad input)."""
-    from .config import Overrides, TaskConfig, load_task, parse_faults
+    from .config import Overrides, load_task, parse_faults, task_for
 
     faults = getattr(args, "faults", [])
     out = getattr(args, "out", None)
@@ -111,7 +117,7 @@ def _task_config(args: argparse.Namespace) -> TaskConfig:
     if suffix == ".xml":
         if not args.beams:
             raise ConfigError(str(path), ["an assembly file needs --beams BEAMSET.xml"])
-        return TaskConfig.for_assembly(path, Path(args.beams)).with_overrides(overrides)
+        return task_for("beams", {"assembly": str(path), "beams": str(args.beams)}, Path.cwd()).with_overrides(overrides)
     raise ConfigError(str(path), ["expected a task file (.yaml) or an assembly file (.xml), "
                                   f"found {suffix or 'no suffix'}"])
 
@@ -126,8 +132,7 @@ def _run(args: argparse.Namespace) -> int:
 
     summary = run_task(config, progress=_progress)
     data = summary.as_dict()
-    print(f"{config.name}: {data['status']}, {data['connections_fastened']}/{data['connections_total']} connections "
-          f"fastened ({data['completion']:.0%}); record in {config.output}")
+    print(f"{config.name}: {data['status']}, {data['completion']:.0%} complete; record in {config.output}")
     width = max(map(len, data))
     for key, value in data.items():
         print(f"  {key:<{width}}  {value}")
@@ -144,39 +149,50 @@ def _tree(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def _skills(args: argparse.Namespace) -> int:
-    from joinery.skills.registry import SkillRegistry
-
-    registry = SkillRegistry.discover()
-    listing = registry.listing()
-    if args.json:
-        print(json.dumps({"skills": listing, "load_errors": registry.load_errors}))
+def _listing(host: PluginHost[Any], kind: str, as_json: bool) -> int:
+    """Print what a plugin host registered (and the plugins that failed to load)."""
+    listing = host.listing()
+    if as_json:
+        print(json.dumps({f"{kind}s": listing, "load_errors": host.load_errors}))
     else:
-        rows = [("skill", "plugin", "distribution")] + [(e["skill"], e["plugin"], e["distribution"]) for e in listing]
-        widths = [max(len(row[i]) for row in rows) for i in range(3)]
+        columns = list(listing[0]) if listing else [kind, "plugin", "distribution"]
+        rows = [tuple(columns)] + [tuple(e[c] for c in columns) for e in listing]
+        widths = [max(len(row[i]) for row in rows) for i in range(len(columns))]
         for row in rows:
             print("  ".join(cell.ljust(w) for cell, w in zip(row, widths, strict=True)).rstrip())
         if not listing:
-            print("(no skills installed)")
-        for message in registry.load_errors:
+            print(f"(no {kind}s installed)")
+        for message in host.load_errors:
             print(f"error: {message}", file=sys.stderr)
-    return EXIT_FAILURE if registry.load_errors else EXIT_OK
+    return EXIT_FAILURE if host.load_errors else EXIT_OK
+
+
+def _skills(args: argparse.Namespace) -> int:
+    from joinery.skills.registry import SkillRegistry
+
+    return _listing(SkillRegistry.discover(), "skill", args.json)
+
+
+def _domains(args: argparse.Namespace) -> int:
+    from joinery.domains.registry import DomainRegistry
+
+    return _listing(DomainRegistry.discover(), "domain", args.json)
 
 
 def _plan(args: argparse.Namespace) -> int:
-    from joinery.domains.beams.task import BeamTask
+    from joinery.domains.api import PddlExport
     from joinery.planners.pipeline import PlanOptions, plan_task
     from joinery.planners.result import PlanStatus
 
+    from .config import task_for
     from .tables import render
 
-    task = BeamTask.load(args.assembly, args.beams)  # input warnings go to the log (stderr)
-    if args.pddl:
-        from joinery.domains.beams.pddl import write_pddl
-
-        for path in write_pddl(task, args.pddl):
+    task = task_for("beams", {"assembly": args.assembly, "beams": args.beams}, Path.cwd()).load()
+    if args.pddl and isinstance(task, PddlExport):
+        for path in task.write_pddl(Path(args.pddl)):
             print(f"wrote {path}", file=sys.stderr)
-    result = plan_task(task, PlanOptions(layers=args.layers, prune=not args.no_prune, time_limit=args.time_limit))
+    result = plan_task(task.planning, PlanOptions(layers=args.layers, prune=not args.no_prune,
+                                                  time_limit=args.time_limit))
     if args.json:
         print(json.dumps(result.as_dict()))
     else:
@@ -235,7 +251,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     level = {0: logging.WARNING, 1: logging.INFO}.get(args.verbose, logging.DEBUG)
     logging.basicConfig(level=level, format="%(levelname)s %(name)s: %(message)s")
     try:
-        commands = {"plan": _plan, "run": _run, "tree": _tree, "skills": _skills, "scan": _scan,
+        commands = {"plan": _plan, "run": _run, "tree": _tree, "skills": _skills, "domains": _domains, "scan": _scan,
                     "grasp": _grasp, "train-keypoints": _train_keypoints}
         return commands[args.command](args)
     except InputError as exc:

@@ -54,25 +54,28 @@ class RunStatus(enum.StrEnum):
     """How a run ended."""
 
     COMPLETE = "complete"
-    """Every connection of the assembly is fastened."""
+    """The task's goal is reached (beams: every beam placed, every connection fastened)."""
     INCOMPLETE = "incomplete"
-    """The run stopped (replan or time limit, no plan) with connections left unfastened."""
+    """The run stopped (replan or time limit, no plan) short of the goal."""
     ERROR = "error"
     """The run could not go on: the world, a skill or the planner failed."""
 
 
 @dataclass(frozen=True)
 class Summary:
-    """The outcome of one run; ``completion`` is fastened connections over all (0..1), times in seconds."""
+    """The outcome of one run: the executive's figures and the task domain's own counts.
+
+    ``completion`` is the domain's progress measure (0..1); ``counts`` are the domain's
+    summary figures (beams: connections fastened and total, beams placed and total);
+    times are seconds.
+    """
 
     status: str
     """A ``RunStatus`` (a plain string is converted on construction)."""
-    connections_fastened: int
-    connections_total: int
-    beams_placed: int
-    beams_total: int
+    completion: float
     actions_executed: int
     replans: int
+    counts: Mapping[str, int] = field(default_factory=dict)
     failures: Mapping[str, int] = field(default_factory=dict)
     """Failed actions per skill name."""
     sim_seconds: float = 0.0
@@ -82,18 +85,12 @@ class Summary:
     def __post_init__(self) -> None:
         object.__setattr__(self, "status", RunStatus(self.status))
 
-    @property
-    def completion(self) -> float:
-        return self.connections_fastened / self.connections_total if self.connections_total else 0.0
-
     def as_dict(self) -> dict[str, Any]:
+        """Status and completion first, then the domain's counts, then the executive's figures."""
         return {
             "status": str(self.status),
             "completion": self.completion,
-            "connections_fastened": self.connections_fastened,
-            "connections_total": self.connections_total,
-            "beams_placed": self.beams_placed,
-            "beams_total": self.beams_total,
+            **dict(self.counts),
             "actions_executed": self.actions_executed,
             "replans": self.replans,
             "failures": dict(sorted(self.failures.items())),
@@ -104,9 +101,10 @@ class Summary:
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> Summary:
-        """Read back ``as_dict()`` (``completion`` is derived, so it is not read)."""
+        """Read back ``as_dict()``: the keys that are no field are the domain's counts."""
         names = {f.name for f in dataclasses.fields(cls)}
-        return cls(**{k: v for k, v in data.items() if k in names})
+        return cls(**{k: v for k, v in data.items() if k in names},
+                   counts={k: v for k, v in data.items() if k not in names})
 
 
 def _jsonable(value: object) -> Any:

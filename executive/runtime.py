@@ -1,18 +1,19 @@
-"""Everything a run's behaviours share: world, task, skills, record, observer."""
+"""Everything a run's behaviours share: the task, its world, skills, record and options."""
 
 from __future__ import annotations
 
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
-from joinery.domains.beams.task import BeamTask
+from joinery.domains.api import DomainTask, World
 from joinery.planners.pipeline import PlanOptions
+from joinery.skills.registry import SkillRegistry
 
 from .faults import FaultInjector
-from .observe import Observer
 from .record import RunRecord
 
 
@@ -20,12 +21,12 @@ from .record import RunRecord
 class Runtime:
     """Handed to every behaviour's ``setup``; mutable run statistics live here too."""
 
-    task: BeamTask
-    world: object
-    skills: object
+    domain: str
+    task: DomainTask
+    world: World
+    skills: SkillRegistry
     skill_context: object
     record: RunRecord
-    observer: Observer
     options: PlanOptions
     faults: FaultInjector
     progress: Callable[[str], None] = lambda text: None
@@ -40,6 +41,7 @@ class Runtime:
     _next_frame: float = 0.0
 
     def wall(self) -> float:
+        """Wall-clock seconds since the run started."""
         return time.monotonic() - self.started
 
     def step_world(self) -> None:
@@ -49,5 +51,10 @@ class Runtime:
             self.frames.append(self.world.capture(*self.frame_size))
             self._next_frame = self.world.time + self.frame_every
 
-    def event(self, kind: str, **fields) -> None:
+    def event(self, kind: str, **fields: Any) -> None:
         self.record.event(kind, **fields)
+
+    def note_completion(self, completion: float) -> None:
+        """Add a point to the completion-over-time curve when completion changed."""
+        if not self.completion or self.completion[-1][1] != completion:
+            self.completion.append((self.world.time, completion))

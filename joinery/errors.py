@@ -37,7 +37,12 @@ class PlanValidationError(JoineryError):
 
 
 class SkillError(JoineryError):
-    """A skill plugin problem: unknown action, duplicate skill, plugin that fails to load."""
+    """A skill plugin problem: unknown action, duplicate skill, plugin that fails to load,
+    or a skill that raised while it ran."""
+
+
+class DomainError(JoineryError):
+    """A task-domain plugin problem: unknown domain, two domains with one name, a broken plugin."""
 
 
 class SimulationError(JoineryError):

@@ -38,7 +38,11 @@ SkillRun = Generator[None, None, SkillOutcome]
 
 @runtime_checkable
 class Skill(Protocol):
-    """Executes fine actions named ``name`` in a world given by the context."""
+    """Executes fine actions named ``name`` in a world given by the context.
+
+    A skill may also have ``domains``, a tuple of the task domains it serves (the
+    context it runs with is theirs); without it, it serves every domain.
+    """
 
     name: str
 

@@ -140,10 +140,10 @@ class SkillContext:
         raise SkillError(f"{part} is neither a grasp link nor a peg of {self.task.name}")
 
     def beam_of_joint(self, joint: str) -> str:
-        for beam in self.task.assembly.beams:
-            if any(j.name == joint for j in beam.joints):
-                return beam.name
-        raise SkillError(f"no beam of {self.task.name} has a joint {joint}")
+        try:
+            return self.task.assembly.beam_of_joint(joint)
+        except KeyError as exc:
+            raise SkillError(str(exc.args[0])) from None
 
     def is_peg(self, thing: str) -> bool:
         return thing in self.task.assembly.pegs

@@ -1,97 +1,86 @@
-"""Finding skills: one pluggy manager over the ``joinery.skills`` entry points.
+"""Finding skills: the plugins of the ``joinery.skills`` entry points, by action name.
 
-The built-in skills come through the same entry point as any third-party plugin.
-Unknown actions, two skills for one action and plugins that fail to import are
-reported by name.
+A skill serves every task domain, or only those it names in ``domains`` (the beam
+cell's ``move_f`` and a block world's ``move_f`` can both be installed). Within a
+domain, a skill for that domain is preferred to one for every domain. The built-in
+skills come through the same entry point as any third-party plugin. Unknown actions,
+two skills for one action and broken plugins are reported by name (see
+``joinery.plugins``).
 """
 
 from __future__ import annotations
 
-import importlib
-import logging
-from collections.abc import Iterable
-from dataclasses import dataclass
-from importlib.metadata import entry_points
-
-import pluggy
-
 from joinery.errors import SkillError
+from joinery.plugins import PluginHost
 
-from . import hookspecs
 from .api import Skill
-
-log = logging.getLogger(__name__)
 
 GROUP = "joinery.skills"
 
 
-@dataclass(frozen=True)
-class SkillEntry:
-    """A registered skill and where it comes from."""
-
-    skill: Skill
-    plugin: str
-    distribution: str
+def skill_domains(skill: object) -> tuple[str, ...]:
+    """The domains a skill serves (empty: every domain)."""
+    return tuple(getattr(skill, "domains", ()))
 
 
-class SkillRegistry:
-    """Skills by action name."""
+def key(name: str, domain: str | None = None) -> str:
+    """The registry key of skill ``name`` for ``domain`` (None: for every domain)."""
+    return name if domain is None else f"{domain}/{name}"
 
-    def __init__(self) -> None:
-        self.manager = pluggy.PluginManager(hookspecs.PROJECT)
-        self.manager.add_hookspecs(hookspecs)
-        self.entries: dict[str, SkillEntry] = {}
-        self.load_errors: list[str] = []
 
-    @classmethod
-    def discover(cls, blocked: Iterable[str] = ()) -> SkillRegistry:
-        """Load every installed plugin of the entry-point group (except ``blocked``)."""
-        registry = cls()
-        blocked = set(blocked)
-        for ep in sorted(entry_points(group=GROUP), key=lambda e: e.name):
-            if ep.name in blocked:
-                continue
-            distribution = ep.dist.name if ep.dist else "?"
-            try:
-                plugin = ep.load()
-            except Exception as exc:  # a broken plugin is reported, the rest still load
-                message = f"skill plugin {ep.name} ({ep.value}, distribution {distribution}) failed to import: {exc}"
-                log.error("%s", message)
-                registry.load_errors.append(message)
-                continue
-            registry.add(plugin, ep.name, distribution)
-        return registry
+class SkillRegistry(PluginHost[Skill]):
+    """Skills by the name of the fine action they execute (and the domain they serve)."""
 
-    def add(self, plugin: object, name: str, distribution: str = "local") -> None:
-        """Register a plugin object or module and collect its skills."""
-        if isinstance(plugin, str):
-            try:
-                plugin = importlib.import_module(plugin)
-            except Exception as exc:
-                raise SkillError(f"skill plugin {name} ({plugin}, distribution {distribution}) failed to import: {exc}") from exc
-        self.manager.register(plugin, name=name)
-        self.manager.check_pending()
+    group = GROUP
+    kind = "skill"
+    hook = "joinery_register_skills"
+    error = SkillError
 
-        def register(skill: Skill) -> None:
-            if not isinstance(skill, Skill):
-                raise SkillError(f"plugin {name} registered {skill!r}, which is not a skill (needs name and run)")
-            if skill.name in self.entries:
-                other = self.entries[skill.name]
-                raise SkillError(f"two skills for action {skill.name}: plugin {other.plugin} "
-                                 f"({other.distribution}) and plugin {name} ({distribution})")
-            self.entries[skill.name] = SkillEntry(skill, name, distribution)
+    def invalid(self, item: object) -> str | None:
+        if not isinstance(item, Skill):
+            return "needs a name and a run method"
+        if not isinstance(item.name, str) or not item.name or "/" in item.name:
+            return "its name must be a non-empty string without '/'"
+        domains = getattr(item, "domains", ())
+        if not isinstance(domains, tuple) or not all(isinstance(d, str) and d for d in domains):
+            return "its domains must be a tuple of domain names"
+        return None
 
-        for impl in self.manager.hook.joinery_register_skills.get_hookimpls():
-            if impl.plugin_name == name:
-                impl.function(register=register)
+    def keys_of(self, item: Skill) -> tuple[str, ...]:
+        return tuple(key(item.name, d) for d in skill_domains(item)) or (key(item.name),)
 
-    def get(self, action: str) -> Skill:
-        try:
-            return self.entries[action].skill
-        except KeyError:
+    def find(self, name: str, domain: str | None = None) -> str | None:
+        """The registry key that serves action ``name`` in ``domain`` (None: no skill does)."""
+        for candidate in ((key(name, domain),) if domain else ()) + (key(name),):
+            if candidate in self.entries:
+                return candidate
+        return None
+
+    def get(self, name: str, domain: str | None = None) -> Skill:
+        """The skill executing action ``name`` in ``domain``; ``SkillError`` naming the registered ones."""
+        found = self.find(name, domain)
+        if found is None:
             known = ", ".join(sorted(self.entries)) or "none"
-            raise SkillError(f"no skill for action {action} (registered: {known})") from None
+            where = f" in domain {domain}" if domain else ""
+            raise SkillError(f"no skill for action {name}{where} (registered: {known})")
+        return self.entries[found].item
+
+    def missing(self, names: frozenset[str], domain: str) -> list[str]:
+        """The actions among ``names`` that no skill serves in ``domain``."""
+        return sorted(n for n in names if self.find(n, domain) is None)
+
+    def where(self, name: str, domain: str | None = None) -> str:
+        """Which plugin and distribution provide the skill for ``name`` (in ``domain``)."""
+        found = self.find(name, domain)
+        if found is None:
+            return "no plugin"
+        entry = self.entries[found]
+        return f"plugin {entry.plugin} ({entry.distribution})"
 
     def listing(self) -> list[dict[str, str]]:
-        return [{"skill": n, "plugin": e.plugin, "distribution": e.distribution}
-                for n, e in sorted(self.entries.items())]
+        rows = []
+        for registered, entry in sorted(self.entries.items()):
+            domain, _, name = registered.rpartition("/")
+            rows.append({"skill": name, "domain": domain or "*", "plugin": entry.plugin,
+                         "distribution": entry.distribution})
+        return rows

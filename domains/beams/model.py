@@ -165,9 +165,31 @@ class Assembly:
     def connections_of(self, beam: str) -> tuple[Connection, ...]:
         return tuple(c for c in self.connections if beam in c.beams)
 
+    @cached_property
+    def _joints(self) -> dict[str, tuple[Beam, Joint]]:
+        return {j.name: (b, j) for b in self.beams for j in b.joints}
+
+    @cached_property
+    def _peg_connections(self) -> dict[str, Connection]:
+        return {c.peg: c for c in self.connections}
+
     def joint(self, name: str) -> Joint:
-        for beam in self.beams:
-            for j in beam.joints:
-                if j.name == name:
-                    return j
-        raise KeyError(f"assembly {self.name} has no joint {name}")
+        """The joint named ``name`` (``KeyError`` naming the assembly when there is none)."""
+        try:
+            return self._joints[name][1]
+        except KeyError:
+            raise KeyError(f"assembly {self.name} has no joint {name}") from None
+
+    def beam_of_joint(self, joint: str) -> str:
+        """The name of the beam that has the joint ``joint``."""
+        try:
+            return self._joints[joint][0].name
+        except KeyError:
+            raise KeyError(f"assembly {self.name} has no joint {joint}") from None
+
+    def connection_of_peg(self, peg: str) -> Connection:
+        """The connection the peg ``peg`` fastens."""
+        try:
+            return self._peg_connections[peg]
+        except KeyError:
+            raise KeyError(f"{peg} is the peg of no connection of assembly {self.name}") from None

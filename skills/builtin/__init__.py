@@ -3,7 +3,8 @@
 ``joinery.skills`` entry point ``builtin = "joinery.skills.builtin"``: ``move_f``,
 ``move_local``, ``pick_up_f``, ``putdown_f``, ``assemble_f_square``,
 ``assemble_f_cap``, ``assemble_f_through``, ``assemble_f_rotate``, ``fasten`` and
-``push``, all executing in a ``skills.context.SkillContext``.
+``push``, all executing in a ``skills.context.SkillContext`` and serving the beam
+domain only (``domains = ("beams",)``).
 """
 
 from __future__ import annotations
@@ -11,7 +12,7 @@ from __future__ import annotations
 from collections.abc import Callable
 
 from ..api import Skill
-from ..hookspecs import hookimpl
+from joinery.hookspecs import hookimpl
 from .assemble import Assemble, assemble_skills
 from .fasten import Fasten
 from .grasp import PickUpF, PutdownF

@@ -47,6 +47,7 @@ class Assemble:
 
     name: str
     kind: str
+    domains: tuple[str, ...] = ("beams",)
 
     def end_location(self, context: SkillContext, beam: str) -> str:
         seats, _threads = context.seats(beam)

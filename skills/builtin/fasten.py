@@ -41,6 +41,7 @@ class Fasten:
     """Insert the held peg into the holes of its connection and pin them."""
 
     name: str = "fasten"
+    domains: tuple[str, ...] = ("beams",)
 
     def run(self, context: SkillContext, call: SkillCall) -> SkillRun:
         _robot, male_joint, female_joint, peg = unpack(call, "robot", "male_joint", "female_joint", "peg")

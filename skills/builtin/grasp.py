@@ -29,6 +29,7 @@ class PickUpF:
     """Grasp a beam by its grasp link, or a peg, at the robot's location."""
 
     name: str = "pick_up_f"
+    domains: tuple[str, ...] = ("beams",)
 
     def run(self, context: SkillContext, call: SkillCall) -> SkillRun:
         _robot, part = unpack(call, "robot", "part")
@@ -60,6 +61,7 @@ class PutdownF:
     """Release the held thing where it is."""
 
     name: str = "putdown_f"
+    domains: tuple[str, ...] = ("beams",)
 
     def run(self, context: SkillContext, call: SkillCall) -> SkillRun:
         _robot, part = unpack(call, "robot", "part")

@@ -39,6 +39,7 @@ class MoveF:
     """Move the gripper to a fine location."""
 
     name: str = "move_f"
+    domains: tuple[str, ...] = ("beams",)
 
     def run(self, context: SkillContext, call: SkillCall) -> SkillRun:
         _robot, location = unpack(call, "robot", "location")
@@ -55,6 +56,7 @@ class MoveLocal:
     """Servo the gripper onto a location it is already near."""
 
     name: str = "move_local"
+    domains: tuple[str, ...] = ("beams",)
 
     def run(self, context: SkillContext, call: SkillCall) -> SkillRun:
         _robot, location = unpack(call, "robot", "location")

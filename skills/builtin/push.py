@@ -36,6 +36,7 @@ class Push:
     """Bring an assembled beam back onto its target pose."""
 
     name: str = "push"
+    domains: tuple[str, ...] = ("beams",)
 
     def run(self, context: SkillContext, call: SkillCall) -> SkillRun:
         _robot, beam = unpack(call, "robot", "beam")

@@ -17,7 +17,7 @@ from joinery.se3 import Pose
 from joinery.domains.beams.task import BeamTask
 from joinery.planners.result import Action
 from joinery.skills.api import SkillCall, SkillOutcome
-from joinery.skills.hookspecs import hookimpl
+from joinery.hookspecs import hookimpl
 
 PERIOD = 0.1
 

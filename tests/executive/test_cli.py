@@ -100,8 +100,7 @@ def test_missing_file_exits_2(capsys, tmp_path, data, which):
     missing = tmp_path / "missing.xml"
     paths = {"assembly": data / "d1.xml", "beams": data / "ramp_beams.xml", which: missing}
     err = bad_input(capsys, paths["assembly"], paths["beams"])
-    assert f"error: {missing}" in err
-    assert "cannot read file" in err
+    assert f"key {which}: file not found: {missing}" in err
 
 
 def test_console_script_exit_status(tmp_path, data):

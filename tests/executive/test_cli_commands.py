@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pytest
 
-import joinery.skills.registry as skill_registry
+import joinery.plugins as plugin_loading
 from joinery.executive.cli import main
 from joinery.executive.record import Summary
 from tests.conftest import DATA
@@ -32,8 +32,10 @@ def fake_run(monkeypatch):
         calls.append(config)
         progress("planning d1")
         progress("action 1/92 move(rob0, l1)")
-        return Summary(status=status["value"], connections_fastened=4 if status["value"] == "complete" else 2,
-                       connections_total=4, beams_placed=4, beams_total=4, actions_executed=92, replans=1,
+        fastened = 4 if status["value"] == "complete" else 2
+        return Summary(status=status["value"], completion=fastened / 4, actions_executed=92, replans=1,
+                       counts={"connections_fastened": fastened, "connections_total": 4, "beams_placed": 4,
+                               "beams_total": 4},
                        failures={"pick": 1}, sim_seconds=300.0, wall_seconds=12.5, seed=config.seed)
 
     module = types.ModuleType("joinery.executive.run")
@@ -50,12 +52,12 @@ def test_run_prints_progress_then_the_summary_and_exits_0_when_complete(capsys, 
     assert code == 0
     lines = out.splitlines()
     assert lines[:2] == ["planning d1", "action 1/92 move(rob0, l1)"]
-    assert lines[2] == f"d1: complete, 4/4 connections fastened (100%); record in {tmp_path}"
+    assert lines[2] == f"d1: complete, 100% complete; record in {tmp_path}"
     assert "connections_fastened" in out and "failures" in out
     (config,) = calls
     assert (config.output, config.seed, config.simulation.gui) == (tmp_path, 5, True)
     assert dict(config.faults) == {"pick": 0.2, "fasten": 0.1}
-    assert config.assembly == DATA / "d1.xml"
+    assert config.task.assembly == DATA / "d1.xml"
 
 
 @pytest.mark.parametrize(("status", "code"), [("incomplete", 1), ("error", 3)])
@@ -69,7 +71,7 @@ def test_run_an_assembly_with_a_beam_set_uses_the_defaults(capsys, fake_run):
     calls, _ = fake_run
     assert main(["run", str(DATA / "d2.xml"), "--beams", str(DATA / "ramp_beams.xml")]) == 0
     (config,) = calls
-    assert (config.path, config.assembly, config.output) == (None, DATA / "d2.xml", Path("runs/d2"))
+    assert (config.path, config.task.assembly, config.output) == (None, DATA / "d2.xml", Path("runs/d2"))
     assert config.planner.layers == 3 and config.max_replans == 10
 
 
@@ -108,9 +110,11 @@ def test_skills_json_lists_skills_with_plugin_and_distribution(capsys):
     data = json.loads(capsys.readouterr().out)
     assert set(data) == {"skills", "load_errors"}
     assert data["load_errors"] == []
-    assert all(set(entry) == {"skill", "plugin", "distribution"} for entry in data["skills"])
+    assert all(set(entry) == {"skill", "domain", "plugin", "distribution"} for entry in data["skills"])
+    assert {"skill": "fasten", "domain": "beams", "plugin": "builtin", "distribution": "joinery"} in data["skills"]
     if _example_installed():
-        assert {"skill": "wait", "plugin": "example", "distribution": "joinery-example-skill"} in data["skills"]
+        assert {"skill": "wait", "domain": "*", "plugin": "example",
+                "distribution": "joinery-example-skill"} in data["skills"]
 
 
 def _example_installed() -> bool:
@@ -124,13 +128,37 @@ def _example_installed() -> bool:
 
 
 def test_skills_table_and_broken_plugins(capsys, monkeypatch):
-    real = skill_registry.entry_points
-    monkeypatch.setattr(skill_registry, "entry_points",
+    real = plugin_loading.entry_points
+    monkeypatch.setattr(plugin_loading, "entry_points",
                         lambda group: [*real(group=group), EntryPoint("broken", "nonexistent.module", group)])
     assert main(["skills"]) == 3
     captured = capsys.readouterr()
-    assert captured.out.splitlines()[0].split() == ["skill", "plugin", "distribution"]
+    assert captured.out.splitlines()[0].split() == ["skill", "domain", "plugin", "distribution"]
     assert "error: skill plugin broken (nonexistent.module" in captured.err
+
+
+def test_domains_json_lists_beams_and_its_distribution(capsys):
+    assert main(["domains", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert {"domain": "beams", "plugin": "beams", "distribution": "joinery"} in data["domains"]
+    assert data["load_errors"] == []
+
+
+def test_a_broken_domain_plugin_is_reported_by_name_and_the_others_still_load(capsys, monkeypatch):
+    real = plugin_loading.entry_points
+    monkeypatch.setattr(plugin_loading, "entry_points",
+                        lambda group: [*real(group=group), EntryPoint("bricks", "no_such_bricks", group)])
+    assert main(["domains"]) == 3
+    captured = capsys.readouterr()
+    assert "beams" in captured.out
+    assert "error: domain plugin bricks (no_such_bricks" in captured.err and "failed to import" in captured.err
+
+
+def test_an_unknown_domain_in_a_task_file_exits_2_naming_it(capsys, fake_run, tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("domain: bricks\n")
+    err = bad_run(capsys, str(bad))
+    assert "key domain: unknown domain 'bricks' (installed: beams" in err
 
 
 def test_tree_prints_the_tree_of_a_task(capsys):

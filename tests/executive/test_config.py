@@ -6,16 +6,16 @@ from pathlib import Path
 
 import pytest
 
-from joinery.executive.config import (
-    Overrides,
-    PlannerConfig,
-    SimulationConfig,
-    TaskConfig,
-    load_task,
-    parse_faults,
-)
+from joinery.domains.beams.plugin import BeamSettings
 from joinery.errors import ConfigError, InputError
+from joinery.executive.config import Overrides, load_task, parse_faults, task_for
+from joinery.planners.pipeline import PlanOptions
+from joinery.skills.sim.settings import SimSettings
 from tests.conftest import DATA
+
+
+def d1_task(name: str = "d1.xml"):
+    return task_for("beams", {"assembly": str(DATA / name), "beams": str(DATA / "ramp_beams.xml")}, DATA)
 
 
 def write_task(tmp_path: Path, body: str, name: str = "task.yaml") -> Path:
@@ -35,23 +35,29 @@ def problems(path: Path) -> list[str]:
 def test_a_minimal_task_gets_the_documented_defaults(tmp_path):
     config = load_task(write_task(tmp_path, ""))
     assert config.path == tmp_path / "task.yaml"
-    assert (config.assembly, config.beams) == (DATA / "d1.xml", DATA / "ramp_beams.xml")
-    assert config.planner == PlannerConfig(layers=3, prune=True, time_limit=60.0)
-    assert config.simulation == SimulationConfig(gui=False, time_step=1 / 240, control_rate=240.0, gif=True,
-                                                 frame_every=0.5, sim_time_limit=1800.0)
-    assert config.simulation.steps_per_control == 1
+    assert config.domain == "beams"
+    assert config.task == BeamSettings(DATA / "d1.xml", DATA / "ramp_beams.xml")
+    assert config.planner == PlanOptions(layers=3, prune=True, time_limit=60.0)
+    assert config.simulation == SimSettings(gui=False, time_step=1 / 240, control_rate=240.0, gif=True,
+                                            frame_every=0.5, sim_time_limit=1800.0)
+    assert config.simulation.substeps == 1
     assert (config.seed, dict(config.faults), config.max_replans) == (0, {}, 10)
     assert config.output == Path("runs/d1")
     assert config.tree.name == "assembly.yaml" and config.tree.parent.name == "trees"
     assert config.name == "task"
 
 
-def test_for_assembly_has_the_same_defaults(tmp_path):
-    config = TaskConfig.for_assembly(DATA / "d2.xml", DATA / "ramp_beams.xml")
+def test_a_task_from_its_domain_keys_has_the_same_defaults(tmp_path):
+    config = d1_task("d2.xml")
     assert config.path is None and config.name == "d2"
     assert config.output == Path("runs/d2")
-    assert config.planner == PlannerConfig() and config.simulation == SimulationConfig()
-    assert config.tree == load_task(write_task(tmp_path, "")).tree
+    written = load_task(write_task(tmp_path, ""))
+    assert (config.planner, config.simulation, config.tree) == (written.planner, written.simulation, written.tree)
+
+
+def test_a_planner_section_keeps_the_task_time_limit_unless_it_sets_one(tmp_path):
+    assert load_task(write_task(tmp_path, "planner: {layers: 2}\n")).planner == PlanOptions(layers=2, time_limit=60.0)
+    assert load_task(write_task(tmp_path, "planner: null\n")).planner == PlanOptions(time_limit=60.0)
 
 
 def test_every_key_is_read_and_relative_paths_are_relative_to_the_file(tmp_path):
@@ -70,15 +76,15 @@ max_replans: 0
 output: out/here
 """)
     config = load_task(path)
-    assert config.planner == PlannerConfig(layers=2, prune=False, time_limit=None)
+    assert config.planner == PlanOptions(layers=2, prune=False, time_limit=None)
     assert config.tree == tmp_path / "my_tree.yaml"
     assert config.seed == 7
-    assert config.simulation == SimulationConfig(True, 0.002, 100.0, False, 1.0, 60.0)
-    assert config.simulation.steps_per_control == 5
+    assert config.simulation == SimSettings(gui=True, time_step=0.002, control_rate=100.0, gif=False, frame_every=1.0,
+                                            sim_time_limit=60.0)
+    assert config.simulation.substeps == 5
     assert dict(config.faults) == {"pick": 0.25, "fasten": 0.0}
     assert config.max_replans == 0
     assert config.output == tmp_path / "sub" / "out" / "here"
-    assert config.planner.plan_options().layers == 2
 
 
 def test_overrides_replace_and_merge(tmp_path):
@@ -94,7 +100,8 @@ def test_config_is_frozen_and_json_ready(tmp_path):
     with pytest.raises(AttributeError):
         config.seed = 3  # type: ignore[misc]
     data = config.as_dict()
-    assert data["assembly"] == str(DATA / "d1.xml") and data["planner"]["layers"] == 3
+    assert data["task"]["assembly"] == str(DATA / "d1.xml") and data["planner"]["layers"] == 3
+    assert data["domain"] == "beams"
 
 
 @pytest.mark.parametrize(("body", "expected"), [
@@ -104,20 +111,23 @@ def test_config_is_frozen_and_json_ready(tmp_path):
     ("seed: one\n", "key seed: expected an integer, found a string ('one')"),
     ("seed: 1.5\n", "key seed: expected an integer, found a number (1.5)"),
     ("seed: true\n", "key seed: expected an integer, found a boolean (True)"),
-    ("max_replans: -1\n", "key max_replans: must be at least 0, found -1"),
-    ("seed: -3\n", "key seed: must be at least 0, found -3"),
-    ("planner: {layers: 4}\n", "key planner.layers: must be 2 or 3, found 4"),
+    ("max_replans: -1\n", "key max_replans: expected an integer at least 0, found -1"),
+    ("seed: -3\n", "key seed: expected an integer at least 0, found -3"),
+    ("planner: {layers: 4}\n", "key planner.layers: expected an integer at most 3, found 4"),
     ("planner: {prune: 'no'}\n", "key planner.prune: expected a boolean, found a string ('no')"),
     ("planner: [1]\n", "key planner: expected a mapping, found a list"),
-    ("simulation: {time_step: 0}\n", "key simulation.time_step: must be greater than 0, found 0"),
+    ("simulation: {time_step: 0}\n", "key simulation.time_step: expected a number greater than 0, found 0"),
     ("simulation: {gui: 1}\n", "key simulation.gui: expected a boolean, found an integer (1)"),
-    ("simulation: {control_rate: 100}\n", "key simulation.control_rate: a control period must be a whole number"),
-    ("faults: {pick: 1.5}\n", "key faults.pick: probability must be between 0 and 1, found 1.5"),
-    ("faults: {pick: -0.1}\n", "key faults.pick: probability must be between 0 and 1, found -0.1"),
+    ("simulation: {control_rate: 100}\n", "key simulation: a control period must be a whole number"),
+    ("faults: {pick: 1.5}\n", "key faults.pick: expected a number at most 1, found 1.5"),
+    ("faults: {pick: -0.1}\n", "key faults.pick: expected a number at least 0, found -0.1"),
     ("faults: {pick: often}\n", "key faults.pick: expected a number, found a string ('often')"),
-    ("faults: [pick]\n", "key faults: expected a mapping of skill name to probability, found a list"),
+    ("faults: [pick]\n", "key faults: expected a mapping, found a list"),
     ("tree: nowhere.yaml\n", "key tree: file not found: "),
-    ("output: 3\n", "key output: expected a path (a non-empty string), found an integer (3)"),
+    ("output: 3\n", "key output: expected a string, found an integer (3)"),
+    ("planner: {time_limit: .nan}\n", "key planner.time_limit: expected a finite number, found nan"),
+    ("domain: bricks\n", "key domain: unknown domain 'bricks' (installed: beams"),
+    ("domain: 3\n", "key domain: expected a domain name (a string), found an integer (3)"),
 ])
 def test_each_error_names_the_key_and_the_file(tmp_path, body, expected):
     found = problems(write_task(tmp_path, body))
@@ -174,9 +184,9 @@ def test_parse_faults():
 
 def test_overrides_are_checked(tmp_path):
     with pytest.raises(ConfigError, match="--faults pick=3"):
-        TaskConfig.for_assembly(DATA / "d1.xml", DATA / "ramp_beams.xml").with_overrides(Overrides(faults={"pick": 3}))
+        d1_task().with_overrides(Overrides(faults={"pick": 3}))
 
 
 def test_a_negative_seed_on_the_command_line_is_refused():
     with pytest.raises(ConfigError, match="--seed -1: must be at least 0"):
-        TaskConfig.for_assembly(DATA / "d1.xml", DATA / "ramp_beams.xml").with_overrides(Overrides(seed=-1))
+        d1_task().with_overrides(Overrides(seed=-1))

@@ -10,10 +10,10 @@ import numpy as np
 import py_trees
 import pytest
 
+from joinery.domains.beams.plugin import BeamCellTask
 from joinery.domains.beams.task import BeamTask
-from joinery.executive.config import TaskConfig
+from joinery.executive.config import TaskConfig, task_for
 from joinery.executive.faults import FaultInjector
-from joinery.executive.observe import Observer
 from joinery.executive.record import RunRecord
 from joinery.executive.runtime import Runtime
 from joinery.executive.tree import build_tree
@@ -36,14 +36,17 @@ def _runtime(tmp_path, plugin: ScriptedPlugin) -> Runtime:
     world = ScriptedWorld(task)
     registry = SkillRegistry()
     registry.add(plugin, "scripted")
-    return Runtime(task=task, world=world, skills=registry, skill_context=SimpleNamespace(world=world),
-                   record=RunRecord(tmp_path, sim_clock=lambda: world.time), observer=Observer(task),
+    return Runtime(domain="beams", task=BeamCellTask(task), world=world, skills=registry,
+                   skill_context=SimpleNamespace(world=world), record=RunRecord(tmp_path, sim_clock=lambda: world.time),
                    options=PlanOptions(), faults=FaultInjector({}, np.random.default_rng(0)))
 
 
+def d1_config() -> TaskConfig:
+    return task_for("beams", {"assembly": str(DATA / "d1.xml"), "beams": str(DATA / "ramp_beams.xml")}, DATA)
+
+
 def _tree(runtime: Runtime):
-    config = TaskConfig.for_assembly(DATA / "d1.xml", DATA / "ramp_beams.xml")
-    tree = build_tree(config)
+    tree = build_tree(d1_config())
     tree.setup(timeout=15, runtime=runtime)
     return tree
 
@@ -84,9 +87,7 @@ def test_d1_is_built_action_by_action(tmp_path):
     plugin = ScriptedPlugin()
     runtime = _runtime(tmp_path, plugin)
     assert _tick_to_end(_tree(runtime)) is py_trees.common.Status.SUCCESS
-    observed = runtime.observer.observe({t: runtime.world.pose(t) for t in (*runtime.task.assembly.movable,
-                                                                          *runtime.task.assembly.pegs)},
-                                        runtime.world.gripper_pose(), runtime.world.held())
+    observed = runtime.task.observe(runtime.world)
     assert sum(1 for f in observed.fine if f[0] == "fastened_f") == 4
     events = _events(tmp_path)
     starts = [e for e in events if e["kind"] == "action_start"]
@@ -131,4 +132,4 @@ def test_a_skill_that_always_fails_ends_after_the_replan_budget(tmp_path):
     plugin = ScriptedPlugin(pick_up_f=1000)
     runtime = _runtime(tmp_path, plugin)
     assert _tick_to_end(_tree(runtime)) is py_trees.common.Status.FAILURE
-    assert runtime.replans == TaskConfig.for_assembly(DATA / "d1.xml", DATA / "ramp_beams.xml").max_replans + 1
+    assert runtime.replans == d1_config().max_replans + 1

@@ -8,10 +8,10 @@ from importlib.metadata import EntryPoint
 import pluggy
 import pytest
 
-import joinery.skills.registry as skill_registry
+import joinery.plugins as plugin_loading
 from joinery.errors import SkillError
 from joinery.skills.api import Skill, SkillCall, SkillOutcome
-from joinery.skills.hookspecs import hookimpl
+from joinery.hookspecs import hookimpl
 from joinery.skills.registry import GROUP, SkillRegistry
 
 
@@ -48,18 +48,18 @@ def example():
 
 
 def with_entry_points(monkeypatch, *extra: EntryPoint) -> None:
-    real = skill_registry.entry_points
+    real = plugin_loading.entry_points
 
     def fake(group):
         assert group == GROUP
         return [*real(group=group), *extra]
 
-    monkeypatch.setattr(skill_registry, "entry_points", fake)
+    monkeypatch.setattr(plugin_loading, "entry_points", fake)
 
 
 def test_discover_finds_the_example_skill_through_its_entry_point(example):
     registry = SkillRegistry.discover()
-    assert {"skill": "wait", "plugin": "example", "distribution": "joinery-example-skill"} in registry.listing()
+    assert {"skill": "wait", "domain": "*", "plugin": "example", "distribution": "joinery-example-skill"} in registry.listing()
     assert isinstance(registry.get("wait"), example.WaitSkill)
     assert registry.load_errors == []
 
@@ -109,7 +109,7 @@ def test_two_plugins_with_one_skill_name_are_refused_naming_both():
     with pytest.raises(SkillError) as caught:
         registry.add(Provides("wait"), "second", "dist-two")
     message = str(caught.value)
-    assert "two skills for action wait" in message
+    assert "two skills named wait" in message
     assert "first (dist-one)" in message and "second (dist-two)" in message
 
 
@@ -144,3 +144,86 @@ def test_a_misspelled_hook_is_caught():
 
     with pytest.raises(pluggy.PluginValidationError, match="joinery_register_skill"):
         SkillRegistry().add(Typo(), "typo")
+
+
+def _module(monkeypatch, name: str, source: str) -> None:
+    """An importable module ``name`` made from ``source`` (for entry points to point at)."""
+    import sys
+    import types
+
+    module = types.ModuleType(name)
+    exec(compile(source, name, "exec"), module.__dict__)
+    monkeypatch.setitem(sys.modules, name, module)
+
+
+RAISES = """
+from joinery.hookspecs import hookimpl
+@hookimpl
+def joinery_register_skills(register):
+    raise RuntimeError("broken on purpose")
+"""
+HALF = """
+from joinery.hookspecs import hookimpl
+class Noop:
+    name = "half_registered"
+    def run(self, context, call):
+        yield
+@hookimpl
+def joinery_register_skills(register):
+    register(Noop())
+    register(object())
+"""
+CLASH = """
+from joinery.hookspecs import hookimpl
+class Move:
+    name = "move_f"
+    domains = ("beams",)
+    def run(self, context, call):
+        yield
+@hookimpl
+def joinery_register_skills(register):
+    register(Move())
+"""
+
+
+def test_each_broken_plugin_is_left_out_alone_and_reported_by_name(monkeypatch):
+    _module(monkeypatch, "raises_plugin", RAISES)
+    _module(monkeypatch, "half_plugin", HALF)
+    _module(monkeypatch, "clash_plugin", CLASH)
+
+    class Exits:
+        name, value, dist = "exits", "exits_plugin", None
+
+        def load(self):
+            raise SystemExit(1)
+
+    with_entry_points(monkeypatch, EntryPoint("raises", "raises_plugin", GROUP), EntryPoint("half", "half_plugin", GROUP),
+                      EntryPoint("zclash", "clash_plugin", GROUP), Exits())  # type: ignore[arg-type]
+    registry = SkillRegistry.discover()
+    errors = "\n".join(registry.load_errors)
+    assert len(registry.load_errors) == 4, errors
+    assert "skill plugin raises (raises_plugin" in errors and "broken on purpose" in errors
+    assert "skill plugin half (half_plugin" in errors and "not a skill" in errors
+    assert "skill plugin zclash (clash_plugin" in errors and "two skills named beams/move_f" in errors
+    assert "skill plugin exits (exits_plugin" in errors and "SystemExit" in errors
+    assert "half_registered" not in registry.entries  # taken back with its plugin
+    assert registry.entries["beams/move_f"].plugin == "builtin"  # the built-ins still load
+
+
+def test_a_skill_for_one_domain_serves_it_before_a_skill_for_every_domain():
+    class Scoped(Noop):
+        domains = ("blocks",)
+
+    class Both:
+        @hookimpl
+        def joinery_register_skills(self, register):
+            register(Noop("move_f"))
+            register(Scoped("move_f"))
+
+    registry = SkillRegistry()
+    registry.add(Both(), "both")
+    assert isinstance(registry.get("move_f", "blocks"), Scoped)
+    assert not isinstance(registry.get("move_f", "beams"), Scoped) and not isinstance(registry.get("move_f"), Scoped)
+    assert registry.missing(frozenset({"move_f", "fly"}), "blocks") == ["fly"]
+    with pytest.raises(SkillError, match="no skill for action fly in domain blocks"):
+        registry.get("fly", "blocks")

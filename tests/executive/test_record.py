@@ -14,10 +14,12 @@ SUMMARY_KEYS = ["status", "completion", "connections_fastened", "connections_tot
                 "beams_total", "actions_executed", "replans", "failures", "sim_seconds", "wall_seconds", "seed"]
 
 
+BEAM_COUNTS = {"connections_fastened": 3, "connections_total": 4, "beams_placed": 4, "beams_total": 4}
+
+
 def summary(**changes) -> Summary:
-    values = dict(status="incomplete", connections_fastened=3, connections_total=4, beams_placed=4, beams_total=4,
-                  actions_executed=80, replans=2, failures={"pick": 1, "fasten": 2}, sim_seconds=412.5,
-                  wall_seconds=30.25, seed=7)
+    values = dict(status="incomplete", completion=0.75, counts=BEAM_COUNTS, actions_executed=80, replans=2,
+                  failures={"pick": 1, "fasten": 2}, sim_seconds=412.5, wall_seconds=30.25, seed=7)
     return Summary(**{**values, **changes})
 
 
@@ -89,9 +91,10 @@ def test_plan_and_summary_files(tmp_path):
 
 
 def test_summary_has_exactly_the_documented_keys():
-    done = summary(status=RunStatus.COMPLETE, connections_fastened=4)
+    done = summary(status=RunStatus.COMPLETE, completion=1.0, counts={**BEAM_COUNTS, "connections_fastened": 4})
     assert list(done.as_dict()) == SUMMARY_KEYS
-    assert done.status == "complete" and done.completion == 1.0
-    assert summary(status="error", connections_total=0, connections_fastened=0).completion == 0.0
+    assert done.status == "complete" and done.as_dict()["connections_fastened"] == 4
+    other = summary(counts={"blocks_stacked": 1, "blocks_total": 2}).as_dict()
+    assert list(other)[:4] == ["status", "completion", "blocks_stacked", "blocks_total"]
     with pytest.raises(ValueError):
         summary(status="finished")

@@ -37,10 +37,10 @@ def test_every_plannable_ramp_assembly_has_an_own_file_and_a_task():
 @pytest.mark.parametrize("name", TASK_FILES)
 def test_task_file_loads(name):
     config = load_task(TASKS / f"{name}.yaml")
-    assert config.assembly.is_file() and config.beams == (DATA / "ramp_beams.xml").resolve()
+    assert config.task.assembly.is_file() and config.task.beams == (DATA / "ramp_beams.xml").resolve()
     ramp = f"assembly_{name}"
     expected = OWN.get(ramp, name)
-    assert config.assembly == (DATA / f"{expected}.xml").resolve()
+    assert config.task.assembly == (DATA / f"{expected}.xml").resolve()
 
 
 @pytest.mark.parametrize("ramp_name", PLANNABLE_RAMP)

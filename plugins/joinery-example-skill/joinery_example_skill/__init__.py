@@ -10,7 +10,7 @@ from collections.abc import Callable
 from typing import Any
 
 from joinery.skills.api import Skill, SkillCall, SkillOutcome, SkillRun
-from joinery.skills.hookspecs import hookimpl
+from joinery.hookspecs import hookimpl
 
 __all__ = ["WaitSkill", "joinery_register_skills"]
 

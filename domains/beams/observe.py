@@ -12,16 +12,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from joinery.domains.beams.facts import ROBOT
-from joinery.domains.beams.locations import LocationKind
-from joinery.se3 import Pose, pose_error
-from joinery.domains.beams.task import BeamTask
 from joinery.planners.pipeline import Start
 from joinery.planners.result import Fluent, State
+from joinery.se3 import Pose, pose_error
+from joinery.skills.context import SkillSettings
 
-POSITION_TOLERANCE = 0.003
-"""A thing closer than this (m) to a pose is there."""
-ANGLE_TOLERANCE = np.radians(2.0)
+from .facts import ROBOT
+from .locations import LocationKind
+from .task import BeamTask
+
 NEAR_RADIUS = 0.06
 """A thing within this distance (m) of a location, but not at it, is near it."""
 ROBOT_TOLERANCE = 0.01
@@ -39,10 +38,6 @@ class PoseError:
     def between(a: Pose, b: Pose) -> PoseError:
         return PoseError(*pose_error(a, b))
 
-    @property
-    def within(self) -> bool:
-        return self.distance <= POSITION_TOLERANCE and self.angle <= ANGLE_TOLERANCE
-
 
 def _peg_error(pose: Pose, target: Pose) -> PoseError:
     """Pegs are symmetric about their axis: compare positions only."""
@@ -52,14 +47,19 @@ def _peg_error(pose: Pose, target: Pose) -> PoseError:
 class Observer:
     """Turns world poses into the fine state the planner reasons about."""
 
-    def __init__(self, task: BeamTask):
+    def __init__(self, task: BeamTask, settings: SkillSettings = SkillSettings()):
         self.task = task
+        self.settings = settings
         graph = task.graph
         self.targets = {t: graph.object_poses[(t, graph.of(t, LocationKind.TARGET))]
                         for t in (*task.assembly.components, *task.assembly.pegs)}
         self.inputs = {t: graph.object_poses[(t, graph.of(t, LocationKind.INPUT))]
                        for t in (*task.assembly.movable, *task.assembly.pegs)}
-        self.pegs = {c.peg: c for c in task.assembly.connections}
+        self.pegs = frozenset(task.assembly.pegs)
+
+    def placed(self, error: PoseError) -> bool:
+        """Close enough to count as placed (the skills' own rule, ``SkillSettings.placed``)."""
+        return self.settings.placed(error.distance, error.angle)
 
     def error(self, thing: str, pose: Pose) -> PoseError:
         target = self.targets[thing]
@@ -83,15 +83,16 @@ class Observer:
         if held is not None:
             part = held if held in self.pegs else graph.grasp_links[held]
             fine |= {("in_hand_f", ROBOT, part), ("loc_f", held, here)}
-            if held not in self.pegs and self.error(held, poses[held]).within:
+            if held not in self.pegs and self.placed(self.error(held, poses[held])):
                 fine.add(("in_assembly", held))  # inserted, not yet let go
         for beam in task.assembly.movable:
             if beam != held:
                 fine |= self._beam(beam, poses[beam])
-        for peg, connection in self.pegs.items():
+        for peg in sorted(self.pegs):
+            connection = task.assembly.connection_of_peg(peg)
             if peg == held:
                 continue
-            if self.error(peg, poses[peg]).distance <= POSITION_TOLERANCE and {connection.male_beam, connection.female_beam} <= {f[1] for f in fine if f[0] == "in_assembly"}:
+            if self.error(peg, poses[peg]).distance <= self.settings.position_tolerance and {connection.male_beam, connection.female_beam} <= {f[1] for f in fine if f[0] == "in_assembly"}:
                 fine |= {("in_assembly", peg), ("fastened_f", connection.male_joint, connection.female_joint, peg),
                          ("loc_f", peg, graph.of(peg, LocationKind.TARGET))}  # type: ignore[arg-type]
             else:
@@ -103,7 +104,7 @@ class Observer:
         graph = self.task.graph
         target = graph.of(beam, LocationKind.TARGET)
         error = self.error(beam, pose)
-        if error.within:
+        if self.placed(error):
             return {("in_assembly", beam), ("loc_f", beam, target)}  # type: ignore[arg-type]
         if error.distance <= NEAR_RADIUS:
             return {("in_assembly", beam), ("misaligned", beam), ("loc_f", beam, f"near_{target}")}

@@ -1,0 +1,157 @@
+"""The beam assembly as a task domain, registered through ``joinery.domains`` like any plugin.
+
+A beams task file names the assembly and the beam set (paths relative to the file)::
+
+    assembly: ../d1.xml
+    beams: ../ramp_beams.xml
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from functools import cached_property
+from pathlib import Path
+from typing import Any, cast
+
+import numpy as np
+
+from joinery.domains.api import Domain, Progress, TaskSettings, World
+from joinery.errors import ConfigError
+from joinery.hookspecs import hookimpl
+from joinery.planners.pipeline import Start
+from joinery.planners.result import Action, State
+from joinery.settings import kind
+from joinery.skills.api import SkillCall
+from joinery.skills.context import SkillContext, SkillSettings
+from joinery.skills.sim.settings import SimSettings
+from joinery.skills.sim.world import SimWorld
+
+from . import faults
+from .facts import ROBOT
+from .observe import Observer, mismatches
+from .pddl import write_pddl
+from .task import BeamTask
+
+SKILLS = frozenset({"move_f", "move_local", "pick_up_f", "putdown_f", "assemble_f_square", "assemble_f_cap",
+                    "assemble_f_through", "assemble_f_rotate", "fasten", "push"})
+"""The fine actions of the beam domain (each needs a skill)."""
+
+
+@dataclass(frozen=True)
+class BeamSettings:
+    """A beams task: the assembly XML and the beam-set XML (absolute paths)."""
+
+    assembly: Path
+    beams: Path
+
+    @property
+    def name(self) -> str:
+        return self.assembly.stem
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"assembly": str(self.assembly), "beams": str(self.beams)}
+
+
+class BeamDomain:
+    """RAMP beam assemblies built by the Panda in the simulated cell."""
+
+    name = "beams"
+    keys = ("assembly", "beams")
+
+    def read(self, section: Mapping[str, Any], base: Path, source: str) -> BeamSettings:
+        problems: list[str] = []
+        paths: dict[str, Path] = {}
+        for key in self.keys:
+            if key not in section:
+                problems.append(f"key {key} is missing (the {'assembly' if key == 'assembly' else 'beam-set'} "
+                                f"XML file)")
+                continue
+            value = section[key]
+            if not isinstance(value, str) or not value.strip():
+                problems.append(f"key {key}: expected a path (a non-empty string), found {kind(value)} ({value!r})")
+                continue
+            path = Path(value).expanduser()
+            path = path if path.is_absolute() else (base / path).resolve()
+            if not path.is_file():
+                problems.append(f"key {key}: {'is not a file' if path.exists() else 'file not found'}: {path}")
+            paths[key] = path
+        if problems:
+            raise ConfigError(source, problems)
+        return BeamSettings(paths["assembly"], paths["beams"])
+
+    def load(self, settings: TaskSettings) -> BeamCellTask:
+        assert isinstance(settings, BeamSettings)
+        return BeamCellTask(BeamTask.load(settings.assembly, settings.beams))
+
+
+@dataclass(frozen=True)
+class BeamCellTask:
+    """One beam assembly in the simulated cell: the executive's view of a ``BeamTask``."""
+
+    task: BeamTask
+    skill_settings: SkillSettings = SkillSettings()
+
+    @property
+    def name(self) -> str:
+        return self.task.name
+
+    @property
+    def planning(self) -> BeamTask:
+        return self.task
+
+    @property
+    def skills(self) -> frozenset[str]:
+        return SKILLS
+
+    @cached_property
+    def observer(self) -> Observer:
+        return Observer(self.task, self.skill_settings)
+
+    def build_world(self, settings: SimSettings, seed: int) -> SimWorld:
+        return SimWorld(self.task, settings, seed)
+
+    def skill_context(self, world: World, rng: np.random.Generator) -> SkillContext:
+        return SkillContext(world=cast(SimWorld, world), task=self.task, rng=rng, settings=self.skill_settings)
+
+    def observe(self, world: World) -> Start:
+        """What the world's poses show (any world with ``pose``, ``gripper_pose`` and ``held``)."""
+        world = cast(SimWorld, world)
+        things = (*self.task.assembly.movable, *self.task.assembly.pegs)
+        return self.observer.observe({t: world.pose(t) for t in things}, world.gripper_pose(), world.held())
+
+    def mismatches(self, expected: State, observed: State) -> list[str]:
+        return mismatches(expected, observed)
+
+    def needless(self, action: Action, observed: State) -> str | None:
+        if action.name == "push" and ("misaligned", action.args[1]) not in observed:
+            return "the beam is aligned: no push needed"
+        return None
+
+    def progress(self, state: State) -> Progress:
+        assembly = self.task.assembly
+        fastened = sum(1 for f in state if f[0] == "fastened_f")
+        placed = sum(1 for f in state if f[0] == "in_assembly" and f[1] in assembly.components
+                     and ("misaligned", f[1]) not in state)
+        connections, beams = len(assembly.connections), len(assembly.components)
+        complete = fastened == connections and placed == beams
+        completion = fastened / connections if connections else placed / max(1, beams)
+        return Progress(completion, complete, {"connections_fastened": fastened, "connections_total": connections,
+                                                "beams_placed": placed, "beams_total": beams})
+
+    def describe(self, state: State) -> dict[str, Any]:
+        return {"fastened": sorted(f[3] for f in state if f[0] == "fastened_f"),
+                "misaligned": sorted(f[1] for f in state if f[0] == "misaligned"),
+                "held": next((f[2] for f in state if f[0] == "in_hand_f" and f[1] == ROBOT), None)}
+
+    def write_pddl(self, directory: Path) -> list[Path]:
+        return write_pddl(self.task, directory)
+
+    def inject_fault(self, call: SkillCall, world: World, rng: np.random.Generator) -> str | None:
+        return faults.perturb(call, cast(SimWorld, world), self.task, rng)
+
+
+@hookimpl
+def joinery_register_domains(register: Callable[[Domain], None]) -> None:
+    """Register the beam domain."""
+    register(BeamDomain())

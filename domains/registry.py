@@ -1,0 +1,38 @@
+"""Finding task domains: the plugins of the ``joinery.domains`` entry points, by name.
+
+The beam assembly comes through the same entry point as any third-party domain.
+Unknown domains, two domains with one name and broken plugins are reported by name
+(see ``joinery.plugins``).
+"""
+
+from __future__ import annotations
+
+from joinery.errors import DomainError
+from joinery.plugins import PluginHost
+
+from .api import Domain
+
+GROUP = "joinery.domains"
+DEFAULT = "beams"
+"""The domain of a task file without a ``domain`` key."""
+
+
+class DomainRegistry(PluginHost[Domain]):
+    """Task domains by name."""
+
+    group = GROUP
+    kind = "domain"
+    hook = "joinery_register_domains"
+    error = DomainError
+
+    def invalid(self, item: object) -> str | None:
+        name = getattr(item, "name", None)
+        if not isinstance(name, str) or not name:
+            return "it needs a name (a non-empty string)"
+        keys = getattr(item, "keys", None)
+        if not isinstance(keys, tuple) or not all(isinstance(k, str) for k in keys):
+            return "its keys must be a tuple of task-file key names"
+        missing = [m for m in ("read", "load") if not callable(getattr(item, m, None))]
+        if missing:
+            return f"it lacks {', '.join(missing)}"
+        return None
