@@ -8,14 +8,15 @@ from ``grasping.yaml``.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
-import yaml
 
-from joinery.errors import PerceptionError
+from joinery.errors import ConfigError, PerceptionError
+from joinery.settings import parse, read_yaml
 
 from ..scan import PerceivedObject
 from .hand import Hand
@@ -40,20 +41,29 @@ class GraspingConfig:
 
     @staticmethod
     def load(path: Path = CONFIG) -> GraspingConfig:
-        try:
-            data = yaml.safe_load(Path(path).read_text())
-            known = {f.name for f in fields(SynthesisSettings)}
-            unknown = set(data.get("synthesis", {})) - known
-            if unknown:
-                raise PerceptionError(f"{path}: unknown synthesis settings {sorted(unknown)}; known: {sorted(known)}")
-            functions = {task: tuple(names) for task, names in data["functions"].items()}
-            for task, names in functions.items():
-                if set(names) - {"model", "centre"}:
-                    raise PerceptionError(f"{path}: task {task}: unknown task functions {names}; known: model, centre")
-            return GraspingConfig(ScoreWeights(**data["weights"]), ScoreWeights(**data["baseline"]), functions,
-                                  SynthesisSettings(**data.get("synthesis", {})))
-        except (OSError, yaml.YAMLError, KeyError, TypeError) as error:
-            raise PerceptionError(f"{path}: cannot read the grasping settings ({error})") from error
+        """Read a grasping settings file; raise ``ConfigError`` listing every problem with its key."""
+        data = parse(_GraspingFile, read_yaml(Path(path)), str(path))
+        problems = []
+        for key, weights in (("weights", data.weights), ("baseline", data.baseline)):
+            values = [weights.contact, weights.recovery, weights.task]
+            if min(values) < 0 or sum(values) <= 0:
+                problems.append(f"key {key}: expected weights of at least 0 with a positive sum, found {values}")
+        if data.synthesis.sampling not in ("uniform", "task"):
+            problems.append(f"key synthesis.sampling: expected 'uniform' or 'task', found {data.synthesis.sampling!r}")
+        if problems:
+            raise ConfigError(str(path), problems)
+        functions: dict[str, tuple[str, ...]] = {task: tuple(names) for task, names in data.functions.items()}
+        return GraspingConfig(data.weights, data.baseline, functions, data.synthesis)
+
+
+@dataclass(frozen=True)
+class _GraspingFile:
+    """``grasping.yaml`` as written: per task, the task functions whose product is P3."""
+
+    weights: ScoreWeights
+    baseline: ScoreWeights
+    functions: dict[str, tuple[Literal["model", "centre"], ...]]
+    synthesis: SynthesisSettings = SynthesisSettings()
 
 
 @lru_cache(maxsize=1)
