@@ -224,7 +224,7 @@ def _problems(cls: type, exc: pydantic.ValidationError, prefix: str, bad: set[st
 
 
 _CONSTRAINTS = {"greater_than", "greater_than_equal", "less_than", "less_than_equal", "multiple_of",
-                "finite_number", "literal_error", "enum"}
+                "finite_number", "literal_error", "enum", "string_too_short", "string_too_long"}
 _TYPES = {"int_type": "an integer", "int_parsing": "an integer", "int_from_float": "an integer",
           "float_type": "a number", "float_parsing": "a number", "bool_type": "a boolean",
           "bool_parsing": "a boolean", "string_type": "a string", "none_required": "null",
@@ -256,6 +256,11 @@ def _expected(error_type: str, ctx: dict[str, Any], message: str, at: Any) -> st
         if error_type == "too_short":
             return f"a list of at least {_count(ctx['min_length'])}"
         return f"a list of at most {_count(ctx['max_length'])}"
+    if error_type == "string_too_short":
+        count = ctx["min_length"]
+        return "a non-empty string" if count == 1 else f"a string of at least {count} characters"
+    if error_type == "string_too_long":
+        return f"a string of at most {ctx['max_length']} characters"
     return message.removeprefix("Input should be ")
 
 

@@ -145,7 +145,7 @@ def test_post_init_value_error_names_the_section():
 
 @dataclass(frozen=True)
 class _Finger:
-    name: str
+    name: Annotated[str, MinLen(1)]
     length: Annotated[float, Gt(0)] = 0.05
 
 
@@ -176,8 +176,9 @@ def test_problems_of_nested_dataclasses_name_the_dotted_key(tmp_path):
         "key hand.grip: expected 'pinch' or 'power', found 'wrap'",
         "key hand.steps: expected an integer at least 0, found -1",
     ]
-    assert _problems(parse, _Hand, {"fingers": []}, "hand.yaml") == [
-        "key fingers: expected a non-empty list, found an empty list"]
+    assert _problems(parse, _Hand, {"fingers": [], "palm": {"name": ""}}, "hand.yaml") == [
+        "key fingers: expected a non-empty list, found an empty list",
+        "key palm.name: expected a non-empty string, found ''"]
 
 
 def test_data_that_is_no_mapping_and_keys_that_are_no_strings():
