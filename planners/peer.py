@@ -57,7 +57,7 @@ def fast_downward_driver() -> Path | None:
 
 def parse_plan(text: str) -> tuple[Action, ...]:
     """``sas_plan`` lines ``(name arg ...)`` as 1-based actions; ``;`` lines are comments."""
-    actions = []
+    actions: list[Action] = []
     for line in text.splitlines():
         line = line.strip()
         if not line or line.startswith(";"):
@@ -87,7 +87,8 @@ def fast_downward(domain: Path, problem: Path, time_limit: float = 60.0, alias: 
         try:
             run = subprocess.run(command, cwd=work, capture_output=True, text=True, timeout=time_limit + _GRACE_S)
         except subprocess.TimeoutExpired:
-            return PeerResult(PlanStatus.TIMEOUT, seconds=time.monotonic() - started, reason="killed past the time limit")
+            return PeerResult(PlanStatus.TIMEOUT, seconds=time.monotonic() - started,
+                              reason="killed past the time limit")
         seconds = time.monotonic() - started
         peak = max((int(kib) for kib in _PEAK.findall(run.stdout)), default=0)
         plan = Path(work) / "sas_plan"
@@ -96,10 +97,10 @@ def fast_downward(domain: Path, problem: Path, time_limit: float = 60.0, alias: 
             log.info("fast downward %s: plan of %d steps in %.3f s", problem, len(actions), seconds)
             return PeerResult(PlanStatus.SOLVED, actions, seconds, peak_kib=peak)
     if run.returncode in _UNSOLVABLE:
-        return PeerResult(PlanStatus.UNSATISFIABLE, seconds=seconds, reason=f"no plan (driver exit code {run.returncode})",
-                          peak_kib=peak)
+        return PeerResult(PlanStatus.UNSATISFIABLE, seconds=seconds,
+                          reason=f"no plan (driver exit code {run.returncode})", peak_kib=peak)
     if run.returncode in _OUT_OF_TIME:
-        return PeerResult(PlanStatus.TIMEOUT, seconds=seconds, reason=f"time limit reached (driver exit code {run.returncode})",
-                          peak_kib=peak)
+        return PeerResult(PlanStatus.TIMEOUT, seconds=seconds,
+                          reason=f"time limit reached (driver exit code {run.returncode})", peak_kib=peak)
     tail = "\n".join((run.stdout + run.stderr).strip().splitlines()[-15:])
     raise JoineryError(f"Fast Downward failed on {domain} and {problem} (exit code {run.returncode}):\n{tail}")

@@ -3,13 +3,21 @@
 Three layers (default) feed the abstract sequence to the coarse layer as successive
 subgoals; two layers (the REBA baseline) plan the whole goal at once at the coarse
 resolution. Every result is validated by replay before it is returned.
+
+Planning can be cancelled from another thread through a ``threading.Event``: it is
+looked at before every subproblem and while the solver grounds and solves, and a set
+event ends the call with ``PlanStatus.CANCELLED``.
 """
 
 from __future__ import annotations
 
 import logging
+import threading
 import time
 from dataclasses import dataclass, replace
+from typing import Annotated
+
+from annotated_types import Gt, Interval
 
 from . import solver
 from .domain import TaskDomain
@@ -22,12 +30,16 @@ log = logging.getLogger(__name__)
 
 @dataclass(frozen=True)
 class PlanOptions:
-    """How to plan: ``layers`` 3 or 2, location pruning, time limit in seconds."""
+    """How to plan: ``layers`` 3 or 2, location pruning, time limit in seconds (None or inf: none)."""
 
-    layers: int = 3
+    layers: Annotated[int, Interval(ge=2, le=3)] = 3
+    """3: abstract, coarse, fine; 2: the REBA baseline without the abstract layer."""
     prune: bool = True
-    time_limit: float | None = None
+    """The fine layer's location-pruning heuristic."""
+    time_limit: Annotated[float, Gt(0)] | None = None
+    """Seconds for the whole call (None: no limit)."""
     validate: bool = True
+    """Replay every plan through the transition systems before returning it."""
 
 
 def _renumber(actions: tuple[Action, ...], offset: int) -> list[Action]:
@@ -42,49 +54,65 @@ class Start:
     fine: State
 
 
-def plan_task(domain: TaskDomain, options: PlanOptions = PlanOptions(), start: Start | None = None) -> PlanResult:
+_STOPPED = {PlanStatus.TIMEOUT: "time limit reached", PlanStatus.CANCELLED: "cancelled"}
+"""How a failure reason ends when a layer was stopped rather than failed."""
+
+
+def plan_task(domain: TaskDomain, options: PlanOptions = PlanOptions(), start: Start | None = None, *,
+              cancel: threading.Event | None = None) -> PlanResult:
     """Plan every layer for ``domain`` from ``start`` (default: the task's initial state).
 
-    Failures come back as a status with a reason.
+    Failures come back as a status with a reason. Setting ``cancel`` (from another
+    thread) stops planning at the next opportunity, a running clingo solve included;
+    the result is then CANCELLED with the plans of the layers finished so far.
     """
+    if options.layers not in (2, 3):
+        raise ValueError(f"layers must be 2 or 3, not {options.layers}")
     start = start or Start(domain.coarse_initial(), domain.fine_initial())
     started = time.monotonic()
     deadline = None if options.time_limit is None else started + options.time_limit
     seconds = {"abstract": 0.0, "coarse": 0.0, "fine": 0.0}
     stats = {"coarse_subproblems": 0, "fine_subproblems": 0, "horizons": 0}
 
-    def failed(status: PlanStatus, reason: str, **plans: tuple[Action, ...]) -> PlanResult:
+    def failed(status: PlanStatus, reason: str, abstract: tuple[Action, ...] = (), coarse: tuple[Action, ...] = (),
+               fine: tuple[Action, ...] = ()) -> PlanResult:
         seconds["total"] = time.monotonic() - started
         log.info("%s: %s: %s", domain.name, status.value, reason)
-        return PlanResult(status, reason, seconds=seconds, stats=stats, **plans)
+        return PlanResult(status, reason, abstract, coarse, fine, seconds=seconds, stats=stats)
 
+    def cancelled() -> bool:
+        return cancel is not None and cancel.is_set()
+
+    if cancelled():
+        return failed(PlanStatus.CANCELLED, "cancelled before planning started")
     abstract: tuple[Action, ...] = ()
     if options.layers == 3:
-        outcome = solver.plan(domain.abstract_problem(start.coarse), deadline)
+        outcome = solver.plan(domain.abstract_problem(start.coarse), deadline, cancel=cancel)
         seconds["abstract"] = outcome.seconds
         stats["horizons"] += outcome.horizons_tried
-        if outcome.status is PlanStatus.TIMEOUT:
-            return failed(PlanStatus.TIMEOUT, "time limit reached in the abstract layer")
+        if outcome.status in _STOPPED:
+            return failed(outcome.status, f"{_STOPPED[outcome.status]} in the abstract layer")
         if outcome.status is PlanStatus.UNSATISFIABLE:
+            if cancelled():  # the diagnosis takes no cancel event: do not start it
+                return failed(PlanStatus.CANCELLED, "cancelled in the abstract layer")
             return failed(PlanStatus.UNSATISFIABLE, domain.unsolvable_reason(start.coarse, deadline))
         abstract = tuple(_renumber(outcome.actions, 0))
         goals = domain.subgoals(abstract, start.coarse)
-        log.info("%s: abstract sequence %s in %.3f s", domain.name, " ".join(a.args[0] for a in abstract), outcome.seconds)
-    elif options.layers == 2:
-        goals = [domain.full_goal()]
+        log.info("%s: abstract sequence %s in %.3f s", domain.name, " ".join(a.args[0] for a in abstract),
+                 outcome.seconds)
     else:
-        raise ValueError(f"layers must be 2 or 3, not {options.layers}")
+        goals = [domain.full_goal()]
 
     coarse: list[Action] = []
     state = start.coarse
     for index, goal in enumerate(goals):
         problem = domain.coarse_problem(state, goal, f"coarse {index + 1}/{len(goals)}")
-        outcome = solver.plan(problem, deadline)
+        outcome = solver.plan(problem, deadline, cancel=cancel)
         seconds["coarse"] += outcome.seconds
         stats["coarse_subproblems"] += 1
         stats["horizons"] += outcome.horizons_tried
         if outcome.status is not PlanStatus.SOLVED:
-            what = "time limit reached" if outcome.status is PlanStatus.TIMEOUT else f"no plan within {problem.upper} steps"
+            what = _STOPPED.get(outcome.status, f"no plan within {problem.upper} steps")
             shown = ", ".join(f"{g[0]}({', '.join(g[1:])})" for g in goal[:3])
             more = f" and {len(goal) - 3} more" if len(goal) > 3 else ""
             return failed(outcome.status, f"coarse layer, subgoal {index + 1} of {len(goals)} ({shown}{more}): {what}",
@@ -99,16 +127,20 @@ def plan_task(domain: TaskDomain, options: PlanOptions = PlanOptions(), start: S
     before: State = start.coarse
     solved: dict[Problem, solver.Outcome] = {}  # zoomed transitions recur (e.g. empty-handed moves)
     for index, action in enumerate(coarse):
+        if cancelled():  # also between recurring transitions, which need no solver call
+            return failed(PlanStatus.CANCELLED, f"fine layer, coarse step {action.step} {action}: cancelled",
+                          abstract=abstract, coarse=tuple(coarse), fine=tuple(fine))
         after = domain.coarse_system.apply(before, action)
         problem = domain.fine_problem(fine_state, before, action, after, options.prune)
-        outcome = solved.get(problem)
-        if outcome is None:
-            outcome = solved[problem] = solver.plan(problem, deadline)
+        known = solved.get(problem)
+        outcome = known or solver.plan(problem, deadline, cancel=cancel)
+        if known is None:
+            solved[problem] = outcome
             seconds["fine"] += outcome.seconds
             stats["fine_subproblems"] += 1
             stats["horizons"] += outcome.horizons_tried
         if outcome.status is not PlanStatus.SOLVED:
-            what = "time limit reached" if outcome.status is PlanStatus.TIMEOUT else "no fine implementation"
+            what = _STOPPED.get(outcome.status, "no fine implementation")
             return failed(outcome.status, f"fine layer, coarse step {action.step} {action}: {what}",
                           abstract=abstract, coarse=tuple(coarse), fine=tuple(fine))
         refinements.append(Refinement(index, len(fine), len(fine) + len(outcome.actions)))
@@ -117,7 +149,8 @@ def plan_task(domain: TaskDomain, options: PlanOptions = PlanOptions(), start: S
         before = after
     seconds["total"] = time.monotonic() - started
     log.info("%s: fine plan of %d steps in %.3f s", domain.name, len(fine), seconds["fine"])
-    result = PlanResult(PlanStatus.SOLVED, None, abstract, tuple(coarse), tuple(fine), tuple(refinements), seconds, stats)
+    result = PlanResult(PlanStatus.SOLVED, None, abstract, tuple(coarse), tuple(fine), tuple(refinements),
+                        seconds, stats)
     if options.validate:
         validate(domain, result, start.coarse, start.fine)
     return replace(result, seconds={**seconds, "total": time.monotonic() - started})

@@ -16,6 +16,7 @@ class PlanStatus(Enum):
     SOLVED = "solved"  #: every layer has a validated plan
     UNSATISFIABLE = "unsatisfiable"  #: no plan exists within the instance's bound
     TIMEOUT = "timeout"  #: the time limit was hit first
+    CANCELLED = "cancelled"  #: planning was stopped from outside (the cancel event was set)
 
 
 @dataclass(frozen=True)

@@ -4,6 +4,11 @@ Each horizon grounds only the new ``step(t)``, ``state(t)`` and ``check(t)`` par
 asks for a plan by switching on ``query(t)``; learned nogoods survive between
 horizons. No clingo symbol leaves this module: plans come back as ``Action`` values
 and states as fluent tuples.
+
+A search stops early at a ``deadline`` (``time.monotonic()`` seconds) or when a
+``cancel`` event is set from another thread: both are checked between grounding
+batches and while a solve runs (the solve is asynchronous and is cancelled through
+its handle), and the outcome says which (``TIMEOUT``, ``CANCELLED``).
 """
 
 from __future__ import annotations
@@ -11,10 +16,12 @@ from __future__ import annotations
 import functools
 import logging
 import re
+import threading
 import time
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Iterable, Union
+from typing import TypeAlias
 
 import clingo
 from clingo import ast
@@ -26,11 +33,19 @@ from .result import Action, Fluent, PlanStatus, State
 
 log = logging.getLogger(__name__)
 
-Term = Union[str, int, tuple]
+Term: TypeAlias = "str | int | tuple[Term, ...]"
+"""A Python ground term: a string or identifier, a number, or (function name, arguments...)."""
+Part: TypeAlias = tuple[str, Sequence[clingo.Symbol]]
+"""A program part to ground: name and parameters."""
 _IDENTIFIER = re.compile(r"[a-z_][A-Za-z0-9_']*")
 _PARSED: dict[Path, list[ast.AST]] = {}
 _GROUND_BATCH = 16
-"""Steps grounded per call up to the lower bound (the deadline is checked in between)."""
+"""Steps grounded per call up to the lower bound (deadline and cancel are checked in between)."""
+_POLL_S = 0.05
+"""How often a running solve looks at the cancel event (seconds)."""
+_MAX_WAIT_S = 1e6
+"""Longest single wait on a solve: ``SolveHandle.wait`` returns False at once for timeouts
+beyond about 9e9 s (the clock overflows), so a huge deadline is waited for in pieces."""
 
 
 @dataclass(frozen=True)
@@ -49,7 +64,10 @@ class Outcome:
 def to_symbol(term: Term) -> clingo.Symbol:
     """Python term → clingo symbol: tuples are functions, identifiers constants, else strings."""
     if isinstance(term, tuple):
-        return clingo.Function(term[0], [to_symbol(a) for a in term[1:]])
+        name, *args = term
+        if not isinstance(name, str):
+            raise TypeError(f"term {term!r}: a function name must be a string")
+        return clingo.Function(name, [to_symbol(a) for a in args])
     if isinstance(term, int):
         return clingo.Number(term)
     if _IDENTIFIER.fullmatch(term):
@@ -70,8 +88,13 @@ def from_symbol(symbol: clingo.Symbol) -> Term:
 def _action(symbol: clingo.Symbol, step: int) -> Action:
     term = from_symbol(symbol)
     if isinstance(term, tuple):
-        return Action(step, term[0], tuple(str(a) for a in term[1:]))
+        return Action(step, str(term[0]), tuple(str(a) for a in term[1:]))
     return Action(step, str(term), ())
+
+
+def _fluent(symbol: clingo.Symbol) -> Fluent:
+    term = from_symbol(symbol)
+    return tuple(str(a) for a in term) if isinstance(term, tuple) else (str(term),)
 
 
 def _statements(path: Path) -> list[ast.AST]:
@@ -94,7 +117,7 @@ def _statements(path: Path) -> list[ast.AST]:
 class _Messages:
     """Collects clingo's messages: warnings go to logging, errors name the program."""
 
-    def __init__(self, label: str):
+    def __init__(self, label: str) -> None:
         self.label = label
         self.errors: list[str] = []
 
@@ -121,7 +144,7 @@ def _control(problem: Problem, extra: Iterable[Term] = ()) -> tuple[clingo.Contr
     return control, messages
 
 
-def _ground(control: clingo.Control, messages: _Messages, problem: Problem, parts: list) -> None:
+def _ground(control: clingo.Control, messages: _Messages, problem: Problem, parts: list[Part]) -> None:
     try:
         control.ground(parts)
     except RuntimeError as exc:
@@ -131,33 +154,62 @@ def _ground(control: clingo.Control, messages: _Messages, problem: Problem, part
         raise ProgramError(f"{problem.label}: grounding {names} of {programs} failed: {detail}") from exc
 
 
-def _steps(t: int) -> list:
+def _steps(t: int) -> list[Part]:
     n = clingo.Number(t)
     return [("step", [n]), ("state", [n]), ("check", [n])]
 
 
-def plan(problem: Problem, deadline: float | None = None) -> Outcome:
-    """Shortest plan with length in ``problem.lower..upper``; stop at ``deadline`` (monotonic)."""
-    started = time.monotonic()
-    control, messages = _control(problem)
-    _ground(control, messages, problem, [("base", []), ("state", [clingo.Number(0)]), ("check", [clingo.Number(0)])])
-    lower = max(problem.lower, 0)
-    for first in range(1, lower + 1, _GROUND_BATCH):  # grounding cannot be interrupted: batch it
-        if deadline is not None and time.monotonic() > deadline:
-            return Outcome(PlanStatus.TIMEOUT, horizon=first - 1, seconds=time.monotonic() - started)
+_START: list[Part] = [("base", []), ("state", [clingo.Number(0)]), ("check", [clingo.Number(0)])]
+
+
+def _stopped(deadline: float | None, cancel: threading.Event | None) -> PlanStatus | None:
+    """CANCELLED once ``cancel`` is set, TIMEOUT once ``deadline`` has passed, else None."""
+    if cancel is not None and cancel.is_set():
+        return PlanStatus.CANCELLED
+    if deadline is not None and not time.monotonic() < deadline:
+        return PlanStatus.TIMEOUT
+    return None
+
+
+def _ground_steps(control: clingo.Control, messages: _Messages, problem: Problem, last: int,
+                  deadline: float | None, cancel: threading.Event | None) -> tuple[PlanStatus | None, int]:
+    """Ground steps 1..``last`` in batches (grounding cannot be interrupted), checking for a stop
+    before each batch: (why it stopped or None, the last step grounded)."""
+    for first in range(1, last + 1, _GROUND_BATCH):
+        stop = _stopped(deadline, cancel)
+        if stop is not None:
+            return stop, first - 1
         _ground(control, messages, problem,
-                [p for t in range(first, min(first + _GROUND_BATCH, lower + 1)) for p in _steps(t)])
-    horizon, tried = lower, 0
+                [p for t in range(first, min(first + _GROUND_BATCH, last + 1)) for p in _steps(t)])
+    return None, last
+
+
+def plan(problem: Problem, deadline: float | None = None, *, cancel: threading.Event | None = None) -> Outcome:
+    """Shortest plan with length in ``problem.lower..upper``.
+
+    Stops with TIMEOUT at ``deadline`` (``time.monotonic()`` seconds) and with CANCELLED as
+    soon as ``cancel`` is set (also in the middle of a solve).
+    """
+    started = time.monotonic()
+    stop = _stopped(deadline, cancel)
+    if stop is not None:
+        return Outcome(stop)
+    control, messages = _control(problem)
+    _ground(control, messages, problem, _START)
+    stop, grounded = _ground_steps(control, messages, problem, max(problem.lower, 0), deadline, cancel)
+    if stop is not None:
+        return Outcome(stop, horizon=grounded, seconds=time.monotonic() - started)
+    horizon, tried = grounded, 0
     for s in range(horizon + 1):
         control.assign_external(clingo.Function("within", [clingo.Number(s)]), True)
     while horizon <= problem.upper:
         query = clingo.Function("query", [clingo.Number(horizon)])
         control.assign_external(query, True)
         tried += 1
-        found = _solve(control, deadline)
-        if found is None:
-            return Outcome(PlanStatus.TIMEOUT, horizon=horizon, seconds=time.monotonic() - started, horizons_tried=tried)
-        if found is not False:
+        found = _solve(control, deadline, cancel, stop_at_first=True)
+        if isinstance(found, PlanStatus):
+            return Outcome(found, horizon=horizon, seconds=time.monotonic() - started, horizons_tried=tried)
+        if found is not None:
             actions, final = _read(found)
             seconds = time.monotonic() - started
             log.debug("%s: plan of %d steps after %d horizon(s) in %.4f s", problem.label, horizon, tried, seconds)
@@ -165,71 +217,85 @@ def plan(problem: Problem, deadline: float | None = None) -> Outcome:
         control.release_external(query)
         horizon += 1
         if horizon <= problem.upper:
+            stop = _stopped(deadline, cancel)
+            if stop is not None:
+                return Outcome(stop, horizon=horizon - 1, seconds=time.monotonic() - started, horizons_tried=tried)
             _ground(control, messages, problem, _steps(horizon))
             control.assign_external(clingo.Function("within", [clingo.Number(horizon)]), True)
-    return Outcome(PlanStatus.UNSATISFIABLE, horizon=problem.upper, seconds=time.monotonic() - started, horizons_tried=tried)
+    return Outcome(PlanStatus.UNSATISFIABLE, horizon=problem.upper, seconds=time.monotonic() - started,
+                   horizons_tried=tried)
 
 
 def optimise(problem: Problem, horizon: int, extra: Iterable[Term], external: str,
-             deadline: float | None = None) -> Outcome:
-    """Best model at a fixed ``horizon`` with ``external(horizon)`` true (weak constraints)."""
+             deadline: float | None = None, *, cancel: threading.Event | None = None) -> Outcome:
+    """Best model at a fixed ``horizon`` with ``external(horizon)`` true (weak constraints).
+
+    ``deadline`` and ``cancel`` stop it as in :func:`plan`.
+    """
     started = time.monotonic()
+    stop = _stopped(deadline, cancel)
+    if stop is not None:
+        return Outcome(stop)
     control, messages = _control(problem, extra)
-    parts = [("base", []), ("state", [clingo.Number(0)]), ("check", [clingo.Number(0)])]
-    parts += [p for t in range(1, horizon + 1) for p in _steps(t)]
-    _ground(control, messages, problem, parts)
+    _ground(control, messages, problem, _START)
+    stop, _ = _ground_steps(control, messages, problem, horizon, deadline, cancel)
+    if stop is not None:
+        return Outcome(stop, seconds=time.monotonic() - started)
     for s in range(horizon + 1):
         control.assign_external(clingo.Function("within", [clingo.Number(s)]), True)
     control.assign_external(clingo.Function(external, [clingo.Number(horizon)]), True)
-    best: list[clingo.Symbol] = []
-
-    def keep(model: clingo.Model) -> None:
-        best[:] = model.symbols(shown=True)
-
-    with control.solve(on_model=keep, async_=True) as handle:
-        if not handle.wait(_remaining(deadline)):
-            handle.cancel()
-            return Outcome(PlanStatus.TIMEOUT, seconds=time.monotonic() - started)
-        result = handle.get()
-    if not result.satisfiable:
-        return Outcome(PlanStatus.UNSATISFIABLE, seconds=time.monotonic() - started)
-    actions, final = _read(best)
+    found = _solve(control, deadline, cancel, stop_at_first=False)
+    if isinstance(found, PlanStatus):
+        return Outcome(found, seconds=time.monotonic() - started, horizons_tried=1)
+    if found is None:
+        return Outcome(PlanStatus.UNSATISFIABLE, seconds=time.monotonic() - started, horizons_tried=1)
+    actions, final = _read(found)
     return Outcome(PlanStatus.SOLVED, actions, final, horizon, time.monotonic() - started, 1)
 
 
-def _remaining(deadline: float | None) -> float | None:
-    return None if deadline is None else max(0.0, deadline - time.monotonic())
-
-
-def _solve(control: clingo.Control, deadline: float | None) -> list[clingo.Symbol] | bool | None:
-    """Symbols of the first model, False when unsatisfiable, None on timeout."""
+def _solve(control: clingo.Control, deadline: float | None, cancel: threading.Event | None,
+           stop_at_first: bool) -> list[clingo.Symbol] | PlanStatus | None:
+    """Shown symbols of the first model (``stop_at_first``) or of the last (the best when
+    optimising); None when unsatisfiable; TIMEOUT or CANCELLED when the solve was stopped."""
     found: list[clingo.Symbol] = []
 
     def keep(model: clingo.Model) -> bool:
         found[:] = model.symbols(shown=True)
-        return False
+        return not stop_at_first
 
-    if deadline is None:
+    if deadline is None and cancel is None:
         result = control.solve(on_model=keep)
     else:
         with control.solve(on_model=keep, async_=True) as handle:
-            if not handle.wait(_remaining(deadline)):
+            stop = _wait(handle, deadline, cancel)
+            if stop is not None:
                 handle.cancel()
-                return None
+                return stop
             result = handle.get()
-    if result.satisfiable:
-        return found
-    return False
+    return found if result.satisfiable else None
+
+
+def _wait(handle: clingo.SolveHandle, deadline: float | None, cancel: threading.Event | None) -> PlanStatus | None:
+    """Wait for a running solve: None once it has finished, else why it must stop. Waits in
+    pieces of at most ``_MAX_WAIT_S``, and of ``_POLL_S`` when it can be cancelled."""
+    piece = _POLL_S if cancel is not None else _MAX_WAIT_S
+    while True:
+        left = piece if deadline is None else max(0.0, deadline - time.monotonic())
+        if handle.wait(min(left, piece)):
+            return None
+        stop = _stopped(deadline, cancel)
+        if stop is not None:
+            return stop
 
 
 def _read(symbols: list[clingo.Symbol]) -> tuple[tuple[Action, ...], State]:
-    actions, final = [], set()
+    actions: list[Action] = []
+    final: set[Fluent] = set()
     for symbol in symbols:
         if symbol.name == "occurs" and len(symbol.arguments) == 2:
             actions.append(_action(symbol.arguments[0], symbol.arguments[1].number))
         elif symbol.name == "final" and len(symbol.arguments) == 2:
-            term = from_symbol(symbol.arguments[0])
-            final.add(term if isinstance(term, tuple) else (term,))
+            final.add(_fluent(symbol.arguments[0]))
     actions.sort(key=lambda a: a.step)
-    return tuple(actions), frozenset(final)  # type: ignore[arg-type]
+    return tuple(actions), frozenset(final)
 

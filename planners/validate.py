@@ -49,9 +49,10 @@ def validate(domain: TaskDomain, result: PlanResult, coarse_start: State | None 
     if len(result.refinements) != len(result.coarse):
         raise PlanValidationError(f"{len(result.coarse)} coarse actions but {len(result.refinements)} refinements")
     ends = [0] + [r.fine_end for r in result.refinements]
-    for previous_end, r in zip(ends, result.refinements):
+    for previous_end, r in zip(ends[:-1], result.refinements, strict=True):
         if r.fine_start != previous_end or r.fine_end < r.fine_start:
-            raise PlanValidationError(f"the refinement of coarse step {r.coarse_index + 1} does not follow on at fine step {previous_end + 1}")
+            raise PlanValidationError(f"the refinement of coarse step {r.coarse_index + 1} does not follow on "
+                                      f"at fine step {previous_end + 1}")
     if ends[-1] != len(result.fine):
         raise PlanValidationError(f"the refinements cover {ends[-1]} fine steps, the fine plan has {len(result.fine)}")
     if project(fine[0]) != coarse[0]:

@@ -70,7 +70,7 @@ def write_unsolvable(directory: Path) -> tuple[Path, Path]:
     return assembly, beams
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def planned(assembly: str, beamset: str, layers: int = 3, prune: bool = True) -> tuple[BeamTask, PlanResult]:
     """Load and plan once per process (tests only read the frozen results)."""
     task = BeamTask.load(assembly, beamset)
