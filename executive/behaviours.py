@@ -81,6 +81,7 @@ class Plan(_Behaviour):
             return Status.RUNNING
         rt = self.runtime
         if self.error is not None or self.result is None:
+            rt.internal_errors += 1
             rt.event("error", where="plan", message=self.error)
             return Status.FAILURE
         result = self.result

@@ -78,7 +78,8 @@ def run_task(config: TaskConfig, progress: Callable[[str], None] = lambda text: 
         if tree.root.status is py_trees.common.Status.RUNNING:  # the time limit: stop a planner or skill
             tree.root.stop(py_trees.common.Status.INVALID)
         progress_now = task.progress(task.observe(world).fine)
-        status = RunStatus.COMPLETE if progress_now.complete else RunStatus.INCOMPLETE
+        status = RunStatus.COMPLETE if progress_now.complete else (
+            RunStatus.ERROR if runtime.internal_errors else RunStatus.INCOMPLETE)
         completion, counts = progress_now.completion, dict(progress_now.counts)
     except Exception:
         status = RunStatus.ERROR

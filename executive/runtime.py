@@ -38,6 +38,8 @@ class Runtime:
     failures: dict[str, int] = field(default_factory=dict)
     actions_executed: int = 0
     replans: int = 0
+    internal_errors: int = 0
+    """Failures of the executive's own machinery (a planner that raised): the run's status is error."""
     _next_frame: float = 0.0
 
     def wall(self) -> float:
