@@ -176,3 +176,23 @@ def test_console_script_skills_json():
     run = subprocess.run([str(script), "skills", "--json"], capture_output=True, text=True, timeout=120)
     assert run.returncode == 0, run.stderr
     assert "skills" in json.loads(run.stdout)
+
+
+def test_two_domains_with_one_name_are_reported_naming_both_plugins(capsys, monkeypatch):
+    import types as module_types
+
+    from joinery.domains.beams.plugin import BeamDomain
+    from joinery.hookspecs import hookimpl
+
+    second = module_types.ModuleType("second_beams")
+    second.joinery_register_domains = hookimpl(lambda register: register(BeamDomain()))  # type: ignore[attr-defined]
+    monkeypatch.setitem(sys.modules, "second_beams", second)
+    real = plugin_loading.entry_points
+    monkeypatch.setattr(plugin_loading, "entry_points",
+                        lambda group: [*real(group=group), EntryPoint("zbeams", "second_beams", group)])
+    assert main(["domains", "--json"]) == 3
+    data = json.loads(capsys.readouterr().out)
+    assert {"domain": "beams", "plugin": "beams", "distribution": "joinery"} in data["domains"]
+    (error,) = data["load_errors"]
+    assert "domain plugin zbeams (second_beams" in error
+    assert "two domains named beams: plugin beams (joinery) and plugin zbeams" in error
