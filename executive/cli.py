@@ -117,7 +117,8 @@ def _task_config(args: argparse.Namespace) -> TaskConfig:
     if suffix == ".xml":
         if not args.beams:
             raise ConfigError(str(path), ["an assembly file needs --beams BEAMSET.xml"])
-        return task_for("beams", {"assembly": str(path), "beams": str(args.beams)}, Path.cwd()).with_overrides(overrides)
+        config = task_for("beams", {"assembly": str(path), "beams": str(args.beams)}, Path.cwd())
+        return config.with_overrides(overrides)
     raise ConfigError(str(path), ["expected a task file (.yaml) or an assembly file (.xml), "
                                   f"found {suffix or 'no suffix'}"])
 

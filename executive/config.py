@@ -189,8 +189,9 @@ def load_task(path: Path, overrides: Overrides | None = None, domains: DomainReg
         raise ConfigError(source, [f"key domain: expected a domain name (a string), found {kind(name)} ({name!r})"])
     definition = _domain(name, domains or DomainRegistry.discover(), source)
     problems = _unknown_keys(data, (*GENERIC_KEYS, *definition.keys))
-    written = {k: v for k, v in data.items() if k in GENERIC_KEYS and not (k in ("planner", "simulation") and v is None)}
-    if isinstance(written.get("planner"), dict):  # a planner section keeps the task files' time limit unless it sets one
+    written = {k: v for k, v in data.items()
+               if k in GENERIC_KEYS and not (k in ("planner", "simulation") and v is None)}
+    if isinstance(written.get("planner"), dict):  # a planner section keeps the task time limit unless it sets one
         written["planner"] = {"time_limit": TASK_PLANNER.time_limit, **written["planner"]}
     generic: _Generic | None = None
     settings: TaskSettings | None = None

@@ -44,7 +44,8 @@ def report_grasp(result: TrialResult, task: str, out: Path) -> str:
     grasp, lift = record["grasp"], record["lift"]
     lines = [f"{record['class']} for {task}: {grasp['candidates']} candidates in {grasp['planning_seconds']:.2f} s, "
              f"best score {grasp['score']:.3f} (P1 {grasp['P1']:.2f}, P2 {grasp['P2']:.2f}, P3 {grasp['P3']:.2f})",
-             f"lift test: {'stable' if lift['stable'] else 'not stable'} ({lift['reason']}), rose {lift['lifted']:.3f} m",
+             f"lift test: {'stable' if lift['stable'] else 'not stable'} ({lift['reason']}), "
+             f"rose {lift['lifted']:.3f} m",
              "suits: " + ", ".join(f"{name} {'yes' if ok else 'no'}" for name, ok in record["suits"].items())]
     lines += [f"wrote {path}" for path in paths.values()]
     return "\n".join(lines)

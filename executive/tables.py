@@ -8,8 +8,8 @@ from joinery.planners.result import Action, PlanResult
 def _table(title: str, rows: list[tuple[str, ...]], header: tuple[str, ...]) -> str:
     widths = [max(len(str(r[i])) for r in [header, *rows]) for i in range(len(header))]
     line = "  ".join("-" * w for w in widths)
-    out = [title, "  ".join(h.ljust(w) for h, w in zip(header, widths)), line]
-    out += ["  ".join(str(c).ljust(w) for c, w in zip(r, widths)) for r in rows]
+    out = [title, "  ".join(h.ljust(w) for h, w in zip(header, widths, strict=True)), line]
+    out += ["  ".join(str(c).ljust(w) for c, w in zip(r, widths, strict=True)) for r in rows]
     return "\n".join(out)
 
 
@@ -32,7 +32,8 @@ def render(name: str, result: PlanResult) -> str:
         for r in result.refinements:
             for i in range(r.fine_start, r.fine_end):
                 owner[i] = result.coarse[r.coarse_index].step
-        rows = [(str(a.step), str(owner.get(i, "")), a.name, ", ".join(a.args)) for i, a in enumerate(result.fine)]
+        rows: list[tuple[str, ...]] = [(str(a.step), str(owner.get(i, "")), a.name, ", ".join(a.args))
+                                       for i, a in enumerate(result.fine)]
         parts.append(_table(f"fine plan ({len(result.fine)} steps, {s.get('fine', 0):.3f} s)", rows,
                             ("step", "coarse", "action", "arguments")))
     parts.append(f"total {s.get('total', 0):.3f} s")

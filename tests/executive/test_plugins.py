@@ -10,8 +10,8 @@ import pytest
 
 import joinery.plugins as plugin_loading
 from joinery.errors import SkillError
-from joinery.skills.api import Skill, SkillCall, SkillOutcome
 from joinery.hookspecs import hookimpl
+from joinery.skills.api import Skill, SkillCall, SkillOutcome
 from joinery.skills.registry import GROUP, SkillRegistry
 
 
@@ -59,7 +59,8 @@ def with_entry_points(monkeypatch, *extra: EntryPoint) -> None:
 
 def test_discover_finds_the_example_skill_through_its_entry_point(example):
     registry = SkillRegistry.discover()
-    assert {"skill": "wait", "domain": "*", "plugin": "example", "distribution": "joinery-example-skill"} in registry.listing()
+    listed = {"skill": "wait", "domain": "*", "plugin": "example", "distribution": "joinery-example-skill"}
+    assert listed in registry.listing()
     assert isinstance(registry.get("wait"), example.WaitSkill)
     assert registry.load_errors == []
 
@@ -197,8 +198,8 @@ def test_each_broken_plugin_is_left_out_alone_and_reported_by_name(monkeypatch):
         def load(self):
             raise SystemExit(1)
 
-    with_entry_points(monkeypatch, EntryPoint("raises", "raises_plugin", GROUP), EntryPoint("half", "half_plugin", GROUP),
-                      EntryPoint("zclash", "clash_plugin", GROUP), Exits())  # type: ignore[arg-type]
+    with_entry_points(monkeypatch, EntryPoint("raises", "raises_plugin", GROUP),
+                      EntryPoint("half", "half_plugin", GROUP), EntryPoint("zclash", "clash_plugin", GROUP), Exits())  # type: ignore[arg-type]
     registry = SkillRegistry.discover()
     errors = "\n".join(registry.load_errors)
     assert len(registry.load_errors) == 4, errors

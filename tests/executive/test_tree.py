@@ -8,10 +8,10 @@ from pathlib import Path
 
 import py_trees
 import pytest
-from joinery.executive.tree import build_tree
 
 from joinery import trees
 from joinery.errors import ConfigError
+from joinery.executive.tree import build_tree
 
 DEFAULT_TREE = Path(trees.__file__).parent / "assembly.yaml"
 ONE_KEY = ("expected a mapping with exactly one key, the node type (one of sequence, selector, parallel, "
@@ -94,7 +94,8 @@ def test_a_setting_may_name_a_number_of_the_task_file(tmp_path):
     ("retry: {attempts: 2}", "key root.retry.child is missing"),
     ("retry: {attempts: -1, child: {plan: {}}}",
      "key root.retry.attempts: expected an integer at least 0, found -1"),
-    ("retry: {attempts: many, child: {plan: {}}}", "key root.retry.attempts: expected an integer, found a string ('many')"),
+    ("retry: {attempts: many, child: {plan: {}}}",
+     "key root.retry.attempts: expected an integer, found a string ('many')"),
     ("retry: {attempts: 1.5, child: {plan: {}}}", "key root.retry.attempts: expected an integer, found a number (1.5)"),
     ("timeout: {child: {plan: {}}}", "key root.timeout.seconds is missing"),
     ("timeout: {seconds: 0, child: {plan: {}}}", "key root.timeout.seconds: expected a number greater than 0, found 0"),
