@@ -1,8 +1,9 @@
 """The lift test of a grasp in pybullet (thesis 5.1: approach, close, lift 10 cm, hold 10 s).
 
-``lift_test`` builds a fresh world per call (its own DIRECT client, owned by
-:class:`LiftWorld`): the table is the plane z = 0, the object a dynamic body made from its
-true mesh (:mod:`.bodies`) at the given pose, and the hand a free body whose base link is
+``lift_test`` builds a fresh world per call (a :class:`LiftWorld` on a headless
+:class:`~joinery.skills.sim.physics.Physics` of its own): the table is the plane z = 0,
+the object a dynamic body made from its true mesh (:mod:`.bodies`) at the given pose,
+and the hand a free body whose base link is
 driven by a fixed constraint to the world (moved with ``changeConstraint``), so it neither
 falls nor yields much to contact. Time step 1/240 s with 50 solver iterations: at 1/120 s,
 or with 20 iterations, wrapping three-finger grasps that hold at 1/240 s and 50 slip, and
@@ -33,16 +34,18 @@ from __future__ import annotations
 
 import logging
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
-import pybullet as pb
 from scipy.optimize import nnls
 
-from joinery.errors import PerceptionError
+from joinery.errors import PerceptionError, SimulationError
+from joinery.se3 import Pose
+from joinery.skills.sim.physics import Physics
 
 from ..objects import ObjectInstance
-from .bodies import HandBody, ObjectBody, create_object, load_hand, quaternion, transform
+from .bodies import HandBody, ObjectBody, create_object, load_hand
+from .grasp import Grasp
 from .hand_spec import HandSpec
 
 log = logging.getLogger(__name__)
@@ -54,22 +57,6 @@ MIN_SHARE = 0.1
 """Every closing touch link presses with at least this fraction of the grip force."""
 CONTACT_DISTANCE = 0.0005
 """A contact point this close (m) counts as touching."""
-
-
-@dataclass(frozen=True)
-class Grasp:
-    """A grasp as the planner gives it: the hand's name, ``pose`` (4x4: world pose of the
-    hand's base link at the grasp), the eigengrasp index and the amplitude at contact
-    found by synthesis, its score, the predicted contact points (k, 3; world) and the
-    amplitude the hand is opened to while it approaches (0: fully open)."""
-
-    hand: str
-    pose: np.ndarray
-    eigengrasp: int
-    amplitude: float
-    score: float
-    contacts: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
-    opening: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -118,46 +105,43 @@ class LiftResult:
 
 
 class LiftWorld:
-    """The one owner of a lift test's pybullet client: table, object and hand by name."""
+    """A lift test's world on its own :class:`Physics`: the bodies ``table``, ``object`` and
+    ``hand``. Poses are world poses (metres) of the object frame and of the hand's base link."""
 
-    def __init__(self, instance: ObjectInstance, object_pose: np.ndarray, hand: HandSpec, hand_pose: np.ndarray,
+    def __init__(self, instance: ObjectInstance, object_pose: Pose, hand: HandSpec, hand_pose: Pose,
                  settings: LiftSettings = LiftSettings()):
         self.settings, self.spec = settings, hand
-        self.client = c = pb.connect(pb.DIRECT)
-        if c < 0:
-            raise PerceptionError("cannot start a pybullet client for the lift test")
         self.steps = 0
         try:
-            pb.resetSimulation(physicsClientId=c)
-            pb.setGravity(0, 0, -9.81, physicsClientId=c)
-            pb.setTimeStep(settings.time_step, physicsClientId=c)
-            pb.setPhysicsEngineParameter(numSolverIterations=settings.solver_iterations,
-                                         deterministicOverlappingPairs=1, physicsClientId=c)
-            plane = pb.createCollisionShape(pb.GEOM_PLANE, physicsClientId=c)
-            self.table = pb.createMultiBody(0, plane, physicsClientId=c)
-            pb.changeDynamics(self.table, -1, lateralFriction=TABLE_FRICTION, physicsClientId=c)
-            self.object: ObjectBody = create_object(c, instance, object_pose)
-            self.hand: HandBody = load_hand(c, hand, hand_pose)
-            self.uids = {TABLE: self.table, OBJECT: self.object.uid, HAND: self.hand.uid}
+            self.physics = Physics(time_step=settings.time_step, solver_iterations=settings.solver_iterations)
+        except SimulationError as error:
+            raise PerceptionError(f"cannot start a pybullet client for the lift test ({error})") from error
+        try:
+            bullet = self.physics.bullet
+            plane = bullet.createCollisionShape(bullet.GEOM_PLANE)
+            table = self.physics.create_body(TABLE, 0.0, plane)
+            bullet.changeDynamics(table, -1, lateralFriction=TABLE_FRICTION)
+            self.object: ObjectBody = create_object(self.physics, OBJECT, instance, object_pose)
+            self.hand: HandBody = load_hand(self.physics, HAND, hand, hand_pose)
             self._setup_hand(hand_pose)
         except Exception:
             self.close()
             raise
 
-    def _setup_hand(self, pose: np.ndarray) -> None:
-        c, h, spec = self.client, self.hand, self.spec
+    def _setup_hand(self, pose: Pose) -> None:
+        h, spec, bullet = self.hand, self.spec, self.physics.bullet
         self.open = np.clip(spec.open, h.limits[:, 0], h.limits[:, 1])
         self.set_hand(pose)
-        self._constraint = pb.createConstraint(h.uid, -1, -1, -1, pb.JOINT_FIXED, [0, 0, 0],
-                                               list(h.frame_in_com[:3, 3]), list(pose[:3, 3]),
-                                               quaternion(h.frame_in_com[:3, :3]), quaternion(pose[:3, :3]),
-                                               physicsClientId=c)
-        pb.changeConstraint(self._constraint, maxForce=self.settings.hand_force, physicsClientId=c)
+        in_com, at = h.frame_in_com.to_pybullet(), pose.to_pybullet()
+        self._constraint = bullet.createConstraint(h.uid, -1, -1, -1, bullet.JOINT_FIXED, [0, 0, 0], in_com[0], at[0],
+                                                   in_com[1], at[1])
+        bullet.changeConstraint(self._constraint, maxForce=self.settings.hand_force)
         for child, parent, multiplier in h.mimics:
-            gear = pb.createConstraint(h.uid, parent, h.uid, child, pb.JOINT_GEAR, [1, 0, 0], [0, 0, 0], [0, 0, 0],
-                                       physicsClientId=c)
-            pb.changeConstraint(gear, gearRatio=-multiplier, erp=0.2, maxForce=4 * spec.grip_force,
-                                physicsClientId=c)
+            gear = bullet.createConstraint(h.uid, parent, h.uid, child, bullet.JOINT_GEAR, [1, 0, 0], [0, 0, 0],
+                                           [0, 0, 0])
+            bullet.changeConstraint(gear, gearRatio=-multiplier, erp=0.2, maxForce=4 * spec.grip_force)
+        self._motor = bullet.setJointMotorControl2
+        self._position_control = bullet.POSITION_CONTROL
         self.grip_forces = [self.joint_forces(e) for e in range(len(spec.eigengrasps))]
         """Motor force limits per eigengrasp, worked out at the open hand before anything moves."""
         self.forces = self.grip_forces[0]
@@ -165,13 +149,10 @@ class LiftWorld:
 
     def _touch_positions(self, q: np.ndarray) -> np.ndarray:
         """Centres of mass (T, 3) of the touch links in the base link frame at joints ``q``."""
-        c, h = self.client, self.hand
-        for j, value in zip(h.joints, np.clip(q, h.limits[:, 0], h.limits[:, 1])):
-            pb.resetJointState(h.uid, j, float(value), 0.0, physicsClientId=c)
-        base = np.linalg.inv(self.pose(HAND))
-        points = np.array([pb.getLinkState(h.uid, h.links[t], computeForwardKinematics=True, physicsClientId=c)[0]
-                           for t in self.spec.touch_links])
-        return points @ base[:3, :3].T + base[:3, 3]
+        h = self.hand
+        self.physics.reset_joints(HAND, h.joints, np.clip(q, h.limits[:, 0], h.limits[:, 1]))
+        points = np.array([self.physics.link_centre(HAND, h.links[t]) for t in self.spec.touch_links])
+        return self.pose(HAND).inverse().transform(points)
 
     def touch_forces(self, eigengrasp: int) -> np.ndarray:
         """The force (N) each touch link may press with so that the squeezes balance: weights
@@ -203,16 +184,15 @@ class LiftWorld:
         """Motor force limits for closing along ``eigengrasp``: a prismatic joint gets the
         force of the touch links it moves; a revolute joint that force at their lever
         (distance from its axis), at most its URDF effort; a joint moving no touch link its effort."""
-        c, h, spec = self.client, self.hand, self.spec
+        h, spec, physics, bullet = self.hand, self.spec, self.physics, self.physics.bullet
         pressing = dict(zip(spec.touch_links, self.touch_forces(eigengrasp)))
-        parents = {j: pb.getJointInfo(h.uid, j, physicsClientId=c)[16] for j in range(max(h.links.values()) + 1)}
+        parents = {j: bullet.getJointInfo(h.uid, j)[16] for j in range(max(h.links.values()) + 1)}
         forces = []
         for j in h.joints:
-            info = pb.getJointInfo(h.uid, j, physicsClientId=c)
+            info = bullet.getJointInfo(h.uid, j)
             effort = info[10] if info[10] > 0 else np.inf
-            state = pb.getLinkState(h.uid, j, computeForwardKinematics=True, physicsClientId=c)
-            frame = transform(state[4], state[5])
-            axis, origin = frame[:3, :3] @ np.asarray(info[13]), frame[:3, 3]
+            frame = physics.link_pose(HAND, j)
+            axis, origin = frame.rotation_matrix @ np.asarray(info[13]), frame.position
             limit = 0.0
             for name, force in pressing.items():
                 link = h.links[name]
@@ -220,19 +200,19 @@ class LiftWorld:
                     link = parents[link]
                 if link != j:
                     continue
-                if info[2] == pb.JOINT_PRISMATIC:
+                if info[2] == bullet.JOINT_PRISMATIC:
                     limit = max(limit, force)
                 else:
-                    point = np.asarray(pb.getLinkState(h.uid, h.links[name], computeForwardKinematics=True,
-                                                       physicsClientId=c)[0]) - origin
+                    point = physics.link_centre(HAND, h.links[name]) - origin
                     limit = max(limit, force * float(np.linalg.norm(point - (point @ axis) * axis)))
             forces.append(min(effort, limit) if limit > 0 else effort)
         return np.array(forces)
 
     def close(self) -> None:
-        if self.client >= 0:
-            pb.disconnect(physicsClientId=self.client)
-            self.client = -1
+        """Close the world's ``Physics``; idempotent."""
+        physics = getattr(self, "physics", None)
+        if physics is not None:
+            physics.close()
 
     def __enter__(self) -> LiftWorld:
         return self
@@ -247,37 +227,32 @@ class LiftWorld:
         return self.steps * self.settings.time_step
 
     def step(self, count: int = 1) -> None:
-        for _ in range(count):
-            pb.stepSimulation(physicsClientId=self.client)
+        self.physics.step(count)
         self.steps += count
 
-    def pose(self, name: str) -> np.ndarray:
-        """World pose (4x4) of the object frame (``object``) or of the hand's base link (``hand``)."""
+    def pose(self, name: str) -> Pose:
+        """World pose of the object frame (``object``) or of the hand's base link (``hand``)."""
         frame = {OBJECT: self.object.frame_in_com, HAND: self.hand.frame_in_com}
         if name not in frame:
             raise PerceptionError(f"no movable body named {name!r} in the lift world; known: object, hand")
-        return transform(*pb.getBasePositionAndOrientation(self.uids[name], physicsClientId=self.client)) @ frame[name]
+        return self.physics.pose(name) @ frame[name]
 
     def centre_of_mass(self) -> np.ndarray:
         """World position (3,) of the object's centre of mass."""
-        return np.asarray(pb.getBasePositionAndOrientation(self.object.uid, physicsClientId=self.client)[0])
+        return self.physics.position(OBJECT)
 
     # -- the hand -------------------------------------------------------------------
-    def set_hand(self, pose: np.ndarray, q: np.ndarray | None = None) -> None:
+    def set_hand(self, pose: Pose, q: np.ndarray | None = None) -> None:
         """Teleport the hand at rest to ``pose`` (its base link's world pose), its joints at ``q``
         (default: open)."""
-        com = pose @ np.linalg.inv(self.hand.frame_in_com)
-        pb.resetBasePositionAndOrientation(self.hand.uid, list(com[:3, 3]), quaternion(com[:3, :3]),
-                                           physicsClientId=self.client)
-        pb.resetBaseVelocity(self.hand.uid, [0, 0, 0], [0, 0, 0], physicsClientId=self.client)
+        self.physics.set_pose(HAND, pose @ self.hand.frame_in_com.inverse())
         q = self.open if q is None else np.clip(q, self.hand.limits[:, 0], self.hand.limits[:, 1])
-        for j, value in zip(self.hand.joints, q):
-            pb.resetJointState(self.hand.uid, j, float(value), 0.0, physicsClientId=self.client)
+        self.physics.reset_joints(HAND, self.hand.joints, q)
 
-    def drive_hand(self, pose: np.ndarray) -> None:
+    def drive_hand(self, pose: Pose) -> None:
         """Move the target of the hand's constraint to ``pose`` (its base link's world pose)."""
-        pb.changeConstraint(self._constraint, list(pose[:3, 3]), quaternion(pose[:3, :3]),
-                            maxForce=self.settings.hand_force, physicsClientId=self.client)
+        position, orientation = pose.to_pybullet()
+        self.physics.bullet.changeConstraint(self._constraint, position, orientation, maxForce=self.settings.hand_force)
 
     def grip(self, eigengrasp: int, q: np.ndarray) -> None:
         """Close towards joints ``q`` with the force limits of ``eigengrasp``."""
@@ -290,53 +265,43 @@ class LiftWorld:
         q = np.clip(q, self.hand.limits[:, 0], self.hand.limits[:, 1])
         for j, target, force, speed in zip(self.hand.joints, q, self.forces, self.hand.speeds):
             extra = {"maxVelocity": float(speed)} if speed > 0 else {}
-            pb.setJointMotorControl2(self.hand.uid, j, pb.POSITION_CONTROL, targetPosition=float(target),
-                                     force=float(force), physicsClientId=self.client, **extra)
+            self._motor(self.hand.uid, j, self._position_control, targetPosition=float(target), force=float(force),
+                        **extra)
 
     def penetration(self, name: str) -> float:
         """How deep (m) the hand reaches into ``table`` or ``object`` (0 when apart)."""
-        points = pb.getClosestPoints(self.hand.uid, self.uids[name], 0.0, physicsClientId=self.client)
-        return max([-p[8] for p in points] + [0.0])
+        return max([-p.distance for p in self.physics.closest(HAND, name, 0.0)] + [0.0])
 
     def touches(self) -> dict[str, np.ndarray]:
         """Contact points (n, 3; world) on the object of every touch link that touches it."""
         found = {}
         for name in self.spec.touch_links:
-            points = pb.getContactPoints(self.hand.uid, self.object.uid, linkIndexA=self.hand.links[name],
-                                         physicsClientId=self.client)
-            close = [p[6] for p in points if p[8] <= CONTACT_DISTANCE]
+            points = self.physics.contacts(HAND, OBJECT, link_a=self.hand.links[name])
+            close = [p.position_on_b for p in points if p.distance <= CONTACT_DISTANCE]
             if close:
                 found[name] = np.array(close)
         return found
 
     def hand_touches_object(self) -> bool:
-        return any(p[8] <= CONTACT_DISTANCE for p in pb.getContactPoints(self.hand.uid, self.object.uid,
-                                                                         physicsClientId=self.client))
+        return any(p.distance <= CONTACT_DISTANCE for p in self.physics.contacts(HAND, OBJECT))
 
 
-def _moved(pose: np.ndarray, offset: np.ndarray) -> np.ndarray:
-    moved = pose.copy()
-    moved[:3, 3] += offset
-    return moved
-
-
-def lift_test(instance: ObjectInstance, object_pose: np.ndarray, grasp: Grasp, hand: HandSpec,
+def lift_test(instance: ObjectInstance, object_pose: Pose, grasp: Grasp, hand: HandSpec,
               settings: LiftSettings = LiftSettings(), seed: int = 0) -> LiftResult:
     """Run the lift protocol (module docstring) for ``grasp`` on ``instance`` resting at
-    ``object_pose`` (4x4 world pose of the object frame, on the table z = 0)."""
+    ``object_pose`` (world pose of the object frame, on the table z = 0)."""
     started = time.perf_counter()
     if grasp.hand != hand.name:
         raise PerceptionError(f"the grasp is for hand {grasp.hand!r}, the lift test got hand {hand.name!r}")
     if not 0 <= grasp.eigengrasp < len(hand.eigengrasps):
         raise PerceptionError(f"hand {hand.name} has no eigengrasp {grasp.eigengrasp} "
                               f"(it has {len(hand.eigengrasps)})")
-    object_pose = np.asarray(object_pose, dtype=float)
     if settings.jitter > 0:
         dx, dy = np.random.default_rng(seed).uniform(-settings.jitter, settings.jitter, 2)
-        object_pose = _moved(object_pose, np.array([dx, dy, 0.0]))
-    target = np.asarray(grasp.pose, dtype=float)
-    approach = target[:3, :3] @ hand.approach
-    pre = _moved(target, -settings.approach * approach)
+        object_pose = object_pose.shifted(np.array([dx, dy, 0.0]))
+    target = grasp.pose
+    approach = target.rotation_matrix @ hand.approach
+    pre = target.shifted(-settings.approach * approach)
     dt = settings.time_step
     with LiftWorld(instance, object_pose, hand, pre, settings) as world:
         def result(stable: bool, reason: str, contacts: dict[str, np.ndarray] | None = None,
@@ -350,7 +315,7 @@ def lift_test(instance: ObjectInstance, object_pose: np.ndarray, grasp: Grasp, h
         shaped = hand.joint_positions(grasp.eigengrasp, grasp.opening)
         for where, pose in (("grasp", target), ("pre-grasp", pre)):
             world.set_hand(pose, shaped)
-            pb.performCollisionDetection(physicsClientId=world.client)
+            world.physics.detect_collisions()
             if world.penetration(TABLE) > settings.penetration:
                 return result(False, f"hand hits the table at the {where} pose")
             if world.penetration(OBJECT) > settings.penetration:
@@ -360,14 +325,14 @@ def lift_test(instance: ObjectInstance, object_pose: np.ndarray, grasp: Grasp, h
 
         world.step(round(settings.settle / dt))
         rest = world.centre_of_mass()
-        drift = np.linalg.norm(world.pose(OBJECT)[:3, 3] - object_pose[:3, 3])
+        drift = np.linalg.norm(world.pose(OBJECT).position - object_pose.position)
         if drift > 0.01:
             log.warning("%s %d moved %.1f mm while settling: is object_pose resting on the table?",
                         instance.object_class, instance.index, drift * 1000)
 
         steps = max(1, round(settings.approach_time / dt))
         for n in range(1, steps + 1):
-            world.drive_hand(_moved(pre, settings.approach * approach * n / steps))
+            world.drive_hand(pre.shifted(settings.approach * approach * n / steps))
             world.step()
 
         closed = hand.joint_positions(grasp.eigengrasp, 1.0 if settings.squeeze is None
@@ -375,8 +340,8 @@ def lift_test(instance: ObjectInstance, object_pose: np.ndarray, grasp: Grasp, h
         world.grip(grasp.eigengrasp, closed)
         world.step(round(settings.closing_time / dt))
         touching = world.touches()
-        frame = np.linalg.inv(world.pose(OBJECT))
-        contacts = {name: points @ frame[:3, :3].T + frame[:3, 3] for name, points in touching.items()}
+        frame = world.pose(OBJECT).inverse()
+        contacts = {name: frame.transform(points) for name, points in touching.items()}
         if not touching:
             return result(False, "no contact", contacts, float(world.centre_of_mass()[2] - rest[2]))
 
@@ -389,7 +354,7 @@ def lift_test(instance: ObjectInstance, object_pose: np.ndarray, grasp: Grasp, h
             apart = 0
             for n in range(1, count + 1):
                 if phase == "lift":
-                    world.drive_hand(_moved(target, np.array([0, 0, settings.lift * n / count])))
+                    world.drive_hand(target.shifted(np.array([0, 0, settings.lift * n / count])))
                 world.step()
                 if n % check == 0:
                     apart = 0 if world.hand_touches_object() else apart + 1

@@ -19,11 +19,8 @@ def grasp_record(result: TrialResult, task: str) -> dict:
     return {
         "class": result.scan.perceived.object_class,
         "task": task,
-        "grasp": {"hand": result.grasp.hand, "pose": best.pose.round(6).tolist(), "eigengrasp": best.eigengrasp,
-                  "amplitude": round(best.amplitude, 4), "opening": round(best.opening, 4),
-                  "contacts": best.contacts.round(5).tolist(), "score": round(best.score, 4),
-                  "P1": round(best.contact, 4), "P2": round(best.recovery, 4), "P3": round(best.task, 4),
-                  "candidates": len(result.plan.candidates), "planning_seconds": round(result.plan.seconds, 3)},
+        "grasp": {**best.as_dict(), "candidates": len(result.plan.candidates),
+                  "planning_seconds": round(result.plan.seconds, 3)},
         "lift": {"stable": lift.stable, "reason": lift.reason, "lifted": round(lift.lifted, 4),
                  "contacts": {link: points.round(5).tolist() for link, points in lift.contacts.items()},
                  "sim_seconds": round(lift.sim_seconds, 3), "wall_seconds": round(lift.wall_seconds, 3)},

@@ -20,8 +20,10 @@ from scipy.spatial import cKDTree
 from scipy.spatial.transform import Rotation
 
 from joinery.errors import PerceptionError
+from joinery.se3 import Pose
 
 from ..psdf import SurfaceCloud
+from .grasp import Grasp, Placement
 from .hand import Hand
 from .scores import (ScoreWeights, contact_angle_score, grasp_score, recovery_score, surface_variation,
                      task_product)
@@ -65,37 +67,6 @@ class SynthesisSettings:
     refine_rounds: int = 3
     refine_angle: float = 15.0
     refine_offset: float = 0.005
-
-
-@dataclass(frozen=True)
-class Placement:
-    """Where the primary pad goes: a surface point, the outward normal there, a roll (rad) and
-    how far towards the fingertip (along the approach axis, m) of the pad point the contact is."""
-
-    point: np.ndarray
-    normal: np.ndarray
-    roll: float
-    depth: float = 0.0
-
-
-@dataclass(frozen=True)
-class Candidate:
-    """A closed grasp: hand base pose (4x4 world), eigengrasp and amplitude at contact, the
-    contact points (k, 3) with their cloud indices and the push direction of each finger,
-    the criteria P1–P3, the score (Eq. 4) and the amplitude to approach with."""
-
-    placement: Placement
-    pose: np.ndarray
-    eigengrasp: int
-    amplitude: float
-    contacts: np.ndarray
-    contact_indices: np.ndarray
-    pushes: np.ndarray
-    contact: float
-    recovery: float
-    task: float
-    score: float
-    opening: float
 
 
 def contact_normals(points: np.ndarray, normals: np.ndarray, radius: float = RIM_RADIUS) -> np.ndarray:
@@ -218,7 +189,7 @@ class Synthesiser:
         first = int(np.flatnonzero(inside.any(axis=1))[0])
         return int(fine[first]), inside[first]
 
-    def close(self, placement: Placement, eigengrasp: int) -> Candidate | None:
+    def close(self, placement: Placement, eigengrasp: int) -> Grasp | None:
         """Place the primary pad, close along the eigengrasp, score; None without a valid contact."""
         s, hand, surface = self.settings, self.hand, self.surface
         q, poses, (pad, pad_normal), shift = self._closing[eigengrasp]
@@ -274,8 +245,8 @@ class Synthesiser:
         p2 = recovery_score(surface.sigma[indices], surface.variation[indices])
         p3 = task_product(surface.task_scores[:, indices]) if len(surface.task_scores) else 0.0
         score = grasp_score(p1, p2, p3, self.weights)
-        return Candidate(placement, final, eigengrasp, float(self._amplitudes[step]), contacts, indices, pushes,
-                         p1, p2, p3, score, opening)
+        return Grasp(spec.name, Pose.from_matrix(final), eigengrasp, float(self._amplitudes[step]), opening, score,
+                     p1, p2, p3, contacts, indices, pushes, placement)
 
     def _opening(self, pose: np.ndarray, eigengrasp: int, amplitude: float) -> float | None:
         """The widest allowed opening with which the hand, its base at ``pose``, is clear of the
@@ -312,11 +283,11 @@ class Synthesiser:
         return [Placement(surface.points[i], surface.normals[i], float(r), d)
                 for i in chosen for r in rolls for d in s.depths]
 
-    def candidates(self, rng: np.random.Generator) -> list[Candidate]:
+    def candidates(self, rng: np.random.Generator) -> list[Grasp]:
         """Every valid candidate of the sampled placements and eigengrasps, best first; up to
         ``batches`` fresh samples are drawn while none is valid, the last of several uniformly
         (the task's favourite region may hold no grasp this hand can make)."""
-        found: list[Candidate] = []
+        found: list[Grasp] = []
         for batch in range(self.settings.batches):
             last = batch > 0 and batch == self.settings.batches - 1
             sampling = "uniform" if last else self.settings.sampling
@@ -327,13 +298,15 @@ class Synthesiser:
                 break
         return sorted(found, key=lambda c: -c.score)
 
-    def refine(self, best: Candidate) -> Candidate:
+    def refine(self, best: Grasp) -> Grasp:
         """Local optimisation: offset the point (snapped to the cloud), roll and tilt by the
         current step each way, keep the best, halve the steps."""
         s, surface = self.settings, self.surface
         angle, offset = np.radians(s.refine_angle), s.refine_offset
         for _ in range(s.refine_rounds):
             placement = best.placement
+            if placement is None:
+                raise PerceptionError("only a grasp found by synthesis (with its placement) can be refined")
             normal = placement.normal
             tangent = np.cross(normal, [1.0, 0, 0] if abs(normal[0]) < 0.9 else [0, 1.0, 0])
             tangent /= np.linalg.norm(tangent)
@@ -355,10 +328,10 @@ class Synthesiser:
 
 @dataclass(frozen=True)
 class GraspPlan:
-    """The refined best grasp, every candidate found (best first) and the planning time (s)."""
+    """The refined best grasp, every candidate grasp found (best first) and the planning time (s)."""
 
-    best: Candidate
-    candidates: tuple[Candidate, ...]
+    best: Grasp
+    candidates: tuple[Grasp, ...]
     seconds: float
 
 

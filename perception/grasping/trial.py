@@ -14,11 +14,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from joinery.se3 import Pose
+
 from ..keypoints.model import TrainedModel
 from ..objects import ObjectInstance
 from ..scan import Scan, scan
+from .grasp import Grasp
 from .hand import Hand
-from .lift import Grasp, LiftResult, lift_test
+from .lift import LiftResult, lift_test
 from .planner import GraspingConfig, plan_task_grasp
 from .regions import TASKS, region_mask
 from .synthesis import GraspPlan
@@ -28,8 +31,9 @@ log = logging.getLogger(__name__)
 
 @dataclass(frozen=True)
 class TrialResult:
-    """The scan, the grasp plan and its task scores, the executed grasp, the lift result, and
-    per region task whether the grasp's fingers touched it (judged on the true mesh)."""
+    """The scan, the grasp plan and its task scores, the executed grasp (the plan's best), the
+    lift result, and per region task whether the grasp's fingers touched it (judged on the
+    true mesh)."""
 
     scan: Scan
     plan: GraspPlan
@@ -55,9 +59,8 @@ def run_trial(instance: ObjectInstance, task: str, hand: Hand, model: TrainedMod
     """Scan the instance (or reuse ``scanned``), plan a grasp for ``task`` and lift it."""
     scanned = scanned or scan(instance, model, seed=seed)
     plan, scores = plan_task_grasp(scanned.perceived, task, hand, config, seed, transfer_from)
-    best = plan.best
-    grasp = Grasp(hand.spec.name, best.pose, best.eigengrasp, best.amplitude, best.score, best.contacts, best.opening)
-    lifted = lift_test(instance, scanned.pose, grasp, hand.spec, seed=seed)
+    grasp = plan.best
+    lifted = lift_test(instance, Pose.from_matrix(scanned.pose), grasp, hand.spec, seed=seed)
     judged = {region_task: lifted.stable and suits(instance, region_task, lifted.contacts)
               for region_task in TASKS[instance.object_class]}
     log.info("%s %d, %s: %s (%s), suits %s, planned in %.2f s", instance.object_class, instance.index, task,

@@ -44,7 +44,8 @@ def test_closing_on_a_box_stops_when_the_other_finger_reaches_the_far_face(panda
     side = Placement(np.array([-WIDTH / 2, 0.0, 0.025]), np.array([-1.0, 0, 0]), roll=np.pi)
     candidate = synthesiser.close(side, 0)
     assert candidate is not None
-    assert candidate.pose[:3, 2] == pytest.approx([0, 0, -1], abs=1e-9)  # this roll comes from above
+    assert candidate.hand == "panda" and candidate.placement is side
+    assert candidate.pose.axis(2) == pytest.approx([0, 0, -1], abs=1e-9)  # this roll comes from above
     sideways = synthesiser.close(Placement(side.point, side.normal, roll=0.0), 0)
     assert sideways is None  # that roll puts the other finger under the table
     gap = 0.08 * (1 - candidate.amplitude)  # the Panda's pads close from 80 mm along the eigengrasp
@@ -68,7 +69,7 @@ def test_plan_grasp_refines_the_best_candidate_of_the_box(panda, box_cloud):
     fresh = Synthesiser(panda, Surface.of(box_cloud), ScoreWeights(0.5, 0.5, 0.0), SynthesisSettings())
     assert plan.best.score == pytest.approx(fresh.refine(plan.candidates[0]).score)
     assert plan.best.score >= scores[0]
-    assert plan.best.pose[2, 3] > 0.04  # the hand stays above the box
+    assert plan.best.pose.position[2] > 0.04  # the hand stays above the box
     widths = np.ptp(plan.best.contacts, axis=0)
     assert max(widths[0], widths[1]) == pytest.approx(WIDTH, abs=0.004) or widths[1] == pytest.approx(0.06, abs=0.004)
 
