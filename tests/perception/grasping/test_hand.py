@@ -13,6 +13,7 @@ from scipy.spatial.transform import Rotation
 from joinery.errors import ConfigError, PerceptionError
 from joinery.perception.grasping.hand import Hand
 from joinery.perception.grasping.hand_spec import HANDS
+from joinery.skills.sim.physics import Physics
 
 
 @pytest.fixture(scope="module")
@@ -116,38 +117,27 @@ def test_panda_hand_matches_pybullet_forward_kinematics(panda):
 
 
 def _same_as_pybullet(hand: Hand, base: str, seed: int) -> None:
-    pybullet = pytest.importorskip("pybullet")
-    client = pybullet.connect(pybullet.DIRECT)
-    try:
-        body = pybullet.loadURDF(str(hand.spec.urdf), physicsClientId=client)
-        index = {pybullet.getJointInfo(body, j, physicsClientId=client)[12].decode(): j
-                 for j in range(pybullet.getNumJoints(body, physicsClientId=client))}
-        joint_index = {pybullet.getJointInfo(body, j, physicsClientId=client)[1].decode(): j
-                       for j in range(pybullet.getNumJoints(body, physicsClientId=client))}
-        for j in index.values():
-            info = pybullet.getJointInfo(body, j, physicsClientId=client)
-            if info[2] != pybullet.JOINT_FIXED:
+    with Physics() as physics:
+        physics.load_urdf("hand", str(hand.spec.urdf))
+        bullet, body = physics.bullet, physics.uid("hand")
+        infos = [bullet.getJointInfo(body, j) for j in range(bullet.getNumJoints(body))]
+        index = {info[12].decode(): j for j, info in enumerate(infos)}
+        joint_index = {info[1].decode(): j for j, info in enumerate(infos)}
+        for info in infos:
+            if info[2] != bullet.JOINT_FIXED:
                 assert info[10] > 0 and info[11] > 0  # effort and velocity limits
         rng = np.random.default_rng(seed)
         q = rng.uniform(hand.limits[:, 0], hand.limits[:, 1])
-        for name, value in zip(hand.spec.joints, q):
-            pybullet.resetJointState(body, joint_index[name], value, physicsClientId=client)
+        physics.reset_joints("hand", [joint_index[name] for name in hand.spec.joints], q)
 
         def frame(link: str) -> np.ndarray:
-            if link not in index:
-                position, orientation = pybullet.getBasePositionAndOrientation(body, physicsClientId=client)
-            else:
-                state = pybullet.getLinkState(body, index[link], computeForwardKinematics=True,
-                                              physicsClientId=client)
-                position, orientation = state[4], state[5]
-            return _pose(position, Rotation.from_quat(orientation).as_matrix())
+            pose = physics.pose("hand") if link not in index else physics.link_pose("hand", index[link])
+            return pose.matrix()
 
         ours = hand.link_poses(q)
         for link in hand.links:
             theirs = np.linalg.inv(frame(base)) @ frame(link)
             np.testing.assert_allclose(ours[link], theirs, atol=1e-6, err_msg=link)
-    finally:
-        pybullet.disconnect(client)
 
 
 # ------------------------------------------------------------------ kinematics
