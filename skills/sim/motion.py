@@ -115,6 +115,12 @@ def interpolate(a: Pose, b: Pose, s: float) -> Pose:
 
 
 def pose_from(position: np.ndarray, quaternion_xyzw: np.ndarray) -> Pose:
+    """The pose of a position (m) and a *unit* ``(x, y, z, w)`` quaternion, not normalised again.
+
+    ``Pose.from_quaternion`` normalises first; on the slerped unit quaternions of a path that
+    changes the last bit of some rotations, which moves the bodies by up to 0.02 mm after the
+    first D1 actions (pick, place, peg, fasten); this keeps the trajectories exactly as they were.
+    """
     x, y, z, w = quaternion_xyzw
     rotation = np.array([
         [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],

@@ -102,6 +102,8 @@ class SimWorld:
             self.close()
             raise
         self._steps = 0
+        self._substeps = settings.substeps
+        self._period = settings.control_period
         self._grasp: tuple[str, int] | None = None
         self._seats: dict[str, int] = {}
         self._pins: dict[str, tuple[int, ...]] = {}
@@ -157,8 +159,8 @@ class SimWorld:
     # -- time -----------------------------------------------------------------
     def step(self) -> None:
         """Advance one control period."""
-        self.physics.step(self.settings.substeps)
-        self._steps += self.settings.substeps
+        self.physics.step(self._substeps)
+        self._steps += self._substeps
         if self._released:
             self._restore_collisions()
 
@@ -170,12 +172,12 @@ class SimWorld:
     @property
     def steps(self) -> int:
         """Control periods stepped since the world was built."""
-        return self._steps // self.settings.substeps
+        return self._steps // self._substeps
 
     @property
     def dt(self) -> float:
         """One control period (s)."""
-        return self.settings.control_period
+        return self._period
 
     # -- bodies ---------------------------------------------------------------
     @property
