@@ -202,7 +202,7 @@ class Physics:
         """Velocities (rad/s or m/s) of the body's ``joints``."""
         return np.array([s[1] for s in self._joint_states(self.uid(name), joints)])
 
-    def reset_joints(self, name: str, joints: Sequence[int], values: Sequence[float]) -> None:
+    def reset_joints(self, name: str, joints: Sequence[int], values: Sequence[float] | np.ndarray) -> None:
         """Set the body's ``joints`` to ``values`` at rest (kinematically, no dynamics)."""
         uid, reset = self.uid(name), self.bullet.resetJointState
         for joint, value in zip(joints, values):
