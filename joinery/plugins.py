@@ -69,7 +69,7 @@ class PluginHost(Generic[T]):
 
     def keys_of(self, item: T) -> tuple[str, ...]:
         """The names an item is registered under (default: its ``name``)."""
-        return (str(getattr(item, "name")),)
+        return (str(item.name),)
 
     @classmethod
     def discover(cls, blocked: Iterable[str] = ()) -> Self:
@@ -116,6 +116,10 @@ class PluginHost(Generic[T]):
         if name in self.plugins:
             raise self.error(f"two {self.kind} plugins named {name}: distributions {self.plugins[name]} "
                              f"and {distribution}")
+        if self.manager.is_registered(plugin):
+            other = self.manager.get_name(plugin)
+            raise self.error(f"{self.kind} plugin {name} ({distribution}) is the plugin {other} "
+                             f"({self.plugins.get(str(other), '?')}) again")
         self.manager.register(plugin, name=name)
         added: list[str] = []
         try:

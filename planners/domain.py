@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import threading
 from typing import Protocol
 
 from .problem import Problem
@@ -24,15 +25,27 @@ class FineTransitionSystem(TransitionSystem, Protocol):
 
 
 class TaskDomain(Protocol):
-    """A task with abstract, coarse and fine layers."""
+    """A task with abstract, coarse and fine layers, and the transition systems that replay them."""
 
-    name: str
-    abstract_system: TransitionSystem
-    coarse_system: TransitionSystem
-    fine_system: FineTransitionSystem
+    @property
+    def name(self) -> str: ...
+    @property
+    def abstract_system(self) -> TransitionSystem: ...
+    @property
+    def coarse_system(self) -> TransitionSystem: ...
+    @property
+    def fine_system(self) -> FineTransitionSystem: ...
 
-    def abstract_problem(self, state: State) -> Problem: ...
-    def unsolvable_reason(self, state: State, deadline: float | None) -> str: ...
+    def abstract_problem(self, state: State) -> Problem:
+        """The abstract layer's problem from a coarse state (its ``initial`` is the abstract state)."""
+        ...
+    def abstract_goal(self) -> tuple[Fluent, ...]:
+        """What the abstract sequence must reach (checked by replay)."""
+        ...
+    def unsolvable_reason(self, state: State, deadline: float | None,
+                          cancel: threading.Event | None = None) -> str:
+        """Why no abstract sequence exists from ``state`` (a diagnosis, within the deadline)."""
+        ...
     def subgoals(self, abstract: tuple[Action, ...], state: State) -> list[tuple[Fluent, ...]]: ...
     def full_goal(self) -> tuple[Fluent, ...]: ...
     def coarse_initial(self) -> State: ...

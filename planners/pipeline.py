@@ -93,9 +93,10 @@ def plan_task(domain: TaskDomain, options: PlanOptions = PlanOptions(), start: S
         if outcome.status in _STOPPED:
             return failed(outcome.status, f"{_STOPPED[outcome.status]} in the abstract layer")
         if outcome.status is PlanStatus.UNSATISFIABLE:
-            if cancelled():  # the diagnosis takes no cancel event: do not start it
+            reason = "" if cancelled() else domain.unsolvable_reason(start.coarse, deadline, cancel)
+            if cancelled():  # before or during the diagnosis
                 return failed(PlanStatus.CANCELLED, "cancelled in the abstract layer")
-            return failed(PlanStatus.UNSATISFIABLE, domain.unsolvable_reason(start.coarse, deadline))
+            return failed(PlanStatus.UNSATISFIABLE, reason)
         abstract = tuple(_renumber(outcome.actions, 0))
         goals = domain.subgoals(abstract, start.coarse)
         log.info("%s: abstract sequence %s in %.3f s", domain.name, " ".join(a.args[0] for a in abstract),

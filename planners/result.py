@@ -4,9 +4,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from enum import Enum
+from typing import TypeAlias
 
+Term: TypeAlias = "str | int | tuple[Term, ...]"
+"""A Python ground term: a string or identifier, a number, or (function name, arguments...)."""
 Fluent = tuple[str, ...]
-"""A ground fluent or fact: predicate name then constant arguments."""
+"""A ground fluent: predicate name then constant arguments."""
 State = frozenset[Fluent]
 
 

@@ -29,12 +29,10 @@ from clingo import ast
 from joinery.errors import ProgramError
 
 from .problem import Problem
-from .result import Action, Fluent, PlanStatus, State
+from .result import Action, Fluent, PlanStatus, State, Term
 
 log = logging.getLogger(__name__)
 
-Term: TypeAlias = "str | int | tuple[Term, ...]"
-"""A Python ground term: a string or identifier, a number, or (function name, arguments...)."""
 Part: TypeAlias = tuple[str, Sequence[clingo.Symbol]]
 """A program part to ground: name and parameters."""
 _IDENTIFIER = re.compile(r"[a-z_][A-Za-z0-9_']*")

@@ -39,9 +39,9 @@ def validate(domain: TaskDomain, result: PlanResult, coarse_start: State | None 
     fine_start = domain.fine_initial() if fine_start is None else fine_start
     goal = domain.full_goal()
     if result.abstract:
-        beams = [g for g in goal if g[0] == "in_assembly"]
-        _require(replay(domain.abstract_system, frozenset({f for f in coarse_start if f[0] == "in_assembly"}),
-                        result.abstract, "abstract")[-1], beams, "abstract")
+        start = domain.abstract_problem(coarse_start).initial
+        _require(replay(domain.abstract_system, start, result.abstract, "abstract")[-1], domain.abstract_goal(),
+                 "abstract")
     coarse = replay(domain.coarse_system, coarse_start, result.coarse, "coarse")
     _require(coarse[-1], goal, "coarse")
     fine = replay(domain.fine_system, fine_start, result.fine, "fine")

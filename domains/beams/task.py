@@ -3,16 +3,19 @@
 from __future__ import annotations
 
 import logging
+import threading
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
 
+from joinery.domains.robot.fluents import held_things, location_of
 from joinery.planners import solver
 from joinery.planners.problem import Problem
 from joinery.planners.result import Action, Fluent, PlanStatus, State
 
 from . import facts
 from .bounds import coarse_lower_bound, coarse_upper_bound, fine_lower_bound
+from .fluents import in_assembly, things_in_assembly
 from .geometry import AssemblyGeometry, solve_geometry
 from .locations import AREAS, Layout, LocationGraph, build_location_graph
 from .model import Assembly
@@ -60,19 +63,20 @@ class BeamTask:
     # -- abstract -------------------------------------------------------------
     def abstract_problem(self, state: State) -> Problem:
         """The beams not yet in, one per step, from the beams ``state`` has in the assembly."""
-        assembled = frozenset(f for f in state if f[0] == "in_assembly" and f[1] in self.assembly.components)
-        n = len(self.assembly.components) - len(assembled | {("in_assembly", self.assembly.base)})
-        return Problem("abstract", ABSTRACT, tuple(facts.sequencing_facts(self.assembly)), assembled, (), n, n)
+        placed = things_in_assembly(state) & set(self.assembly.components)
+        n = len(self.assembly.components) - len(placed | {self.assembly.base})
+        return Problem("abstract", ABSTRACT, tuple(facts.sequencing_facts(self.assembly)),
+                       frozenset(in_assembly(b) for b in placed), (), n, n)
 
-    def unsolvable_reason(self, state: State, deadline: float | None) -> str:
+    def unsolvable_reason(self, state: State, deadline: float | None, cancel: threading.Event | None = None) -> str:
         """Name the beams no sequence can place (the most that can be placed, and the rest)."""
         base = self.abstract_problem(state)
         problem = Problem("abstract diagnosis", DIAGNOSIS, base.facts + (("idle_allowed",),), base.initial, (),
                           base.lower, base.upper)
-        outcome = solver.optimise(problem, base.upper, (), "diagnose", deadline)
+        outcome = solver.optimise(problem, base.upper, (), "diagnose", deadline, cancel=cancel)
         if outcome.status is not PlanStatus.SOLVED:
             return f"no assembly sequence exists for {self.name}"
-        placed = {f[1] for f in outcome.final if f[0] == "in_assembly"}
+        placed = things_in_assembly(outcome.final)
         missing = [b for b in self.assembly.movable if b not in placed]
         return (f"no assembly sequence exists for {self.name}: beams that cannot be placed: "
                 f"{', '.join(missing)}")
@@ -82,6 +86,10 @@ class BeamTask:
 
     def full_goal(self) -> tuple[Fluent, ...]:
         return facts.full_goal(self.assembly)
+
+    def abstract_goal(self) -> tuple[Fluent, ...]:
+        """Every beam of the assembly in it."""
+        return tuple(("in_assembly", b) for b in self.assembly.components)
 
     # -- coarse ---------------------------------------------------------------
     @cached_property
@@ -94,9 +102,8 @@ class BeamTask:
     def coarse_problem(self, state: State, goal: tuple[Fluent, ...], label: str) -> Problem:
         """Only the robot, the goal's things and the assembled beams take part (others are never touched)."""
         items = {a for g in goal for a in g[1:]}
-        assembled = {f[1] for f in state if f[0] == "in_assembly" and f[1] in self.assembly.components}
-        held = {f[2] for f in state if f[0] == "in_hand"}
-        initial = restrict(state, items | assembled | held | {facts.ROBOT} | set(AREAS))
+        assembled = things_in_assembly(state) & set(self.assembly.components)
+        initial = restrict(state, items | assembled | held_things(state) | {facts.ROBOT} | set(AREAS))
         return Problem(label, COARSE, self._coarse_facts, initial, goal,
                        coarse_lower_bound(self.assembly, state, goal), coarse_upper_bound(self.assembly, state, goal))
 
@@ -108,7 +115,9 @@ class BeamTask:
         """The zoomed fine problem whose plans implement ``before --action--> after``."""
         things = relevant_things(self.assembly, before, action, after)
         places = relevant_places(before, after)
-        robot_at = next(f[2] for f in state if f[0] == "loc_f" and f[1] == facts.ROBOT)
+        robot_at = location_of(state, facts.ROBOT)
+        if robot_at is None:
+            raise ValueError(f"{facts.ROBOT} is nowhere in the fine state of {self.name}")
         locations = zoom_locations(self.graph, places, things, robot_at, prune)
         names = things | {facts.ROBOT} | locations | places | self._parts(things)
         initial = restrict(state, names)

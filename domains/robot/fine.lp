@@ -17,6 +17,9 @@
 #defined fixed/2.
 #defined carried_blocked/2.
 #defined start/1.
+#defined near_to/2.
+#defined non_placement/1.
+#defined assembly_only/1.
 adjacent_f(L1,L2) :- next_to_f(L1,L2).
 adjacent_f(L2,L1) :- next_to_f(L1,L2).
 

@@ -228,3 +228,12 @@ def test_a_skill_for_one_domain_serves_it_before_a_skill_for_every_domain():
     assert registry.missing(frozenset({"move_f", "fly"}), "blocks") == ["fly"]
     with pytest.raises(SkillError, match="no skill for action fly in domain blocks"):
         registry.get("fly", "blocks")
+
+
+def test_one_module_behind_two_entry_points_is_loaded_once():
+    from joinery.skills import builtin
+
+    registry = SkillRegistry()
+    registry.add(builtin, "builtin")
+    with pytest.raises(SkillError, match="skill plugin again .local. is the plugin builtin .local. again"):
+        registry.add(builtin, "again")
