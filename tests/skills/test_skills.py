@@ -145,15 +145,15 @@ def test_builtin_entry_point_registers_every_skill():
     builtin = {e["skill"] for e in registry.listing() if e["plugin"] == "builtin"}
     assert builtin == BUILTIN
     for name in BUILTIN:
-        skill = registry.get(name)
-        assert isinstance(skill, Skill) and skill.name == name
+        skill = registry.get(name, "beams")
+        assert isinstance(skill, Skill) and skill.name == name and skill.domains == ("beams",)
 
 
 def test_builtin_skills_register_inline():
     from joinery.skills import builtin
     registry = SkillRegistry()
     registry.add(builtin, "builtin")
-    assert set(registry.entries) == BUILTIN
+    assert set(registry.entries) == {f"beams/{name}" for name in BUILTIN}
 
 
 def test_assemble_stops_on_contact_and_does_not_seat(context):
