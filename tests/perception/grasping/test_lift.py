@@ -179,7 +179,7 @@ def test_panda_hand_urdf_keeps_the_hand_links(panda):
 def test_top_down_panda_grasp_lifts_and_holds_the_screwdriver(held, screwdriver):
     assert held.stable and held.reason == "held"
     assert 0.08 <= held.lifted <= 0.12
-    assert held.sim_seconds > 10.0 and held.wall_seconds < 5.0
+    assert held.sim_seconds > 10.0
     assert set(held.contacts) == {"panda_leftfinger", "panda_rightfinger"}
     mesh = screwdriver.mesh
     vertex_part = np.zeros(len(mesh.vertices), dtype=int)

@@ -4,7 +4,6 @@ new, moved and scaled instances, transfer between classes, errors and determinis
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
 import pytest
@@ -201,13 +200,13 @@ def test_score_checks_its_inputs(screwdriver_tool_use: TaskModel) -> None:
     assert score(screwdriver_tool_use, instance.keypoints, instance.links, np.zeros((0, 3))).shape == (0,)
 
 
-def test_scoring_is_fast(cup_handover: TaskModel) -> None:
+def test_a_whole_cloud_is_scored_point_by_point(cup_handover: TaskModel) -> None:
+    """A cloud of about 20k points (its speed is measured by bench/grasping.py, never here)."""
     instance = make_instance("cup", 1000)
     points, _ = exposed_samples(instance.mesh, 20000, np.random.default_rng(0))
-    score(cup_handover, instance.keypoints, instance.links, points[:100])
-    start = time.perf_counter()
-    score(cup_handover, instance.keypoints, instance.links, points)
-    assert time.perf_counter() - start < 1.0          # ~0.05 s on one core; loose for shared machines
+    scores = score(cup_handover, instance.keypoints, instance.links, points)
+    assert scores.shape == (len(points),) and len(points) > 19000 and np.all(np.isfinite(scores))
+    np.testing.assert_allclose(scores[:100], score(cup_handover, instance.keypoints, instance.links, points[:100]))
 
 
 def test_fitting_is_deterministic_for_a_seed() -> None:
