@@ -9,26 +9,36 @@ from __future__ import annotations
 from collections import deque
 from collections.abc import Iterable
 
+from joinery.domains.robot.fluents import held_thing, location_of, place_of
 from joinery.planners.result import Action, Fluent, State
 
 from .facts import ROBOT
+from .fluents import fastened_beams, fastened_pegs, misaligned_beams, things_in_assembly
 from .locations import ASSEMBLY_AREA, LocationGraph, LocationKind, area_distance
 from .model import Assembly
+
+
+def _where(thing: str, place: str | None) -> str:
+    """``place``, where the state puts ``thing``: the bounds need every item they count placed."""
+    if place is None:
+        raise ValueError(f"{thing} is nowhere in the state the bound is asked for")
+    return place
+
 
 def coarse_lower_bound(assembly: Assembly, state: State, goal: Iterable[Fluent]) -> int:
     """Moves, picks, insertions, releases and pushes any plan for ``goal`` needs."""
     goal = [g for g in goal if g not in state]
-    here = next(f[2] for f in state if f[0] == "loc" and f[1] == ROBOT)
-    held = next((f[2] for f in state if f[0] == "in_hand" and f[1] == ROBOT), None)
-    assembled = {f[1] for f in state if f[0] == "in_assembly"}
-    misaligned = {f[1] for f in state if f[0] == "misaligned"}
-    beams = [g[1] for g in goal if g[0] == "in_assembly"]
-    pegs = [g[3] for g in goal if g[0] == "fastened"]
+    here = _where(ROBOT, place_of(state, ROBOT))
+    held = held_thing(state, ROBOT)
+    assembled = things_in_assembly(state)
+    misaligned = misaligned_beams(state)
+    beams = sorted(things_in_assembly(goal))
+    pegs = sorted(fastened_pegs(goal))
     items = beams + pegs
     if not items:
         return 0
     carried = held if held in items else None
-    places = [next(f[2] for f in state if f[0] == "loc" and f[1] == item) for item in items if item != carried]
+    places = [_where(item, place_of(state, item)) for item in items if item != carried]
     round_trip = 2 * min((area_distance(p, ASSEMBLY_AREA) for p in places), default=0)
     cost = len(items) + len(places)  # one insertion each, one pick-up per item not in hand
     if carried:
@@ -49,8 +59,7 @@ def coarse_lower_bound(assembly: Assembly, state: State, goal: Iterable[Fluent])
             mates = {c.beam_of_other_side(beams[0]) for c in assembly.connections_of(beams[0]) if c.peg in pegs}
             cost += len(mates & non_base)
     else:
-        pairs = {b for g in goal if g[0] == "fastened" for b in g[1:3]}
-        cost += len(pairs & misaligned)
+        cost += len(fastened_beams(goal) & misaligned)
     return cost
 
 
@@ -82,14 +91,14 @@ def fine_lower_bound(graph: LocationGraph, locations: set[str], state: State, ac
     for near, nominal in graph.near_to:
         if near in locations and nominal in locations:
             edges[near].add(nominal)
-    here = next(f[2] for f in state if f[0] == "loc_f" and f[1] == ROBOT)
+    here = _where(ROBOT, location_of(state, ROBOT))
     hops = distances(edges, here)
     args = action.args
     if action.name == "move":
-        sites = {l for l in locations if graph.by_name[l].area == args[1]}
+        sites = {name for name in locations if graph.by_name[name].area == args[1]}
         extra = 0
     elif action.name in ("pick_up", "push"):
-        sites = {f[2] for f in state if f[0] == "loc_f" and f[1] == args[1]}
+        sites = {s for s in [location_of(state, args[1])] if s is not None}
         extra = 1
     elif action.name == "assemble":
         sites = {graph.of(args[1], LocationKind.APPROACH)}  # type: ignore[arg-type]

@@ -8,9 +8,20 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 
+from joinery.domains.robot.fluents import loc, loc_f
 from joinery.planners.result import Fluent
 
-from .locations import AREA_LINKS, AREAS, ASSEMBLY_AREA, INPUT_AREA, INTERMEDIATE_AREA, LocationGraph, LocationKind, area_distance
+from .fluents import fastened_of, in_assembly, things_in_assembly
+from .locations import (
+    AREA_LINKS,
+    AREAS,
+    ASSEMBLY_AREA,
+    INPUT_AREA,
+    INTERMEDIATE_AREA,
+    LocationGraph,
+    LocationKind,
+    area_distance,
+)
 from .model import Assembly, FitKind
 
 ROBOT = "rob0"
@@ -37,18 +48,17 @@ def coarse_facts(assembly: Assembly) -> list[Fluent]:
 
 
 def coarse_initial_state(assembly: Assembly) -> frozenset[Fluent]:
-    state: set[Fluent] = {("loc", ROBOT, INTERMEDIATE_AREA), ("in_assembly", assembly.base),
-                          ("loc", assembly.base, ASSEMBLY_AREA)}
+    state: set[Fluent] = {loc(ROBOT, INTERMEDIATE_AREA), in_assembly(assembly.base), loc(assembly.base, ASSEMBLY_AREA)}
     for thing in (*assembly.movable, *assembly.pegs):
-        state.add(("loc", thing, INPUT_AREA))
+        state.add(loc(thing, INPUT_AREA))
     return frozenset(state)
 
 
 def fine_initial_state(assembly: Assembly, graph: LocationGraph) -> frozenset[Fluent]:
-    state: set[Fluent] = {("loc_f", ROBOT, f"above_{INTERMEDIATE_AREA}"), ("in_assembly", assembly.base),
-                          ("loc_f", assembly.base, graph.of(assembly.base, LocationKind.TARGET))}  # type: ignore[arg-type]
+    state: set[Fluent] = {loc_f(ROBOT, f"above_{INTERMEDIATE_AREA}"), in_assembly(assembly.base),
+                          loc_f(assembly.base, graph.of(assembly.base, LocationKind.TARGET))}  # type: ignore[arg-type]
     for thing in (*assembly.movable, *assembly.pegs):
-        state.add(("loc_f", thing, graph.of(thing, LocationKind.INPUT)))  # type: ignore[arg-type]
+        state.add(loc_f(thing, graph.of(thing, LocationKind.INPUT)))  # type: ignore[arg-type]
     return frozenset(state)
 
 
@@ -57,26 +67,25 @@ def subgoals(assembly: Assembly, sequence: Iterable[str], state: frozenset[Fluen
 
     Connections between beams already in but not yet pegged (after a failure) come first.
     """
-    placed = {f[1] for f in state if f[0] == "in_assembly" and f[1] in assembly.components}
-    fastened = {f for f in state if f[0] == "fastened"}
+    placed = things_in_assembly(state) & set(assembly.components)
     goals: list[tuple[Fluent, ...]] = []
-    repairs = tuple(g for c in assembly.connections if set(c.beams) <= placed
-                    for g in [("fastened", c.male_beam, c.female_beam, c.peg)] if g not in fastened)
+    repairs = tuple(fastened_of(c) for c in assembly.connections
+                    if set(c.beams) <= placed and fastened_of(c) not in state)
     if repairs:
         goals.append(repairs)
     for beam in sequence:
-        goal: list[Fluent] = [("in_assembly", beam)]
+        goal: list[Fluent] = [in_assembly(beam)]
         for c in assembly.connections_of(beam):
             if c.beam_of_other_side(beam) in placed:
-                goal.append(("fastened", c.male_beam, c.female_beam, c.peg))
+                goal.append(fastened_of(c))
         placed.add(beam)
         goals.append(tuple(goal))
     return goals
 
 
 def full_goal(assembly: Assembly) -> tuple[Fluent, ...]:
-    goal: list[Fluent] = [("in_assembly", b) for b in assembly.movable]
-    goal += [("fastened", c.male_beam, c.female_beam, c.peg) for c in assembly.connections]
+    goal: list[Fluent] = [in_assembly(b) for b in assembly.movable]
+    goal += [fastened_of(c) for c in assembly.connections]
     return tuple(goal)
 
 
@@ -104,33 +113,32 @@ def fine_object_facts(assembly: Assembly, graph: LocationGraph, things: Iterable
                       locations: set[str]) -> list[Fluent]:
     """Facts about the zoomed things and locations."""
     facts: list[Fluent] = []
-    pegs = {c.peg: c for c in assembly.connections}
     roles = {LocationKind.APPROACH: "approach_of", LocationKind.TARGET: "target_of",
              LocationKind.THROUGH: "through_of", LocationKind.PREROTATE: "prerotate_of"}
-    tables = [l.name for l in graph.locations if l.kind is LocationKind.TABLE and l.name in locations]
+    tables = [spot.name for spot in graph.locations if spot.kind is LocationKind.TABLE and spot.name in locations]
     for thing in things:
-        if thing in pegs:
-            c = pegs[thing]
+        if thing in assembly.pegs:
+            c = assembly.connection_of_peg(thing)
             part = thing
             facts += [("peg", thing), ("peg_joints", thing, c.male_joint, c.female_joint)]
         else:
             part = graph.grasp_links[thing]
         facts += [("part_of", part, thing), ("graspable", part)]
-        for loc in graph.locations:
-            if loc.owner != thing or loc.name not in locations:
+        for spot in graph.locations:
+            if spot.owner != thing or spot.name not in locations:
                 continue
-            if loc.kind in roles:
-                facts.append((roles[loc.kind], thing, loc.name))
-            if loc.kind in (LocationKind.INPUT, LocationKind.TARGET):
-                facts.append(("may_rest", part, loc.name))
+            if spot.kind in roles:
+                facts.append((roles[spot.kind], thing, spot.name))
+            if spot.kind in (LocationKind.INPUT, LocationKind.TARGET):
+                facts.append(("may_rest", part, spot.name))
         facts += [("may_rest", part, t) for t in tables]
     for name in sorted(locations):
-        loc = graph.by_name[name]
-        facts += [("location", name), ("in_area", name, loc.area)]
-        if loc.non_placement:
+        spot = graph.by_name[name]
+        facts += [("location", name), ("in_area", name, spot.area)]
+        if spot.non_placement:
             facts.append(("non_placement", name))
-        if loc.reached_only_by_assembly:
+        if spot.reached_only_by_assembly:
             facts.append(("assembly_only", name))
     facts += [("next_to_f", a, b) for a, b in sorted(graph.next_to) if a in locations and b in locations]
-    facts += [("near_to", n, l) for n, l in sorted(graph.near_to) if n in locations and l in locations]
+    facts += [("near_to", n, m) for n, m in sorted(graph.near_to) if n in locations and m in locations]
     return facts

@@ -89,7 +89,7 @@ class BeamTask:
 
     def abstract_goal(self) -> tuple[Fluent, ...]:
         """Every beam of the assembly in it."""
-        return tuple(("in_assembly", b) for b in self.assembly.components)
+        return tuple(in_assembly(b) for b in self.assembly.components)
 
     # -- coarse ---------------------------------------------------------------
     @cached_property

@@ -10,11 +10,31 @@ from __future__ import annotations
 from dataclasses import dataclass
 from functools import cached_property
 
+from joinery.domains.robot.fluents import (
+    coarse_robot_fluent,
+    held_part,
+    held_thing,
+    in_hand,
+    in_hand_f,
+    location_of,
+    moved,
+    moved_f,
+    place_of,
+)
 from joinery.planners.result import Action, State
 
 from .facts import ROBOT
+from .fluents import (
+    coarse_beam_fluent,
+    fastened,
+    fastened_f,
+    in_assembly,
+    misaligned,
+    misaligned_beams,
+    things_in_assembly,
+)
 from .locations import AREA_LINKS, ASSEMBLY_AREA, LocationGraph, LocationKind
-from .model import Assembly, FitKind
+from .model import Assembly, Connection, FitKind
 
 
 @dataclass(frozen=True)
@@ -62,12 +82,17 @@ class Sequencing:
         return None
 
 
-def _holding(state: State) -> str | None:
-    return next((f[2] for f in state if f[0] in ("in_hand", "in_hand_f") and f[1] == ROBOT), None)
+def _pinned_by(assembly: Assembly, peg: str) -> Connection | None:
+    """The connection ``peg`` fastens (None: it is no peg of the assembly)."""
+    return assembly.connection_of_peg(peg) if peg in assembly.pegs else None
 
 
-def _value(state: State, name: str, obj: str) -> str | None:
-    return next((f[2] for f in state if f[0] == name and f[1] == obj), None)
+def _beam_with(assembly: Assembly, joint: str) -> str | None:
+    """The beam that has ``joint`` (None: no beam of the assembly has it)."""
+    try:
+        return assembly.beam_of_joint(joint)
+    except KeyError:
+        return None
 
 
 class AbstractSystem:
@@ -79,10 +104,10 @@ class AbstractSystem:
     def check(self, state: State, action: Action) -> str | None:
         if action.name != "assemble" or len(action.args) != 1:
             return f"unknown abstract action {action}"
-        return self.sequencing.why_not_placeable(action.args[0], {f[1] for f in state if f[0] == "in_assembly"})
+        return self.sequencing.why_not_placeable(action.args[0], things_in_assembly(state))
 
     def apply(self, state: State, action: Action) -> State:
-        return state | {("in_assembly", action.args[0])}
+        return state | {in_assembly(action.args[0])}
 
 
 class CoarseSystem:
@@ -92,18 +117,14 @@ class CoarseSystem:
         self.assembly = assembly
         self.sequencing = Sequencing(assembly)
         self.adjacent = {(a, b) for a, b in AREA_LINKS} | {(b, a) for a, b in AREA_LINKS}
-        self.pegs = {c.peg: c for c in assembly.connections}
-        self.things = set(assembly.movable) | set(self.pegs)
-
-    def _assembled(self, state: State) -> set[str]:
-        return {f[1] for f in state if f[0] == "in_assembly"}
+        self.things = set(assembly.movable) | set(assembly.pegs)
 
     def check(self, state: State, action: Action) -> str | None:
         a = action.args
-        here = _value(state, "loc", ROBOT)
-        held = _holding(state)
-        assembled = self._assembled(state)
-        misaligned = {f[1] for f in state if f[0] == "misaligned"}
+        here = place_of(state, ROBOT)
+        held = held_thing(state, ROBOT)
+        assembled = things_in_assembly(state)
+        unaligned = misaligned_beams(state)
         if action.name == "move":
             if (here, a[1]) not in self.adjacent:
                 return f"{a[1]} is not next to {here}"
@@ -114,7 +135,7 @@ class CoarseSystem:
                 return f"{a[1]} cannot be picked up"
             if held is not None:
                 return f"already holding {held}"
-            if _value(state, "loc", a[1]) != here:
+            if place_of(state, a[1]) != here:
                 return f"{a[1]} is not at {here}"
         elif action.name == "putdown":
             if held != a[1]:
@@ -124,20 +145,20 @@ class CoarseSystem:
         elif action.name == "assemble":
             if held != a[1] or here != ASSEMBLY_AREA:
                 return f"{a[1]} is not held in the assembly area"
-            if misaligned:
-                return f"misaligned beams first: {', '.join(sorted(misaligned))}"
+            if unaligned:
+                return f"misaligned beams first: {', '.join(sorted(unaligned))}"
             return self.sequencing.why_not_placeable(a[1], assembled)
         elif action.name == "fasten":
             male, female, peg = a[1], a[2], a[3]
-            c = self.pegs.get(peg)
+            c = _pinned_by(self.assembly, peg)
             if c is None or (c.male_beam, c.female_beam) != (male, female):
                 return f"{peg} does not pin {male} to {female}"
             if held != peg or here != ASSEMBLY_AREA:
                 return f"{peg} is not held in the assembly area"
-            if not {male, female} <= assembled or {male, female} & misaligned:
+            if not {male, female} <= assembled or {male, female} & unaligned:
                 return f"{male} and {female} are not both assembled and aligned"
         elif action.name == "push":
-            if a[1] not in misaligned or held is not None or here != ASSEMBLY_AREA:
+            if a[1] not in unaligned or held is not None or here != ASSEMBLY_AREA:
                 return f"cannot push {a[1]} (not misaligned, hand full or robot away)"
         else:
             return f"unknown coarse action {action}"
@@ -146,24 +167,24 @@ class CoarseSystem:
     def apply(self, state: State, action: Action) -> State:
         a = action.args
         s = set(state)
-        held = _holding(state)
+        held = held_thing(state, ROBOT)
         if action.name == "move":
             for obj in [ROBOT] + ([held] if held else []):
-                s = {f for f in s if not (f[0] == "loc" and f[1] == obj)} | {("loc", obj, a[1])}
+                s = moved(s, obj, a[1])
         elif action.name == "pick_up":
-            s.add(("in_hand", ROBOT, a[1]))
+            s.add(in_hand(ROBOT, a[1]))
         elif action.name == "putdown":
-            s.discard(("in_hand", ROBOT, a[1]))
+            s.discard(in_hand(ROBOT, a[1]))
         elif action.name == "assemble":
-            for beam in self._assembled(state):
-                if beam != self.assembly.base and beam not in self.pegs:
-                    s.add(("misaligned", beam))
-            s.add(("in_assembly", a[1]))
+            for beam in things_in_assembly(state):
+                if beam != self.assembly.base and beam not in self.assembly.pegs:
+                    s.add(misaligned(beam))
+            s.add(in_assembly(a[1]))
         elif action.name == "fasten":
-            s |= {("fastened", a[1], a[2], a[3]), ("in_assembly", a[3])}
-            s.discard(("in_hand", ROBOT, a[3]))
+            s |= {fastened(a[1], a[2], a[3]), in_assembly(a[3])}
+            s.discard(in_hand(ROBOT, a[3]))
         elif action.name == "push":
-            s.discard(("misaligned", a[1]))
+            s.discard(misaligned(a[1]))
         return frozenset(s)
 
 
@@ -173,22 +194,16 @@ class FineSystem:
     def __init__(self, assembly: Assembly, graph: LocationGraph, needs_rotation: frozenset[str]):
         self.assembly, self.graph, self.needs_rotation = assembly, graph, needs_rotation
         self.coarse = CoarseSystem(assembly)
-        self.part_of = {graph.grasp_links[b]: b for b in assembly.movable} | {p: p for p in self.coarse.pegs}
-        self.joint_beam = {j.name: b.name for b in assembly.beams for j in b.joints}
-        self.neighbours = {l.name: set(graph.neighbours(l.name)) for l in graph.locations}
+        self.part_of = {graph.grasp_links[b]: b for b in assembly.movable} | {p: p for p in assembly.pegs}
+        self.neighbours = {spot.name: set(graph.neighbours(spot.name)) for spot in graph.locations}
 
     def project(self, state: State) -> State:
-        out = set()
-        for f in state:
-            if f[0] == "loc_f":
-                out.add(("loc", f[1], self.graph.by_name[f[2]].area))
-            elif f[0] == "in_hand_f":
-                out.add(("in_hand", f[1], self.part_of[f[2]]))
-            elif f[0] == "fastened_f":
-                out.add(("fastened", self.joint_beam[f[1]], self.joint_beam[f[2]], f[3]))
-            else:
-                out.add(f)
-        return frozenset(out)
+        """The coarse state: the bridge axioms map each fine fluent; any other fluent stays."""
+        return frozenset(coarse_robot_fluent(f, self._area, self.part_of.__getitem__)
+                         or coarse_beam_fluent(f, self.assembly.beam_of_joint) or f for f in state)
+
+    def _area(self, location: str) -> str:
+        return self.graph.by_name[location].area
 
     def _seats(self, beam: str, assembled: set[str]) -> tuple[list[str], list[str]]:
         seats, threads = [], []
@@ -202,11 +217,11 @@ class FineSystem:
 
     def check(self, state: State, action: Action) -> str | None:
         a = action.args
-        here = _value(state, "loc_f", ROBOT)
-        part = _holding(state)
+        here = location_of(state, ROBOT)
+        part = held_part(state, ROBOT)
         held = self.part_of.get(part) if part else None
-        assembled = {f[1] for f in state if f[0] == "in_assembly"}
-        misaligned = {f[1] for f in state if f[0] == "misaligned"}
+        assembled = things_in_assembly(state)
+        unaligned = misaligned_beams(state)
         loc = self.graph.by_name.get(a[1]) if len(a) > 1 else None
         if action.name in ("move_f", "move_local"):
             if loc is None:
@@ -221,7 +236,7 @@ class FineSystem:
             thing = self.part_of.get(a[1])
             if thing is None or part is not None or thing in assembled:
                 return f"cannot pick up {a[1]}"
-            if _value(state, "loc_f", thing) != here:
+            if location_of(state, thing) != here:
                 return f"{thing} is not at {here}"
         elif action.name == "putdown_f":
             spot = self.graph.by_name[here]
@@ -229,31 +244,31 @@ class FineSystem:
             if part != a[1] or spot.non_placement or not (own or spot.kind is LocationKind.TABLE):
                 return f"cannot put {a[1]} down at {here}"
         elif action.name.startswith("assemble_f_"):
-            return self._check_assemble(action, here, held, assembled, misaligned)
+            return self._check_assemble(action, here, held, assembled, unaligned)
         elif action.name == "fasten":
             jm, jf, peg = a[1], a[2], a[3]
-            c = self.coarse.pegs.get(peg)
+            c = _pinned_by(self.assembly, peg)
             if c is None or (c.male_joint, c.female_joint) != (jm, jf):
                 return f"{peg} does not pin {jm} to {jf}"
             if held != peg or here != self._loc(LocationKind.APPROACH, peg):
                 return f"{peg} is not held at its approach location"
-            if not {c.male_beam, c.female_beam} <= assembled or {c.male_beam, c.female_beam} & misaligned:
+            if not {c.male_beam, c.female_beam} <= assembled or {c.male_beam, c.female_beam} & unaligned:
                 return f"{c.male_beam} and {c.female_beam} are not both assembled and aligned"
         elif action.name == "push":
-            if a[1] not in misaligned or part is not None or _value(state, "loc_f", a[1]) != here:
+            if a[1] not in unaligned or part is not None or location_of(state, a[1]) != here:
                 return f"cannot push {a[1]} from {here}"
         else:
             return f"unknown fine action {action}"
         return None
 
     def _check_assemble(self, action: Action, here: str | None, held: str | None,
-                        assembled: set[str], misaligned: set[str]) -> str | None:
+                        assembled: set[str], unaligned: set[str]) -> str | None:
         joint = action.args[1]
-        beam = self.joint_beam.get(joint)
+        beam = _beam_with(self.assembly, joint)
         if beam is None or held != beam:
             return f"not holding the beam of {joint}"
-        if misaligned:
-            return f"misaligned beams first: {', '.join(sorted(misaligned))}"
+        if unaligned:
+            return f"misaligned beams first: {', '.join(sorted(unaligned))}"
         why = self.coarse.sequencing.why_not_placeable(beam, assembled)
         if why:
             return why
@@ -277,24 +292,24 @@ class FineSystem:
     def apply(self, state: State, action: Action) -> State:
         a = action.args
         s = set(state)
-        part = _holding(state)
+        part = held_part(state, ROBOT)
         held = self.part_of.get(part) if part else None
 
         def put(obj: str, where: str) -> None:
             nonlocal s
-            s = {f for f in s if not (f[0] == "loc_f" and f[1] == obj)} | {("loc_f", obj, where)}
+            s = moved_f(s, obj, where)
 
         if action.name in ("move_f", "move_local"):
             put(ROBOT, a[1])
             if held:
                 put(held, a[1])
         elif action.name == "pick_up_f":
-            s.add(("in_hand_f", ROBOT, a[1]))
+            s.add(in_hand_f(ROBOT, a[1]))
         elif action.name == "putdown_f":
-            s.discard(("in_hand_f", ROBOT, a[1]))
+            s.discard(in_hand_f(ROBOT, a[1]))
         elif action.name.startswith("assemble_f_"):
-            beam = self.joint_beam[a[1]]
-            assembled = {f[1] for f in state if f[0] == "in_assembly"}
+            beam = self.assembly.beam_of_joint(a[1])
+            assembled = things_in_assembly(state)
             seats, _ = self._seats(beam, assembled)
             kind = action.name.removeprefix("assemble_f_")
             if kind == "through" and seats:
@@ -304,21 +319,21 @@ class FineSystem:
             else:
                 where = self._loc(LocationKind.TARGET, beam)
                 for other in assembled:
-                    if other != self.assembly.base and other not in self.coarse.pegs:
-                        s.add(("misaligned", other))
+                    if other != self.assembly.base and other not in self.assembly.pegs:
+                        s.add(misaligned(other))
                         put(other, f"near_{self._loc(LocationKind.TARGET, other)}")
-                s.add(("in_assembly", beam))
+                s.add(in_assembly(beam))
             put(ROBOT, where)  # type: ignore[arg-type]
             put(beam, where)  # type: ignore[arg-type]
         elif action.name == "fasten":
             target = self._loc(LocationKind.TARGET, a[3])
-            s |= {("fastened_f", a[1], a[2], a[3]), ("in_assembly", a[3])}
-            s.discard(("in_hand_f", ROBOT, a[3]))
+            s |= {fastened_f(a[1], a[2], a[3]), in_assembly(a[3])}
+            s.discard(in_hand_f(ROBOT, a[3]))
             put(ROBOT, target)  # type: ignore[arg-type]
             put(a[3], target)  # type: ignore[arg-type]
         elif action.name == "push":
             target = self._loc(LocationKind.TARGET, a[1])
-            s.discard(("misaligned", a[1]))
+            s.discard(misaligned(a[1]))
             put(ROBOT, target)  # type: ignore[arg-type]
             put(a[1], target)  # type: ignore[arg-type]
         return frozenset(s)

@@ -8,9 +8,11 @@ the locations that belong to things outside that set.
 
 from __future__ import annotations
 
+from joinery.domains.robot.fluents import held_thing, place_of
 from joinery.planners.result import Action, Fluent, State
 
 from .facts import ROBOT
+from .fluents import things_in_assembly
 from .locations import LocationGraph
 from .model import Assembly
 
@@ -21,15 +23,18 @@ def relevant_things(assembly: Assembly, before: State, action: Action, after: St
     relevant = {a for a in action.args if a in things}
     for fluent in before ^ after:
         relevant |= {a for a in fluent[1:] if a in things}
-    relevant |= {f[2] for f in before if f[0] == "in_hand" and f[1] == ROBOT}
+    held = held_thing(before, ROBOT)
+    if held is not None:
+        relevant.add(held)
     if action.name == "assemble":
         # supported / capped / through conditions read every beam already in
-        relevant |= {f[1] for f in before if f[0] == "in_assembly" and f[1] in assembly.components}
+        relevant |= things_in_assembly(before) & set(assembly.components)
     return relevant
 
 
 def relevant_places(before: State, after: State) -> set[str]:
-    return {f[2] for f in before | after if f[0] == "loc" and f[1] == ROBOT}
+    """The places the robot is at before and after."""
+    return {place for state in (before, after) if (place := place_of(state, ROBOT)) is not None}
 
 
 def zoom_locations(graph: LocationGraph, places: set[str], things: set[str], robot_at: str, prune: bool) -> set[str]:
