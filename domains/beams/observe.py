@@ -12,12 +12,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from joinery.domains.robot.fluents import held_part, in_hand_f, is_in_hand_f, loc_f, location_of, locations, things_at
 from joinery.planners.pipeline import Start
 from joinery.planners.result import Fluent, State
 from joinery.se3 import Pose, pose_error
 from joinery.skills.context import SkillSettings
 
 from .facts import ROBOT
+from .fluents import fastened_f_of, in_assembly, is_fastened_f, is_misaligned, misaligned, things_in_assembly
 from .locations import LocationKind
 from .task import BeamTask
 
@@ -78,13 +80,14 @@ class Observer:
         """The fine state shown by the world, and its coarse projection."""
         task, graph = self.task, self.task.graph
         here = self.robot_location(gripper)
-        fine: set[Fluent] = {("loc_f", ROBOT, here), ("in_assembly", task.assembly.base),
-                             ("loc_f", task.assembly.base, graph.of(task.assembly.base, LocationKind.TARGET))}  # type: ignore[arg-type]
+        base = task.assembly.base
+        fine: set[Fluent] = {loc_f(ROBOT, here), in_assembly(base),
+                             loc_f(base, graph.of(base, LocationKind.TARGET))}  # type: ignore[arg-type]
         if held is not None:
             part = held if held in self.pegs else graph.grasp_links[held]
-            fine |= {("in_hand_f", ROBOT, part), ("loc_f", held, here)}
+            fine |= {in_hand_f(ROBOT, part), loc_f(held, here)}
             if held not in self.pegs and self.placed(self.error(held, poses[held])):
-                fine.add(("in_assembly", held))  # inserted, not yet let go
+                fine.add(in_assembly(held))  # inserted, not yet let go
         for beam in task.assembly.movable:
             if beam != held:
                 fine |= self._beam(beam, poses[beam])
@@ -92,11 +95,12 @@ class Observer:
             connection = task.assembly.connection_of_peg(peg)
             if peg == held:
                 continue
-            if self.error(peg, poses[peg]).distance <= self.settings.position_tolerance and {connection.male_beam, connection.female_beam} <= {f[1] for f in fine if f[0] == "in_assembly"}:
-                fine |= {("in_assembly", peg), ("fastened_f", connection.male_joint, connection.female_joint, peg),
-                         ("loc_f", peg, graph.of(peg, LocationKind.TARGET))}  # type: ignore[arg-type]
+            at_hole = self.error(peg, poses[peg]).distance <= self.settings.position_tolerance
+            if at_hole and set(connection.beams) <= things_in_assembly(fine):
+                fine |= {in_assembly(peg), fastened_f_of(connection),
+                         loc_f(peg, graph.of(peg, LocationKind.TARGET))}  # type: ignore[arg-type]
             else:
-                fine.add(("loc_f", peg, self._resting_place(peg, poses[peg])))
+                fine.add(loc_f(peg, self._resting_place(peg, poses[peg])))
         state = frozenset(fine)
         return Start(task.fine_system.project(state), state)
 
@@ -105,10 +109,10 @@ class Observer:
         target = graph.of(beam, LocationKind.TARGET)
         error = self.error(beam, pose)
         if self.placed(error):
-            return {("in_assembly", beam), ("loc_f", beam, target)}  # type: ignore[arg-type]
+            return {in_assembly(beam), loc_f(beam, target)}  # type: ignore[arg-type]
         if error.distance <= NEAR_RADIUS:
-            return {("in_assembly", beam), ("misaligned", beam), ("loc_f", beam, f"near_{target}")}
-        return {("loc_f", beam, self._resting_place(beam, pose))}
+            return {in_assembly(beam), misaligned(beam), loc_f(beam, f"near_{target}")}
+        return {loc_f(beam, self._resting_place(beam, pose))}
 
     def _resting_place(self, thing: str, pose: Pose) -> str:
         """Its own input location, or the table spot it lies closest to."""
@@ -121,14 +125,13 @@ class Observer:
 def mismatches(expected: State, observed: State) -> list[str]:
     """Facts the plan expects that the world does not show (ignoring where the robot is,
     and with it what it carries, and misalignment the plan predicted but that did not happen)."""
-    here = {f[2] for f in observed if f[0] == "loc_f" and f[1] == ROBOT}
-    carried = {f[1] for f in observed if f[0] == "loc_f" and f[2] in here} if any(f[0] == "in_hand_f" for f in observed) else set()
-    problems = []
-    for fluent in sorted(expected - observed):
-        if fluent[0] == "misaligned" or (fluent[0] == "loc_f" and (fluent[1] in carried | {ROBOT} or fluent[2].startswith("near_"))):
-            continue
-        problems.append(f"expected {fluent}")
-    for fluent in sorted(observed - expected):
-        if fluent[0] in ("misaligned", "in_hand_f", "fastened_f"):
-            problems.append(f"unexpected {fluent}")
+    here = location_of(observed, ROBOT)
+    carried = things_at(observed, here) if here is not None and held_part(observed, ROBOT) is not None else set()
+    moving = carried | {ROBOT}
+    ignored = {f for f in expected if is_misaligned(f)}
+    ignored |= {loc_f(thing, where) for thing, where in locations(expected)
+                if thing in moving or where.startswith("near_")}
+    problems = [f"expected {fluent}" for fluent in sorted(expected - observed - ignored)]
+    problems += [f"unexpected {fluent}" for fluent in sorted(observed - expected)
+                 if is_misaligned(fluent) or is_in_hand_f(fluent) or is_fastened_f(fluent)]
     return problems

@@ -17,6 +17,7 @@ from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from joinery.domains.robot.fluents import held_thing
 from joinery.errors import JoineryError
 from joinery.planners.result import Action, Fluent
 
@@ -97,8 +98,7 @@ def problem_text(task: BeamTask) -> str:
                 for kind, objs in _objects(instance).items() if any(o not in CONSTANTS for o in objs)]
     static = [f for f in instance if f[0] not in OBJECT_TYPES and f[0] not in NOT_EXPORTED] + base_statics(instance)
     initial = sorted(task.coarse_initial())
-    holding = {f[1] for f in initial if f[0] == "in_hand"}
-    initial += [("hand_empty", r) for r in _objects(instance)["robot"] if r not in holding]
+    initial += [("hand_empty", r) for r in _objects(instance)["robot"] if held_thing(initial, r) is None]
     goal = [_atom(f, names) for f in task.full_goal()]
     lines = [f"; {task.name}: the whole coarse task, initial state to full goal (domains/beams/pddl.py)",
              f"(define (problem {pddl_names([task.name])[task.name]})",

@@ -17,6 +17,7 @@ from typing import Any, cast
 import numpy as np
 
 from joinery.domains.api import Domain, Progress, TaskSettings, World
+from joinery.domains.robot.fluents import held_part
 from joinery.errors import ConfigError
 from joinery.hookspecs import hookimpl
 from joinery.planners.pipeline import Start
@@ -29,6 +30,7 @@ from joinery.skills.sim.world import SimWorld
 
 from . import faults
 from .facts import ROBOT
+from .fluents import fastened_pegs_f, misaligned, misaligned_beams, things_in_assembly
 from .observe import Observer, mismatches
 from .pddl import write_pddl
 from .task import BeamTask
@@ -57,7 +59,7 @@ class BeamDomain:
     """RAMP beam assemblies built by the Panda in the simulated cell."""
 
     name = "beams"
-    keys = ("assembly", "beams")
+    keys: tuple[str, ...] = ("assembly", "beams")
 
     def read(self, section: Mapping[str, Any], base: Path, source: str) -> BeamSettings:
         problems: list[str] = []
@@ -124,15 +126,14 @@ class BeamCellTask:
         return mismatches(expected, observed)
 
     def needless(self, action: Action, observed: State) -> str | None:
-        if action.name == "push" and ("misaligned", action.args[1]) not in observed:
+        if action.name == "push" and misaligned(action.args[1]) not in observed:
             return "the beam is aligned: no push needed"
         return None
 
     def progress(self, state: State) -> Progress:
         assembly = self.task.assembly
-        fastened = sum(1 for f in state if f[0] == "fastened_f")
-        placed = sum(1 for f in state if f[0] == "in_assembly" and f[1] in assembly.components
-                     and ("misaligned", f[1]) not in state)
+        fastened = len(fastened_pegs_f(state))
+        placed = len((things_in_assembly(state) & set(assembly.components)) - misaligned_beams(state))
         connections, beams = len(assembly.connections), len(assembly.components)
         complete = fastened == connections and placed == beams
         completion = fastened / connections if connections else placed / max(1, beams)
@@ -140,9 +141,8 @@ class BeamCellTask:
                                                 "beams_placed": placed, "beams_total": beams})
 
     def describe(self, state: State) -> dict[str, Any]:
-        return {"fastened": sorted(f[3] for f in state if f[0] == "fastened_f"),
-                "misaligned": sorted(f[1] for f in state if f[0] == "misaligned"),
-                "held": next((f[2] for f in state if f[0] == "in_hand_f" and f[1] == ROBOT), None)}
+        return {"fastened": sorted(fastened_pegs_f(state)), "misaligned": sorted(misaligned_beams(state)),
+                "held": held_part(state, ROBOT)}
 
     def write_pddl(self, directory: Path) -> list[Path]:
         return write_pddl(self.task, directory)
