@@ -12,12 +12,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from joinery.domains.beams.facts import ROBOT
+from joinery.domains.beams.fluents import misaligned, misaligned_beams
 from joinery.domains.beams.locations import LocationKind
-from joinery.se3 import Pose
 from joinery.domains.beams.task import BeamTask
-from joinery.planners.result import Action
-from joinery.skills.api import SkillCall, SkillOutcome
+from joinery.domains.robot.fluents import held_part, loc_f, location_of, moved_f
 from joinery.hookspecs import hookimpl
+from joinery.planners.result import Action
+from joinery.se3 import Pose
+from joinery.skills.api import SkillCall, SkillOutcome
 
 PERIOD = 0.1
 
@@ -36,7 +38,10 @@ class ScriptedWorld:
         self.steps += 1
 
     def _location(self, thing: str) -> str:
-        return next(f[2] for f in self.state if f[0] == "loc_f" and f[1] == thing)
+        where = location_of(self.state, thing)
+        if where is None:
+            raise KeyError(f"{thing} is nowhere in the scripted world")
+        return where
 
     def pose(self, thing: str) -> Pose:
         graph = self.task.graph
@@ -52,22 +57,21 @@ class ScriptedWorld:
         return self.task.graph.by_name[self._location(ROBOT)].pose
 
     def held(self) -> str | None:
-        part = next((f[2] for f in self.state if f[0] == "in_hand_f"), None)
+        part = held_part(self.state, ROBOT)
         return None if part is None else self.task.fine_system.part_of[part]
 
     def apply(self, call: SkillCall) -> None:
         """The action's effect, except that inserting a beam knocks nothing (unlike the model)."""
-        before = {f[1] for f in self.state if f[0] == "misaligned"}
+        before = misaligned_beams(self.state)
         self.state = self.task.fine_system.apply(self.state, Action(0, call.name, call.args))
-        for beam in {f[1] for f in self.state if f[0] == "misaligned"} - before:
+        for beam in misaligned_beams(self.state) - before:
             target = self.task.graph.of(beam, LocationKind.TARGET)
-            self.state = frozenset(f for f in self.state if f not in {("misaligned", beam), ("loc_f", beam, f"near_{target}")}) | {
-                ("loc_f", beam, target)}
+            knocked = {misaligned(beam), loc_f(beam, f"near_{target}")}
+            self.state = frozenset(f for f in self.state if f not in knocked) | {loc_f(beam, target)}
 
     def knock(self, beam: str) -> None:
         target = self.task.graph.of(beam, LocationKind.TARGET)
-        self.state = frozenset(f for f in self.state if not (f[0] == "loc_f" and f[1] == beam)) | {
-            ("loc_f", beam, f"near_{target}"), ("misaligned", beam)}
+        self.state = frozenset(moved_f(self.state, beam, f"near_{target}") | {misaligned(beam)})
 
     def capture(self, width: int, height: int) -> np.ndarray:
         return np.zeros((height, width, 3), np.uint8)
