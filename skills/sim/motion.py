@@ -17,8 +17,8 @@ from dataclasses import dataclass
 import numpy as np
 from ruckig import InputParameter, Result, Ruckig, Trajectory
 
-from joinery.se3 import Pose
 from joinery.errors import SimulationError
+from joinery.se3 import Pose, pose_error
 
 
 @dataclass(frozen=True)
@@ -111,30 +111,7 @@ def interpolate(a: Pose, b: Pose, s: float) -> Pose:
     else:
         theta = np.arccos(dot)
         q = (np.sin((1 - s) * theta) * qa + np.sin(s * theta) * qb) / np.sin(theta)
-    return pose_from(position, q / np.linalg.norm(q))
-
-
-def pose_from(position: np.ndarray, quaternion_xyzw: np.ndarray) -> Pose:
-    """The pose of a position (m) and a *unit* ``(x, y, z, w)`` quaternion, not normalised again.
-
-    ``Pose.from_quaternion`` normalises first; on the slerped unit quaternions of a path that
-    changes the last bit of some rotations, which moves the bodies by up to 0.02 mm after the
-    first D1 actions (pick, place, peg, fasten); this keeps the trajectories exactly as they were.
-    """
-    x, y, z, w = quaternion_xyzw
-    rotation = np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-    ])
-    m = np.eye(4)
-    m[:3, :3], m[:3, 3] = rotation, position
-    return Pose.from_matrix(m)
-
-
-def rotation_angle(a: Pose, b: Pose) -> float:
-    r = np.asarray(a.rotation).reshape(3, 3).T @ np.asarray(b.rotation).reshape(3, 3)
-    return float(np.arccos(np.clip((np.trace(r) - 1.0) / 2.0, -1.0, 1.0)))
+    return Pose.from_quaternion(position, q)
 
 
 class TimedPath:
@@ -167,7 +144,7 @@ class TimedPath:
 
 def line(start: Pose, goal: Pose, limits: LineLimits = LineLimits()) -> TimedPath:
     """Straight line from ``start`` to ``goal`` (positions lerped, orientations slerped)."""
-    length = float(np.linalg.norm(goal.position - start.position)) + limits.radius * rotation_angle(start, goal)
+    length = float(np.linalg.norm(goal.position - start.position)) + limits.radius * pose_error(start, goal)[1]
     return TimedPath(lambda s: interpolate(start, goal, s), length, limits)
 
 
