@@ -17,11 +17,10 @@ import tempfile
 from dataclasses import replace
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parent.parent
-
 from joinery.executive.config import load_task
 from joinery.executive.run import run_task
 
+REPO = Path(__file__).resolve().parent.parent
 TASKS = REPO / "domains" / "beams" / "data" / "tasks"
 QUICK = ("d1", "easy_1", "medium_1", "hard_2")
 
@@ -41,7 +40,7 @@ def _table(rows: list[dict], columns: list[tuple[str, str]]) -> str:
                                           (f"{r[k]:.2f}" if isinstance(r[k], float) else str(r[k])) for _, k in columns]
                                          for r in rows]
     widths = [max(len(c[i]) for c in cells) for i in range(len(columns))]
-    return "\n".join("  ".join(c.rjust(w) for c, w in zip(row, widths)) for row in cells)
+    return "\n".join("  ".join(c.rjust(w) for c, w in zip(row, widths, strict=True)) for row in cells)
 
 
 def main() -> None:
@@ -67,7 +66,8 @@ def main() -> None:
         print(json.dumps(report, indent=2))
         return
     columns = [("task", "task"), ("status", "status"), ("completion", "completion"), ("actions", "actions_executed"),
-               ("replans", "replans"), ("sim s", "sim_seconds"), ("wall s", "wall_seconds"), ("x real time", "realtime_factor")]
+               ("replans", "replans"), ("sim s", "sim_seconds"), ("wall s", "wall_seconds"),
+               ("x real time", "realtime_factor")]
     print("Every shipped task, headless, seed 0")
     print(_table(shipped, columns))
     print()

@@ -23,9 +23,6 @@ import json
 import statistics
 import sys
 import time
-from pathlib import Path
-
-REPO = Path(__file__).resolve().parent.parent
 
 from joinery.errors import PerceptionError
 from joinery.perception.grasping.hand import Hand
@@ -126,10 +123,11 @@ def main(argv: list[str] | None = None) -> int:
             for c in rates]
     widths = [max(len(str(row[i])) for row in [header] + rows) for i in range(len(header))]
     for row in [header] + rows:
-        print("  ".join(str(cell).rjust(w) for cell, w in zip(row, widths)))
+        print("  ".join(str(cell).rjust(w) for cell, w in zip(row, widths, strict=True)))
     for c, records in transfer.items():
         r = _rates(records, "tool_use")
-        print(f"transfer screwdriver tool_use -> {c}: stability {_cell(r['stability'])}, tool use {_cell(r['tool_use'])}")
+        print(f"transfer screwdriver tool_use -> {c}: stability {_cell(r['stability'])}, "
+              f"tool use {_cell(r['tool_use'])}")
     for m in MODELS:
         print(f"hammer {m}: stability {_cell(_rates(hammer, m)['stability'])}")
     reasons: dict[str, int] = {}

@@ -21,23 +21,19 @@ import json
 import statistics
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 
-REPO = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(REPO))
-
-from joinery.perception.evaluation import exposed_samples, score_reconstruction, seen_by, surface_distance  # noqa: E402
-from joinery.perception.keypoints.cropping import mask_bounds  # noqa: E402
-from joinery.perception.keypoints.data import held_out_indices  # noqa: E402
-from joinery.perception.keypoints.training import load_or_train  # noqa: E402
-from joinery.perception.measurement import measure  # noqa: E402
-from joinery.perception.objects import OBJECT_CLASSES, make_instance  # noqa: E402
-from joinery.perception.psdf import PsdfVolume  # noqa: E402
-from joinery.perception.render import Scene  # noqa: E402
-from joinery.perception.scan import ScanSettings, capture, place, scan, scan_cameras  # noqa: E402
-from joinery.perception.tsdf_baseline import Open3dTsdf  # noqa: E402
+from joinery.perception.evaluation import exposed_samples, score_reconstruction, seen_by, surface_distance
+from joinery.perception.keypoints.cropping import mask_bounds
+from joinery.perception.keypoints.data import held_out_indices
+from joinery.perception.keypoints.training import load_or_train
+from joinery.perception.measurement import measure
+from joinery.perception.objects import OBJECT_CLASSES, make_instance
+from joinery.perception.psdf import PsdfVolume
+from joinery.perception.render import Scene
+from joinery.perception.scan import ScanSettings, capture, place, scan, scan_cameras
+from joinery.perception.tsdf_baseline import Open3dTsdf
 
 TIMING_REPEATS = 5
 OPEN3D_THRESHOLDS = (1.0, 2.0, 3.0)
@@ -64,8 +60,10 @@ def reconstruction_run(seed: int, settings: ScanSettings) -> dict:
     ours_ms, theirs_ms = [], []
     for _ in range(TIMING_REPEATS):
         volume, baseline = PsdfVolume(settings.fusion), Open3dTsdf(settings.fusion)
-        ours_ms.append(1000 * _timed(lambda: [volume.integrate(m.depth, m.sigma, m.camera) for m in measurements]))
-        theirs_ms.append(1000 * _timed(lambda: [baseline.integrate(d, v.camera) for d, v in zip(segmented, views)]))
+        ours_ms.append(1000 * _timed(lambda volume=volume: [volume.integrate(m.depth, m.sigma, m.camera)
+                                                            for m in measurements]))
+        theirs_ms.append(1000 * _timed(lambda baseline=baseline: [baseline.integrate(d, v.camera)
+                                                                  for d, v in zip(segmented, views, strict=True)]))
     cloud = volume.extract()
     points, normals = exposed_samples(scene.mesh, 200_000, rng)
     truth = points[seen_by(points, normals, scene, cameras)]
@@ -90,7 +88,7 @@ def keypoint_runs(object_class: str, count: int, settings: ScanSettings) -> dict
         instance = make_instance(object_class, index)
         result = scan(instance, model, settings, seed=seed)
         truth = instance.keypoints @ result.pose[:3, :3].T + result.pose[:3, 3]
-        for view, uv in zip(result.views, result.perceived.detections):
+        for view, uv in zip(result.views, result.perceived.detections, strict=True):
             error = np.linalg.norm(uv - view.camera.project(truth)[0], axis=1)
             low, high = mask_bounds(view.mask)
             correct += int(np.sum(error <= 0.1 * np.linalg.norm(high - low)))
@@ -108,7 +106,7 @@ def _table(title: str, rows: list[dict], columns: list[tuple[str, str, str]]) ->
     cells = [[h for h, _, _ in columns]] + [[format(row[k], f) if f else str(row[k]) for _, k, f in columns]
                                             for row in rows]
     widths = [max(len(c[i]) for c in cells) for i in range(len(columns))]
-    return "\n".join([title] + ["  ".join(c.rjust(w) for c, w in zip(line, widths)) for line in cells])
+    return "\n".join([title] + ["  ".join(c.rjust(w) for c, w in zip(line, widths, strict=True)) for line in cells])
 
 
 def main(argv: list[str] | None = None) -> int:

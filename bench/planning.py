@@ -114,7 +114,8 @@ def _peer_record(task: BeamTask, result: PeerResult) -> dict:
               "peak_mib": result.peak_kib / 1024}
     if result.status is PlanStatus.SOLVED:
         try:
-            states = replay(task.coarse_system, task.coarse_initial(), coarse_actions(task, result.actions), "fast downward")
+            states = replay(task.coarse_system, task.coarse_initial(), coarse_actions(task, result.actions),
+                            "fast downward")
             record["valid"] = all(g in states[-1] for g in task.full_goal())
         except JoineryError as exc:
             record["valid"], record["why"] = False, str(exc)
@@ -147,7 +148,8 @@ def _measure(spec: dict) -> dict:
             if "fd" in active:
                 run["fd"] = _peer_record(task, fast_downward(domain, problem, spec["fd_limit"]))
             out["runs"].append(run)
-            active -= {m for m, r in run.items() if r["status"] == PlanStatus.TIMEOUT.value or _took(r) > REPEAT_LIMIT_S}
+            active -= {m for m, r in run.items()
+                       if r["status"] == PlanStatus.TIMEOUT.value or _took(r) > REPEAT_LIMIT_S}
             if not active:
                 break
         if spec["optimal"]:
@@ -207,7 +209,8 @@ def _summary(case: Case, measured: dict, skipped: dict[str, str]) -> dict:
         row[mode] = summary
     paired = [r for r in runs if all(r.get(m, {}).get("status") == PlanStatus.SOLVED.value for m in ("three", "two"))]
     row["two_over_three"] = _median([r["two"]["seconds"]["total"] / r["three"]["seconds"]["total"] for r in paired])
-    pruned = [r for r in runs if all(r.get(m, {}).get("status") == PlanStatus.SOLVED.value for m in ("three", "unpruned"))
+    pruned = [r for r in runs
+              if all(r.get(m, {}).get("status") == PlanStatus.SOLVED.value for m in ("three", "unpruned"))
               and r["unpruned"]["seconds"]["fine"] > 0]
     row["prune_ratio"] = _median([r["three"]["seconds"]["fine"] / r["unpruned"]["seconds"]["fine"] for r in pruned])
     fd = [r for r in runs if all(r.get(m, {}).get("status") == PlanStatus.SOLVED.value for m in ("three", "fd"))]
@@ -251,8 +254,9 @@ def _fmt(value: object, digits: int = 2) -> str:
 
 def _table(title: str, header: tuple[str, ...], rows: list[tuple[str, ...]]) -> str:
     widths = [max(len(r[i]) for r in [header, *rows]) for i in range(len(header))]
-    lines = [title, "  ".join(h.rjust(w) for h, w in zip(header, widths)), "  ".join("-" * w for w in widths)]
-    lines += ["  ".join(c.rjust(w) for c, w in zip(r, widths)) for r in rows]
+    lines = [title, "  ".join(h.rjust(w) for h, w in zip(header, widths, strict=True)),
+             "  ".join("-" * w for w in widths)]
+    lines += ["  ".join(c.rjust(w) for c, w in zip(r, widths, strict=True)) for r in rows]
     return "\n".join(lines)
 
 
@@ -370,11 +374,13 @@ def _render(rows: list[dict], settings: Settings) -> str:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--quick", action="store_true", help="one run, fewer cases, short limits (about 2 minutes)")
-    parser.add_argument("--runs", type=int, default=None, help=f"runs per case (default {DEFAULT.runs}; 1 with --quick)")
+    parser.add_argument("--runs", type=int, default=None,
+                        help=f"runs per case (default {DEFAULT.runs}; 1 with --quick)")
     parser.add_argument("--json", action="store_true", help="print the summaries as one JSON object")
     parser.add_argument("--child", metavar="SPEC", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
-    logging.basicConfig(level=logging.ERROR if args.child else logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
+    logging.basicConfig(level=logging.ERROR if args.child else logging.WARNING,
+                        format="%(levelname)s %(name)s: %(message)s")
     if args.child:
         print(json.dumps(_measure(json.loads(args.child))))
         return 0
