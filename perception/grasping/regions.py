@@ -6,6 +6,10 @@ a skeleton link, the height within the part and a clearance from another part. T
 rules label the exemplar's surface for learning a task model and judge, on the true mesh
 of any instance, whether executed finger tips sit where the task wants them.
 
+The file is read with ``joinery.settings``: every problem of it (an unknown key, a wrong
+type, ``from``/``to`` without a ``link``) is reported at once in one ``ConfigError`` naming
+the file and the key.
+
 Public surface: :data:`TASKS`, :data:`RULES`, :data:`TRANSFER`, :class:`Rule`,
 :func:`load_rules`, :func:`rules_for` and :func:`region_mask`.
 """
@@ -13,22 +17,22 @@ Public surface: :data:`TASKS`, :data:`RULES`, :data:`TRANSFER`, :class:`Rule`,
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from collections.abc import Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Annotated
 
 import numpy as np
-import yaml
+import pydantic
 
 from joinery.errors import PerceptionError
+from joinery.settings import parse, read_yaml
 
 from ..evaluation import surface_distance
 from ..mesh import Mesh, points_tensor
 from ..objects import ObjectInstance
 
 RULES_PATH = Path(__file__).resolve().parent / "tasks.yaml"
-
-_KEYS = {"part", "link", "from", "to", "z_above", "clear_of", "clearance"}
 
 
 @dataclass(frozen=True)
@@ -46,37 +50,44 @@ class Rule:
     clear_of: str | None = None
     clearance: float = 0.02
 
-    @staticmethod
-    def parse(data: Mapping, where: str = "rule") -> Rule:
-        """A rule from its YAML mapping (keys ``part``, ``link``, ``from``, ``to``, ``z_above``,
-        ``clear_of``, ``clearance``)."""
-        if not isinstance(data, Mapping) or "part" not in data:
-            raise PerceptionError(f"{where}: a rule is a mapping with at least 'part', got {data!r}")
-        unknown = set(data) - _KEYS
-        if unknown:
-            raise PerceptionError(f"{where}: unknown rule keys {sorted(unknown)}; known: {sorted(_KEYS)}")
-        link = data.get("link")
-        if link is not None and (len(link) != 2 or not all(isinstance(n, str) for n in link)):
-            raise PerceptionError(f"{where}: 'link' must be two keypoint names, got {link!r}")
-        if ("from" in data or "to" in data) and link is None:
-            raise PerceptionError(f"{where}: 'from'/'to' need a 'link'")
-        return Rule(str(data["part"]), tuple(link) if link else None,
-                    float(data.get("from", -math.inf)), float(data.get("to", math.inf)),
-                    None if data.get("z_above") is None else float(data["z_above"]),
-                    data.get("clear_of"), float(data.get("clearance", 0.02)))
+
+@dataclass(frozen=True)
+class _RuleFile:
+    """A rule as written (``from`` is a Python keyword: the field ``from_`` reads it)."""
+
+    part: str
+    link: tuple[str, str] | None = None
+    from_: Annotated[float, pydantic.Field(alias="from")] = -math.inf
+    to: float = math.inf
+    z_above: float | None = None
+    clear_of: str | None = None
+    clearance: float = 0.02
+
+    def __post_init__(self) -> None:
+        if self.link is None and (self.from_ != -math.inf or self.to != math.inf):
+            raise ValueError("'from'/'to' need a 'link'")
+
+    def rule(self) -> Rule:
+        return Rule(self.part, self.link, self.from_, self.to, self.z_above, self.clear_of, self.clearance)
+
+
+@dataclass(frozen=True)
+class _TasksFile:
+    """``tasks.yaml`` as written: class -> task -> rules, and target -> source -> keypoint map."""
+
+    classes: dict[str, dict[str, tuple[_RuleFile, ...]]] = field(default_factory=dict)
+    transfer: dict[str, dict[str, dict[str, str]]] = field(default_factory=dict)
 
 
 def load_rules(path: Path = RULES_PATH) -> tuple[dict[str, dict[str, tuple[Rule, ...]]],
                                                  dict[str, dict[str, dict[str, str]]]]:
     """The rules (class -> task -> rules) and transfer maps (target -> source ->
-    {target keypoint: source keypoint}) of a tasks file."""
-    data = yaml.safe_load(Path(path).read_text())
-    rules = {cls: {task: tuple(Rule.parse(r, f"{path}: {cls}.{task}") for r in task_rules)
-                   for task, task_rules in tasks.items()}
-             for cls, tasks in data.get("classes", {}).items()}
-    transfer = {target: {source: {str(k): str(v) for k, v in names.items()} for source, names in sources.items()}
-                for target, sources in data.get("transfer", {}).items()}
-    return rules, transfer
+    {target keypoint: source keypoint}) of a tasks file; ``ConfigError`` listing every
+    problem of a bad one with its key."""
+    data = parse(_TasksFile, read_yaml(Path(path)), str(path))
+    rules = {cls: {task: tuple(r.rule() for r in task_rules) for task, task_rules in tasks.items()}
+             for cls, tasks in data.classes.items()}
+    return rules, data.transfer
 
 
 RULES, TRANSFER = load_rules()

@@ -9,12 +9,18 @@ import numpy as np
 import pytest
 from scipy.stats import rankdata
 
-from joinery.errors import PerceptionError
+from joinery.errors import ConfigError, PerceptionError
 from joinery.perception.evaluation import exposed_samples
 from joinery.perception.grasping.heatmap import heatmap_figure
-from joinery.perception.grasping.regions import TASKS, Rule, region_mask
-from joinery.perception.grasping.task_model import (TaskModel, fit_task_model, from_spherical, score, to_spherical,
-                                            transferred)
+from joinery.perception.grasping.regions import RULES_PATH, TASKS, Rule, load_rules, region_mask
+from joinery.perception.grasping.task_model import (
+    TaskModel,
+    fit_task_model,
+    from_spherical,
+    score,
+    to_spherical,
+    transferred,
+)
 from joinery.perception.objects import OBJECT_CLASSES, make_instance
 from tests.perception.helpers import rotation_about
 
@@ -139,8 +145,36 @@ def test_unknown_class_task_and_part() -> None:
         fit_task_model("teapot", "handover")
     with pytest.raises(PerceptionError, match="no part 'spout'"):
         region_mask(instance, "handover", np.zeros((1, 3)), rules=[Rule("spout")])
-    with pytest.raises(PerceptionError, match="unknown rule keys"):
-        Rule.parse({"part": "handle", "colour": "red"})
+
+
+def test_the_shipped_tasks_file_reads_into_rules() -> None:
+    rules, transfer = load_rules(RULES_PATH)
+    assert rules["screwdriver"]["tool_use"] == (Rule("handle", ("handle_end", "handle_shaft"), 0.1, 0.9),)
+    assert rules["cup"]["handover"] == (Rule("body", z_above=0.65, clear_of="handle", clearance=0.02),)
+    assert rules["spoon"]["handover"][1] == Rule("bowl", ("neck", "bowl_tip"), stop=0.6)
+    assert transfer["brush"]["screwdriver"]["handle_head"] == "handle_shaft"
+
+
+def test_a_bad_tasks_file_is_one_config_error_naming_every_key(tmp_path) -> None:
+    path = tmp_path / "tasks.yaml"
+    path.write_text("classes:\n"
+                    "  cup:\n"
+                    "    tool_use:\n"
+                    "      - {part: handle, colour: red}\n"
+                    "      - {part: body, from: 0.2}\n"
+                    "      - {part: body, link: [rim_centre], to: high}\n"
+                    "transfer:\n"
+                    "  brush: {screwdriver: {handle_end: 3}}\n")
+    with pytest.raises(ConfigError) as error:
+        load_rules(path)
+    assert error.value.path == str(path)
+    problems = error.value.problems
+    assert problems[0].startswith("unknown key classes.cup.tool_use[0].colour")
+    assert problems[1:] == ["key classes.cup.tool_use[1]: 'from'/'to' need a 'link'",
+                            "key classes.cup.tool_use[2].link: expected a list of 2 items, found 1 item "
+                            "(['rim_centre'])",
+                            "key classes.cup.tool_use[2].to: expected a number, found a string ('high')",
+                            "key transfer.brush.screwdriver.handle_end: expected a string, found an integer (3)"]
 
 
 def test_an_exemplar_without_good_points_is_an_error() -> None:
