@@ -106,6 +106,6 @@ class Mesh:
 
 def points_tensor(points: np.ndarray):
     """Points (N, 3) as the float32 ``open3d.core.Tensor`` that ray-casting queries take."""
-    import open3d as o3d
+    from ._open3d import tensor
 
-    return o3d.core.Tensor(np.ascontiguousarray(points, dtype=np.float32))
+    return tensor(np.ascontiguousarray(points, dtype=np.float32))

@@ -19,6 +19,7 @@ import open3d as o3d
 
 from joinery.errors import PerceptionError
 
+from ._open3d import CPU, tensor
 from .camera import Camera
 
 log = logging.getLogger(__name__)
@@ -70,7 +71,7 @@ def fuse(mean: np.ndarray, weight: np.ndarray, measurement: np.ndarray,
 
 
 def _tensor_image(array: np.ndarray) -> o3d.t.geometry.Image:
-    return o3d.t.geometry.Image(o3d.core.Tensor(np.ascontiguousarray(array, dtype=np.float32)))
+    return o3d.t.geometry.Image(tensor(np.ascontiguousarray(array, dtype=np.float32)))
 
 
 class PsdfVolume:
@@ -79,9 +80,10 @@ class PsdfVolume:
     def __init__(self, settings: FusionSettings = FusionSettings()):
         self.settings = settings
         self.grid = o3d.t.geometry.VoxelBlockGrid(
-            attr_names=("tsdf", "weight"), attr_dtypes=(_FLOAT, _FLOAT), attr_channels=((1), (1)),
+            attr_names=("tsdf", "weight"), attr_dtypes=(_FLOAT, _FLOAT),
+            attr_channels=(o3d.core.SizeVector([1]), o3d.core.SizeVector([1])),
             voxel_size=settings.voxel_size, block_resolution=settings.block_resolution,
-            block_count=settings.block_count, device=o3d.core.Device("CPU:0"))
+            block_count=settings.block_count, device=CPU)
         res = settings.block_resolution
         z, y, x = np.meshgrid(*(np.arange(res, dtype=np.float32),) * 3, indexing="ij")
         self._voxel_offsets = np.stack([x, y, z], axis=-1).reshape(-1, 3) * np.float32(settings.voxel_size)
@@ -95,8 +97,8 @@ class PsdfVolume:
             raise PerceptionError(f"view {self.views + 1}: the segmented depth is empty (no object pixels)")
         s = self.settings
         start = time.perf_counter()
-        intrinsic = o3d.core.Tensor(camera.intrinsics.matrix, o3d.core.float64)
-        extrinsic = o3d.core.Tensor(camera.extrinsic, o3d.core.float64)
+        intrinsic = tensor(camera.intrinsics.matrix, o3d.core.float64)
+        extrinsic = tensor(camera.extrinsic, o3d.core.float64)
         blocks = self.grid.compute_unique_block_coordinates(_tensor_image(depth), intrinsic, extrinsic, 1.0,
                                                             s.depth_max, s.truncation_voxels)
         hashmap = self.grid.hashmap()
@@ -167,7 +169,7 @@ class PsdfVolume:
             corner = base + np.array(offset)
             block = np.floor_divide(corner, res)
             local = corner - block * res
-            buffers, found = self.grid.hashmap().find(o3d.core.Tensor(block.astype(np.int32)))
+            buffers, found = self.grid.hashmap().find(tensor(block.astype(np.int32)))
             buffers, found = buffers.numpy().astype(np.int64), found.numpy()
             flat = buffers * res ** 3 + local[:, 2] * res * res + local[:, 1] * res + local[:, 0]
             w = np.where(found, weight[np.where(found, flat, 0)], 0.0)

@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 import open3d as o3d
 
+from ._open3d import tensor
 from .figures import keypoint_figure, uncertainty_figure
 from .objects import ObjectInstance
 from .psdf import SurfaceCloud
@@ -16,10 +17,10 @@ from .scan import Scan
 
 def write_cloud(cloud: SurfaceCloud, path: Path) -> Path:
     """Binary PLY with x, y, z, nx, ny, nz and the per-point ``sigma`` (m)."""
-    points = o3d.t.geometry.PointCloud(o3d.core.Tensor(cloud.points.astype(np.float32)))
-    points.point.normals = o3d.core.Tensor(cloud.normals.astype(np.float32))
-    points.point.sigma = o3d.core.Tensor(cloud.sigma.astype(np.float32)[:, None])
-    o3d.t.io.write_point_cloud(str(path), points)
+    points = o3d.t.geometry.PointCloud(tensor(cloud.points.astype(np.float32)))
+    points.point.normals = tensor(cloud.normals.astype(np.float32))
+    points.point.sigma = tensor(cloud.sigma.astype(np.float32)[:, None])
+    o3d.t.io.write_point_cloud(Path(path), points)
     return Path(path)
 
 
@@ -31,14 +32,16 @@ def keypoint_record(scan: Scan, instance: ObjectInstance) -> dict:
     return {
         "class": perceived.object_class,
         "instance": instance.index,
-        "keypoints": {name: {"position": point.round(6).tolist(), "views": list(views), "error_mm": round(float(err), 3)}
+        "keypoints": {name: {"position": point.round(6).tolist(), "views": list(views),
+                             "error_mm": round(float(err), 3)}
                       for name, point, views, err in zip(perceived.keypoint_names, perceived.keypoints,
-                                                         perceived.views_used, errors)},
+                                                         perceived.views_used, errors, strict=True)},
         "links": [{"from": perceived.keypoint_names[a], "to": perceived.keypoint_names[b], "part": part}
-                  for (a, b), part in zip(perceived.links, perceived.link_parts)],
+                  for (a, b), part in zip(perceived.links, perceived.link_parts, strict=True)],
         "frames": [{"keypoint": perceived.keypoint_names[f.keypoint], "link": f.link, "length": round(f.length, 6),
                     "pose": f.pose.round(6).tolist()} for f in perceived.frames],
-        "surface": {"points": len(perceived.cloud), "median_sigma_mm": round(float(np.median(perceived.cloud.sigma)) * 1000, 4)},
+        "surface": {"points": len(perceived.cloud),
+                    "median_sigma_mm": round(float(np.median(perceived.cloud.sigma)) * 1000, 4)},
         "seconds": round(scan.seconds, 3),
     }
 

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 import open3d as o3d
 
+from ._open3d import tensor
 from .camera import Camera
 from .mesh import Mesh
 from .primitives import box
@@ -50,7 +51,7 @@ class Scene:
     def cast(self, origins: np.ndarray, directions: np.ndarray) -> dict[str, np.ndarray]:
         """Cast rays (N, 3): hit distance in units of the direction's length, geometry id,
         triangle id and the hit triangle's unit normal."""
-        rays = o3d.core.Tensor(np.concatenate([origins, directions], axis=1).astype(np.float32))
+        rays = tensor(np.concatenate([origins, directions], axis=1).astype(np.float32))
         hits = self._raycaster.cast_rays(rays)
         return {"t": hits["t_hit"].numpy(), "geometry": hits["geometry_ids"].numpy(),
                 "triangle": hits["primitive_ids"].numpy(), "normal": hits["primitive_normals"].numpy()}
@@ -82,4 +83,5 @@ def render(scene: Scene, camera: Camera, light: np.ndarray = LIGHT) -> View:
     rgb = np.where(hit[:, None], albedo * shade[:, None], 0.15)
     shape = (k.height, k.width)
     return View(camera, depth.reshape(shape), mask.reshape(shape), part.reshape(shape),
-                incidence.reshape(shape).astype(np.float32), (np.clip(rgb, 0, 1) * 255).astype(np.uint8).reshape(*shape, 3))
+                incidence.reshape(shape).astype(np.float32),
+                (np.clip(rgb, 0, 1) * 255).astype(np.uint8).reshape(*shape, 3))

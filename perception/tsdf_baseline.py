@@ -5,8 +5,10 @@ from __future__ import annotations
 import numpy as np
 import open3d as o3d
 
+from joinery.perception.psdf import FusionSettings
+
+from ._open3d import CPU, tensor
 from .camera import Camera
-from .psdf import FusionSettings
 
 
 class Open3dTsdf:
@@ -16,15 +18,16 @@ class Open3dTsdf:
         self.settings = settings
         self.grid = o3d.t.geometry.VoxelBlockGrid(
             attr_names=("tsdf", "weight"), attr_dtypes=(o3d.core.float32, o3d.core.float32),
-            attr_channels=((1), (1)), voxel_size=settings.voxel_size, block_resolution=settings.block_resolution,
-            block_count=settings.block_count, device=o3d.core.Device("CPU:0"))
+            attr_channels=(o3d.core.SizeVector([1]), o3d.core.SizeVector([1])),
+            voxel_size=settings.voxel_size, block_resolution=settings.block_resolution,
+            block_count=settings.block_count, device=CPU)
 
     def integrate(self, depth: np.ndarray, camera: Camera) -> None:
         """Fuse a segmented z-depth image (m, 0 off the object)."""
         s = self.settings
-        image = o3d.t.geometry.Image(o3d.core.Tensor(np.ascontiguousarray(depth, dtype=np.float32)))
-        intrinsic = o3d.core.Tensor(camera.intrinsics.matrix, o3d.core.float64)
-        extrinsic = o3d.core.Tensor(camera.extrinsic, o3d.core.float64)
+        image = o3d.t.geometry.Image(tensor(np.ascontiguousarray(depth, dtype=np.float32)))
+        intrinsic = tensor(camera.intrinsics.matrix, o3d.core.float64)
+        extrinsic = tensor(camera.extrinsic, o3d.core.float64)
         blocks = self.grid.compute_unique_block_coordinates(image, intrinsic, extrinsic, 1.0, s.depth_max,
                                                             s.truncation_voxels)
         self.grid.integrate(blocks, image, intrinsic, extrinsic, 1.0, s.depth_max, s.truncation_voxels)
