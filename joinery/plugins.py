@@ -16,7 +16,7 @@ import logging
 from collections.abc import Iterable
 from dataclasses import dataclass
 from importlib.metadata import EntryPoint, entry_points
-from typing import Generic, Self, TypeVar
+from typing import Generic, Protocol, Self, TypeVar
 
 import pluggy
 
@@ -25,7 +25,15 @@ from joinery.errors import JoineryError
 
 log = logging.getLogger(__name__)
 
-T = TypeVar("T")
+
+class Named(Protocol):
+    """What every registered item has: the name it is registered under by default."""
+
+    @property
+    def name(self) -> str: ...
+
+
+T = TypeVar("T", bound=Named)
 
 
 @dataclass(frozen=True)

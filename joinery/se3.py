@@ -30,14 +30,14 @@ class Pose:
                     (float(m[0, 3]), float(m[1, 3]), float(m[2, 3])))
 
     @staticmethod
-    def from_rotation(rotation: np.ndarray, translation: Sequence[float] = (0.0, 0.0, 0.0)) -> Pose:
+    def from_rotation(rotation: np.ndarray, translation: Sequence[float] | np.ndarray = (0.0, 0.0, 0.0)) -> Pose:
         """From a 3x3 rotation matrix and a translation (m)."""
         r = np.asarray(rotation, dtype=float).reshape(9)
         x, y, z = (float(v) for v in translation)
         return Pose(tuple(float(v) for v in r), (x, y, z))
 
     @staticmethod
-    def from_quaternion(position: Sequence[float], quaternion: Sequence[float]) -> Pose:
+    def from_quaternion(position: Sequence[float] | np.ndarray, quaternion: Sequence[float] | np.ndarray) -> Pose:
         """From a position (m) and an ``(x, y, z, w)`` quaternion (pybullet's convention)."""
         return Pose.from_rotation(quaternion_matrix(quaternion), position)
 
@@ -112,7 +112,7 @@ class Pose:
                 "quaternion_xyzw": [round(v, 6) for v in self.quaternion_xyzw()]}
 
 
-def quaternion_matrix(quaternion: Sequence[float]) -> np.ndarray:
+def quaternion_matrix(quaternion: Sequence[float] | np.ndarray) -> np.ndarray:
     """The 3x3 rotation of an ``(x, y, z, w)`` quaternion (normalised first)."""
     x, y, z, w = (float(v) for v in quaternion)
     n = math.sqrt(x * x + y * y + z * z + w * w)

@@ -133,28 +133,34 @@ def parse(cls: type[T], data: Any, source: str, prefix: str = "") -> T:
     problems: list[str] = []
     bad: set[str] = set()
     plain = _jsonable({} if data is None else data, (), prefix, problems, bad)
+    value: _Value | None = None
     try:
         value = _adapter(cls).model_validate_json(json.dumps({"value": plain}), strict=True)
     except pydantic.ValidationError as exc:
         problems += _problems(cls, exc, prefix, bad)
-        value = None
-    if problems:
+    if problems or value is None:
         raise ConfigError(source, list(dict.fromkeys(problems)))
-    return value.value  # type: ignore[union-attr]
+    return value.value
 
 
-_MODELS: dict[type, type[pydantic.BaseModel]] = {}
+class _Value(pydantic.BaseModel):
+    """What every model of ``_adapter`` is: one field ``value`` (typed there), strict, no extra keys."""
+
+    model_config = pydantic.ConfigDict(extra="forbid", strict=True, allow_inf_nan=False)
+    value: Any
 
 
-def _adapter(cls: type) -> type[pydantic.BaseModel]:
+_MODELS: dict[type, type[_Value]] = {}
+
+
+def _adapter(cls: type) -> type[_Value]:
     """A model with one field, ``value: cls``, built once per class.
 
     TypeAdapter refuses a config for a dataclass; a nested standard-library dataclass
     (one without ``__pydantic_config__``) takes the config of the model around it.
     """
     if cls not in _MODELS:
-        config = pydantic.ConfigDict(extra="forbid", strict=True, allow_inf_nan=False)
-        _MODELS[cls] = pydantic.create_model(f"{cls.__name__}Settings", value=(cls, ...), __config__=config)
+        _MODELS[cls] = pydantic.create_model(f"{cls.__name__}Settings", __base__=_Value, value=(cls, ...))
     return _MODELS[cls]
 
 

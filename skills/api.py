@@ -44,7 +44,10 @@ class Skill(Protocol):
     context it runs with is theirs); without it, it serves every domain.
     """
 
-    name: str
+    @property
+    def name(self) -> str:
+        """The fine action it executes (read-only: a frozen dataclass's field will do)."""
+        ...
 
     def run(self, context: Any, call: SkillCall) -> SkillRun:
         """Yield once per control period; return the outcome."""

@@ -17,12 +17,12 @@ import numpy as np
 
 from joinery.domains.beams.locations import Location, LocationKind
 from joinery.domains.beams.model import Connection, FitKind
-from joinery.se3 import Pose
 from joinery.errors import SkillError
+from joinery.se3 import Pose, pose_error
+from joinery.skills.sim.settings import SimSettings
 
 from .api import Skill, SkillCall, SkillOutcome
-from joinery.se3 import pose_error
-from .sim.world import SimSettings, SimWorld
+from .sim.world import SimWorld
 
 if TYPE_CHECKING:
     from joinery.domains.beams.task import BeamTask
@@ -184,7 +184,8 @@ class SkillContext:
     def seats(self, beam: str) -> tuple[list[Connection], list[Connection]]:
         """Connections of ``beam`` to assembled beams: fits (into) and threads (through)."""
         assembled = self.assembled()
-        seats, threads = [], []
+        seats: list[Connection] = []
+        threads: list[Connection] = []
         for c in self.task.assembly.connections_of(beam):
             if c.beam_of_other_side(beam) in assembled:
                 (threads if c.kind is FitKind.THROUGH else seats).append(c)

@@ -16,7 +16,8 @@ from tests.conftest import DATA, REPO
 
 pytestmark = pytest.mark.slow
 
-SOURCES = ("pyproject.toml", "README.md", "joinery", "planners", "skills", "domains", "executive", "perception", "trees")
+SOURCES = ("pyproject.toml", "README.md", "joinery", "planners", "skills", "domains", "executive", "perception",
+           "trees")
 
 
 @pytest.fixture(scope="module")

@@ -9,11 +9,11 @@ from typing import Annotated, Literal
 
 import pytest
 from annotated_types import Ge, Gt, MinLen
-from joinery.skills.sim.settings import SimSettings
 from pydantic import AllowInfNan
 
 from joinery.errors import ConfigError, InputError
 from joinery.settings import kind, parse, read_yaml
+from joinery.skills.sim.settings import SimSettings
 
 
 def _problems(call, *args) -> list[str]:
@@ -184,7 +184,8 @@ def test_problems_of_nested_dataclasses_name_the_dotted_key(tmp_path):
 def test_data_that_is_no_mapping_and_keys_that_are_no_strings():
     assert _problems(parse, SimSettings, [1, 2], "task.yaml", "simulation") == [
         "key simulation: expected a mapping, found a list ([1, 2])"]
-    assert _problems(parse, SimSettings, "fast", "sim.yaml") == ["the file: expected a mapping, found a string ('fast')"]
+    assert _problems(parse, SimSettings, "fast", "sim.yaml") == [
+        "the file: expected a mapping, found a string ('fast')"]
     assert _problems(parse, SimSettings, {1: 2}, "task.yaml", "simulation") == [
         "key simulation: keys must be strings, found an integer (1)"]
 

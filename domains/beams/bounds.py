@@ -101,10 +101,10 @@ def fine_lower_bound(graph: LocationGraph, locations: set[str], state: State, ac
         sites = {s for s in [location_of(state, args[1])] if s is not None}
         extra = 1
     elif action.name == "assemble":
-        sites = {graph.of(args[1], LocationKind.APPROACH)}  # type: ignore[arg-type]
+        sites = {graph.owned(args[1], LocationKind.APPROACH)}
         extra = 1
     elif action.name == "fasten":
-        sites = {graph.of(args[3], LocationKind.APPROACH)}  # type: ignore[arg-type]
+        sites = {graph.owned(args[3], LocationKind.APPROACH)}
         extra = 1
     else:
         sites = {here}

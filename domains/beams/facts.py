@@ -9,7 +9,7 @@ from __future__ import annotations
 from collections.abc import Iterable
 
 from joinery.domains.robot.fluents import loc, loc_f
-from joinery.planners.result import Fluent
+from joinery.planners.result import Fluent, Term
 
 from .fluents import fastened_of, in_assembly, things_in_assembly
 from .locations import (
@@ -36,8 +36,10 @@ def sequencing_facts(assembly: Assembly) -> list[Fluent]:
     return facts
 
 
-def coarse_facts(assembly: Assembly) -> list[Fluent]:
-    facts = sequencing_facts(assembly)
+def coarse_facts(assembly: Assembly) -> list[Term]:
+    """The coarse instance: sequencing facts, robot/1, place/1, next_to/2, distance/3 (moves
+    between two areas, an integer), peg/1 and peg_for/3."""
+    facts: list[Term] = [*sequencing_facts(assembly)]
     facts.append(("robot", ROBOT))
     facts += [("place", p) for p in AREAS]
     facts += [("next_to", a, b) for a, b in AREA_LINKS]
@@ -56,9 +58,9 @@ def coarse_initial_state(assembly: Assembly) -> frozenset[Fluent]:
 
 def fine_initial_state(assembly: Assembly, graph: LocationGraph) -> frozenset[Fluent]:
     state: set[Fluent] = {loc_f(ROBOT, f"above_{INTERMEDIATE_AREA}"), in_assembly(assembly.base),
-                          loc_f(assembly.base, graph.of(assembly.base, LocationKind.TARGET))}  # type: ignore[arg-type]
+                          loc_f(assembly.base, graph.owned(assembly.base, LocationKind.TARGET))}
     for thing in (*assembly.movable, *assembly.pegs):
-        state.add(loc_f(thing, graph.of(thing, LocationKind.INPUT)))  # type: ignore[arg-type]
+        state.add(loc_f(thing, graph.owned(thing, LocationKind.INPUT)))
     return frozenset(state)
 
 

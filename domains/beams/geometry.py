@@ -17,9 +17,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from joinery.errors import GeometryError
+from joinery.se3 import Pose
 
 from .model import Assembly, Connection, FitKind
-from joinery.se3 import Pose
 
 log = logging.getLogger(__name__)
 
@@ -122,9 +122,9 @@ class _Search:
                 continue
             if len(links) >= 2:
                 option, problems = self._from_two(beam, links, placed)
-                if problems:
+                if option is None:  # the geometry does not close (problems say why)
                     return beam, [], problems
-                ranked.append((0, beam, [option]))  # type: ignore[list-item]
+                ranked.append((0, beam, [option]))
                 continue
             options = self._from_one(beam, links[0], placed)
             if options is None:
@@ -144,7 +144,8 @@ class _Search:
     def _hole(self, placement: Placement, joint: str) -> np.ndarray:
         return placement.point(self.assembly.joint(joint).position_mm)
 
-    def _from_two(self, beam: str, links: list[Connection], placed: dict[str, Placement]) -> tuple[Placement | None, list[str]]:
+    def _from_two(self, beam: str, links: list[Connection],
+                  placed: dict[str, Placement]) -> tuple[Placement | None, list[str]]:
         """Place a beam from the two of its placed mates whose holes lie farthest apart on it."""
         holes = sorted(((self.assembly.joint(c.joint_of(beam)).position_mm,
                          self._hole(placed[c.beam_of_other_side(beam)], c.joint_of(c.beam_of_other_side(beam))), c)
@@ -290,10 +291,10 @@ def _assemble_result(assembly: Assembly, placements: dict[str, Placement], warni
             link_poses[link.name] = placement.pose(link.centre_mm)
     angles = {c.name: round(connection_angle_deg(assembly, c, placements), 3) for c in assembly.connections}
     prerotations = {}
-    for beam in assembly.movable:
-        square = _prerotation(assembly, beam, placements)
+    for name in assembly.movable:
+        square = _prerotation(assembly, name, placements)
         if square is not None:
-            prerotations[beam] = square
+            prerotations[name] = square
     for w in warnings:
         log.warning("%s", w)
     return AssemblyGeometry(placements, beam_poses, joint_poses, link_poses, angles, prerotations, tuple(warnings))

@@ -16,17 +16,21 @@ PITCH_MM = 120.0
 RUNG_LINK_MM = 280.0
 
 
-def _beam(data: ET.Element, name: str, chain: list[tuple[PartType, float | None]]) -> None:
+Chain = list[tuple[PartType | None, float | None]]
+"""A beam's parts in order: a joint ``(its part type, None)`` or a link ``(None, its length in mm)``."""
+
+
+def _beam(data: ET.Element, name: str, chain: Chain) -> None:
     beam = ET.SubElement(data, "beam", name=name)
     names = []
-    j = l = 0
+    joints = links = 0
     for part, _ in chain:
         if part is None:
-            l += 1
-            names.append(f"{name}l{l}")
+            links += 1
+            names.append(f"{name}l{links}")
         else:
-            j += 1
-            names.append(f"{name}j{j}")
+            joints += 1
+            names.append(f"{name}j{joints}")
     for i, (part, length) in enumerate(chain):
         attrs = {"name": names[i]}
         if part is None:
@@ -43,13 +47,14 @@ def _beam(data: ET.Element, name: str, chain: list[tuple[PartType, float | None]
                 ET.SubElement(element, "child", link=names[i + 1])
 
 
-def _rail(rungs: int) -> list[tuple[PartType, float | None]]:
+def _rail(rungs: int) -> Chain:
     end, middle = PartType.IN_F_END, PartType.IN_F
-    chain: list[tuple[PartType, float | None]] = [(end, None)]
+    chain: Chain = [(end, None)]
+    left = end
     for k in range(1, rungs):
         right = end if k == rungs - 1 else middle
-        left = chain[-1][0]
-        chain += [(None, PITCH_MM - left.offset_mm - right.offset_mm), (right, None)]  # type: ignore[list-item]
+        chain += [(None, PITCH_MM - left.offset_mm - right.offset_mm), (right, None)]
+        left = right
     return chain
 
 
@@ -61,7 +66,7 @@ def ladder_xml(rungs: int) -> tuple[str, str]:
     _beam(data, "ra", _rail(rungs))
     _beam(data, "rb", _rail(rungs))
     for k in range(1, rungs + 1):
-        _beam(data, f"r{k}", [(PartType.IN_M_END, None), (None, RUNG_LINK_MM), (PartType.IN_M_END, None)])  # type: ignore[list-item]
+        _beam(data, f"r{k}", [(PartType.IN_M_END, None), (None, RUNG_LINK_MM), (PartType.IN_M_END, None)])
     assembly = ET.Element("assembly")
     ET.SubElement(assembly, "component", beam="ra", base="True")
     for k in range(1, rungs + 1):
@@ -75,7 +80,8 @@ def ladder_xml(rungs: int) -> tuple[str, str]:
     for tree in (data, assembly):
         ET.indent(tree)
     header = '<?xml version="1.0"?>\n'
-    return header + ET.tostring(data, encoding="unicode") + "\n", header + ET.tostring(assembly, encoding="unicode") + "\n"
+    return (header + ET.tostring(data, encoding="unicode") + "\n",
+            header + ET.tostring(assembly, encoding="unicode") + "\n")
 
 
 def write_ladder(rungs: int, directory: str | Path) -> tuple[Path, Path]:

@@ -15,9 +15,10 @@ from functools import cached_property
 
 import numpy as np
 
+from joinery.se3 import Pose
+
 from .geometry import AssemblyGeometry, Placement
 from .model import Assembly, Connection, FitKind
-from joinery.se3 import Pose
 
 INPUT_AREA, INTERMEDIATE_AREA, ASSEMBLY_AREA = "input_area", "intermediate_area", "assembly_area"
 AREAS = (INPUT_AREA, INTERMEDIATE_AREA, ASSEMBLY_AREA)
@@ -29,7 +30,7 @@ def area_distance(a: str, b: str) -> int:
     """Moves between two coarse areas along AREA_LINKS."""
     reached, frontier, hops = {a}, {a}, 0
     while b not in reached:
-        frontier = {y for x in frontier for l in AREA_LINKS if x in l for y in l} - reached
+        frontier = {y for x in frontier for link in AREA_LINKS if x in link for y in link} - reached
         reached |= frontier
         hops += 1
     return hops
@@ -115,10 +116,18 @@ class LocationGraph:
         return tuple(sorted({b for a, b in self.next_to if a == name} | {a for a, b in self.next_to if b == name}))
 
     def of(self, owner: str, kind: LocationKind) -> str | None:
+        """The location of this kind that ``owner`` has, or None when it has none."""
         for loc in self.locations:
             if loc.owner == owner and loc.kind is kind:
                 return loc.name
         return None
+
+    def owned(self, owner: str, kind: LocationKind) -> str:
+        """The location of this kind that ``owner`` must have (``KeyError`` naming both when it has none)."""
+        name = self.of(owner, kind)
+        if name is None:
+            raise KeyError(f"{owner} has no {kind.value} location")
+        return name
 
 
 def location_name(kind: LocationKind, owner: str) -> str:
@@ -178,12 +187,15 @@ class _Builder:
         for index, connection in enumerate(self.assembly.connections):
             self._peg(connection.peg, connection.female_joint, index, above)
         near = self._near_locations()
-        return LocationGraph(tuple(self.locations), frozenset(self.edges), frozenset(near), self.grasps, self.object_poses)
+        return LocationGraph(tuple(self.locations), frozenset(self.edges), frozenset(near), self.grasps,
+                             self.object_poses)
+
+    def _grasp_centre_mm(self, beam: str) -> float:
+        """Where along the beam the gripper holds it: the centre of its grasp link (mm)."""
+        return next(link for link in self.assembly.beam(beam).links if link.name == self.grasps[beam]).centre_mm
 
     def _grip(self, beam: str, placement: Placement) -> Pose:
-        link = self.assembly.beam(beam).links
-        centre = next(l for l in link if l.name == self.grasps[beam]).centre_mm
-        frame = self.world @ placement.pose(centre)
+        frame = self.world @ placement.pose(self._grasp_centre_mm(beam))
         x = frame.axis(0)
         return Pose.from_axes(x, np.array([0, 0, -1.0]), frame.position + np.array([0, 0, 0.01]))
 
@@ -193,7 +205,7 @@ class _Builder:
         input_placement = Placement((0.0, 0.0), 0.0, self.geometry.placements[beam].z_sign)
         input_world = Pose.translation_only(o[0], o[1] + index * self.layout.input_pitch, o[2])
         frame = input_world @ input_placement.pose(0)
-        centre = next(l for l in self.assembly.beam(beam).links if l.name == self.grasps[beam]).centre_mm / 1000
+        centre = self._grasp_centre_mm(beam) / 1000
         grip_in = Pose.from_axes(np.array([1.0, 0, 0]), np.array([0, 0, -1.0]),
                                  frame.position + np.array([centre, 0, 0.01]))
         name_in = self.add(location_name(LocationKind.INPUT, beam), LocationKind.INPUT, INPUT_AREA, grip_in, beam)
@@ -205,12 +217,14 @@ class _Builder:
         self.object_poses[(beam, name_tgt)] = self.world @ self.geometry.beam_poses[beam]
         away, run_up = self._approach(beam, placement)
         approach = target.shifted(np.array([*away, 0.0]) * (run_up + self.layout.clearance) + np.array([0, 0, 0.02]))
-        name_app = self.add(location_name(LocationKind.APPROACH, beam), LocationKind.APPROACH, ASSEMBLY_AREA, approach, beam)
+        name_app = self.add(location_name(LocationKind.APPROACH, beam), LocationKind.APPROACH, ASSEMBLY_AREA,
+                            approach, beam)
         self.link(name_app, above[ASSEMBLY_AREA])
         self.link(name_app, name_tgt)
         if any(c.kind is FitKind.THROUGH for c in self.assembly.connections_of(beam)):
             through = target.shifted(np.array([*away, 0.0]) * self.layout.clearance * 0.4)
-            name = self.add(location_name(LocationKind.THROUGH, beam), LocationKind.THROUGH, ASSEMBLY_AREA, through, beam)
+            name = self.add(location_name(LocationKind.THROUGH, beam), LocationKind.THROUGH, ASSEMBLY_AREA,
+                            through, beam)
             self.link(name, name_app)
             self.link(name, name_tgt)
         if beam in self.geometry.prerotations:
@@ -243,20 +257,20 @@ class _Builder:
         placement = self.geometry.placements[carrier.name]
         hole = carrier.joint(link.male_joint).position_mm
         ends = {carrier.joints[0].name: -1.0, carrier.joints[-1].name: 1.0}
-        depth = {b: 0 if b == self.assembly.base else None for b in self.assembly.components}
+        depth = {self.assembly.base: 0}  # hops from the base
         frontier = [self.assembly.base]
-        while frontier:  # hops from the base
+        while frontier:
             beam = frontier.pop(0)
             for c in self.assembly.connections_of(beam):
                 other = c.beam_of_other_side(beam)
-                if depth[other] is None:
-                    depth[other] = depth[beam] + 1  # type: ignore[operator]
+                if other not in depth:
+                    depth[other] = depth[beam] + 1
                     frontier.append(other)
 
         def remoteness(end: str) -> int:
             mates = [c.beam_of_other_side(carrier.name) for c in self.assembly.connections_of(carrier.name)
                      if c.joint_of(carrier.name) == end]
-            return max((depth[m] or 0 for m in mates), default=len(depth))
+            return max((depth.get(m, 0) for m in mates), default=len(self.assembly.components))
 
         free = max(ends, key=remoteness)
         distance = abs(carrier.joint(free).position_mm - hole) / 1000.0

@@ -53,9 +53,9 @@ class Observer:
         self.task = task
         self.settings = settings
         graph = task.graph
-        self.targets = {t: graph.object_poses[(t, graph.of(t, LocationKind.TARGET))]
+        self.targets = {t: graph.object_poses[(t, graph.owned(t, LocationKind.TARGET))]
                         for t in (*task.assembly.components, *task.assembly.pegs)}
-        self.inputs = {t: graph.object_poses[(t, graph.of(t, LocationKind.INPUT))]
+        self.inputs = {t: graph.object_poses[(t, graph.owned(t, LocationKind.INPUT))]
                        for t in (*task.assembly.movable, *task.assembly.pegs)}
         self.pegs = frozenset(task.assembly.pegs)
 
@@ -68,8 +68,9 @@ class Observer:
         return _peg_error(pose, target) if thing in self.pegs else PoseError.between(pose, target)
 
     def robot_location(self, gripper: Pose) -> str:
-        best = min(self.task.graph.locations, key=lambda l: (l.kind is LocationKind.NEAR,
-                                                            float(np.linalg.norm(l.pose.position - gripper.position))))
+        best = min(self.task.graph.locations,
+                   key=lambda loc: (loc.kind is LocationKind.NEAR,
+                                    float(np.linalg.norm(loc.pose.position - gripper.position))))
         distance = float(np.linalg.norm(best.pose.position - gripper.position))
         if distance <= ROBOT_TOLERANCE or best.kind is LocationKind.ABOVE:
             return best.name
@@ -82,7 +83,7 @@ class Observer:
         here = self.robot_location(gripper)
         base = task.assembly.base
         fine: set[Fluent] = {loc_f(ROBOT, here), in_assembly(base),
-                             loc_f(base, graph.of(base, LocationKind.TARGET))}  # type: ignore[arg-type]
+                             loc_f(base, graph.owned(base, LocationKind.TARGET))}
         if held is not None:
             part = held if held in self.pegs else graph.grasp_links[held]
             fine |= {in_hand_f(ROBOT, part), loc_f(held, here)}
@@ -98,7 +99,7 @@ class Observer:
             at_hole = self.error(peg, poses[peg]).distance <= self.settings.position_tolerance
             if at_hole and set(connection.beams) <= things_in_assembly(fine):
                 fine |= {in_assembly(peg), fastened_f_of(connection),
-                         loc_f(peg, graph.of(peg, LocationKind.TARGET))}  # type: ignore[arg-type]
+                         loc_f(peg, graph.owned(peg, LocationKind.TARGET))}
             else:
                 fine.add(loc_f(peg, self._resting_place(peg, poses[peg])))
         state = frozenset(fine)
@@ -106,10 +107,10 @@ class Observer:
 
     def _beam(self, beam: str, pose: Pose) -> set[Fluent]:
         graph = self.task.graph
-        target = graph.of(beam, LocationKind.TARGET)
+        target = graph.owned(beam, LocationKind.TARGET)
         error = self.error(beam, pose)
         if self.placed(error):
-            return {in_assembly(beam), loc_f(beam, target)}  # type: ignore[arg-type]
+            return {in_assembly(beam), loc_f(beam, target)}
         if error.distance <= NEAR_RADIUS:
             return {in_assembly(beam), misaligned(beam), loc_f(beam, f"near_{target}")}
         return {loc_f(beam, self._resting_place(beam, pose))}
@@ -117,9 +118,9 @@ class Observer:
     def _resting_place(self, thing: str, pose: Pose) -> str:
         """Its own input location, or the table spot it lies closest to."""
         if PoseError.between(pose, self.inputs[thing]).distance <= NEAR_RADIUS:
-            return self.task.graph.of(thing, LocationKind.INPUT)  # type: ignore[return-value]
-        spots = [l for l in self.task.graph.locations if l.kind is LocationKind.TABLE]
-        return min(spots, key=lambda l: float(np.linalg.norm(l.pose.position[:2] - pose.position[:2]))).name
+            return self.task.graph.owned(thing, LocationKind.INPUT)
+        spots = [loc for loc in self.task.graph.locations if loc.kind is LocationKind.TABLE]
+        return min(spots, key=lambda loc: float(np.linalg.norm(loc.pose.position[:2] - pose.position[:2]))).name
 
 
 def mismatches(expected: State, observed: State) -> list[str]:

@@ -15,11 +15,11 @@ import logging
 import re
 from collections.abc import Iterable, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, TypeGuard
 
 from joinery.domains.robot.fluents import held_thing
 from joinery.errors import JoineryError
-from joinery.planners.result import Action, Fluent
+from joinery.planners.result import Action, Fluent, Term
 
 from . import facts
 from .locations import ASSEMBLY_AREA
@@ -82,6 +82,16 @@ def _objects(instance: Sequence[Fluent]) -> dict[str, list[str]]:
     return typed
 
 
+def _named(fact: Term) -> TypeGuard[Fluent]:
+    """A fact whose arguments are all names (every coarse fact but ``distance/3``)."""
+    return isinstance(fact, tuple) and all(isinstance(a, str) for a in fact)
+
+
+def _instance(task: BeamTask) -> list[Fluent]:
+    """The coarse instance facts a PDDL problem can state (no integers)."""
+    return [f for f in facts.coarse_facts(task.assembly) if _named(f)]
+
+
 def _names(instance: Sequence[Fluent]) -> dict[str, str]:
     return pddl_names(o for objs in _objects(instance).values() for o in objs)
 
@@ -92,7 +102,7 @@ def _atom(fluent: Fluent, names: dict[str, str]) -> str:
 
 def problem_text(task: BeamTask) -> str:
     """The PDDL problem of the whole coarse task: initial state to the full goal."""
-    instance = facts.coarse_facts(task.assembly)
+    instance = _instance(task)
     names = _names(instance)
     declared = [f"    {' '.join(names[o] for o in objs if o not in CONSTANTS)} - {kind}"
                 for kind, objs in _objects(instance).items() if any(o not in CONSTANTS for o in objs)]
@@ -122,7 +132,7 @@ def write_pddl(task: BeamTask, directory: str | Path) -> list[Path]:
 
 def coarse_actions(task: BeamTask, plan: Sequence[Action]) -> tuple[Action, ...]:
     """A plan over the PDDL names, renamed back to the task's objects."""
-    back = {p: o for o, p in _names(facts.coarse_facts(task.assembly)).items()}
+    back = {p: o for o, p in _names(_instance(task)).items()}
     renamed = []
     for action in plan:
         unknown = [a for a in action.args if a not in back]

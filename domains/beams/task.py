@@ -11,7 +11,7 @@ from pathlib import Path
 from joinery.domains.robot.fluents import held_things, location_of
 from joinery.planners import solver
 from joinery.planners.problem import Problem
-from joinery.planners.result import Action, Fluent, PlanStatus, State
+from joinery.planners.result import Action, Fluent, PlanStatus, State, Term
 
 from . import facts
 from .bounds import coarse_lower_bound, coarse_upper_bound, fine_lower_bound
@@ -93,7 +93,7 @@ class BeamTask:
 
     # -- coarse ---------------------------------------------------------------
     @cached_property
-    def _coarse_facts(self) -> tuple[Fluent, ...]:
+    def _coarse_facts(self) -> tuple[Term, ...]:
         return tuple(facts.coarse_facts(self.assembly))
 
     def coarse_initial(self) -> State:

@@ -206,7 +206,8 @@ class FineSystem:
         return self.graph.by_name[location].area
 
     def _seats(self, beam: str, assembled: set[str]) -> tuple[list[str], list[str]]:
-        seats, threads = [], []
+        seats: list[str] = []
+        threads: list[str] = []
         for c in self.assembly.connections_of(beam):
             if c.beam_of_other_side(beam) in assembled:
                 (threads if c.kind is FitKind.THROUGH else seats).append(c.joint_of(beam))
@@ -215,9 +216,14 @@ class FineSystem:
     def _loc(self, kind: LocationKind, owner: str) -> str | None:
         return self.graph.of(owner, kind)
 
+    def _own(self, kind: LocationKind, owner: str) -> str:
+        return self.graph.owned(owner, kind)
+
     def check(self, state: State, action: Action) -> str | None:
         a = action.args
         here = location_of(state, ROBOT)
+        if here is None:
+            return f"the robot is at no location before {action}"
         part = held_part(state, ROBOT)
         held = self.part_of.get(part) if part else None
         assembled = things_in_assembly(state)
@@ -313,27 +319,27 @@ class FineSystem:
             seats, _ = self._seats(beam, assembled)
             kind = action.name.removeprefix("assemble_f_")
             if kind == "through" and seats:
-                where = self._loc(LocationKind.THROUGH, beam)
+                where = self._own(LocationKind.THROUGH, beam)
             elif kind == "square" and beam in self.needs_rotation:
-                where = self._loc(LocationKind.PREROTATE, beam)
+                where = self._own(LocationKind.PREROTATE, beam)
             else:
-                where = self._loc(LocationKind.TARGET, beam)
+                where = self._own(LocationKind.TARGET, beam)
                 for other in assembled:
                     if other != self.assembly.base and other not in self.assembly.pegs:
                         s.add(misaligned(other))
-                        put(other, f"near_{self._loc(LocationKind.TARGET, other)}")
+                        put(other, f"near_{self._own(LocationKind.TARGET, other)}")
                 s.add(in_assembly(beam))
-            put(ROBOT, where)  # type: ignore[arg-type]
-            put(beam, where)  # type: ignore[arg-type]
+            put(ROBOT, where)
+            put(beam, where)
         elif action.name == "fasten":
-            target = self._loc(LocationKind.TARGET, a[3])
+            target = self._own(LocationKind.TARGET, a[3])
             s |= {fastened_f(a[1], a[2], a[3]), in_assembly(a[3])}
             s.discard(in_hand_f(ROBOT, a[3]))
-            put(ROBOT, target)  # type: ignore[arg-type]
-            put(a[3], target)  # type: ignore[arg-type]
+            put(ROBOT, target)
+            put(a[3], target)
         elif action.name == "push":
-            target = self._loc(LocationKind.TARGET, a[1])
+            target = self._own(LocationKind.TARGET, a[1])
             s.discard(misaligned(a[1]))
-            put(ROBOT, target)  # type: ignore[arg-type]
-            put(a[1], target)  # type: ignore[arg-type]
+            put(ROBOT, target)
+            put(a[1], target)
         return frozenset(s)

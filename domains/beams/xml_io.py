@@ -56,7 +56,8 @@ def _parse(path: Path, root_tag: str) -> tuple[ET.Element, dict[int, int]]:
     try:
         parser.Parse(text, True)
     except expat.ExpatError as exc:
-        raise InputError(str(path), [f"line {exc.lineno}, column {exc.offset}: malformed XML ({expat.ErrorString(exc.code)})"]) from exc
+        where = f"line {exc.lineno}, column {exc.offset}"
+        raise InputError(str(path), [f"{where}: malformed XML ({expat.ErrorString(exc.code)})"]) from exc
     root = builder.close()
     if root.tag != root_tag:
         raise InputError(str(path), [f"line {lines[id(root)]}: root element is <{root.tag}>, expected <{root_tag}>"])
@@ -127,10 +128,12 @@ def _load_beam(path: Path, name: str, element: ET.Element, lines: dict[int, int]
     for lname, node in links.items():
         raw = node.element.get("length")
         try:
-            lengths[lname] = float(raw)  # type: ignore[arg-type]
+            if raw is None:
+                raise ValueError
+            lengths[lname] = float(raw)
             if not math.isfinite(lengths[lname]) or lengths[lname] <= 0:
                 raise ValueError
-        except (TypeError, ValueError):
+        except ValueError:
             problems.append(f"{node.where()}: link length {raw!r} is not a positive number of mm")
     if not joints:
         problems.append(f"line {lines[id(element)]}: <beam {name}>: beam has no joints")
@@ -164,8 +167,8 @@ def _walk_chain(path: Path, beam_node: _Node, joints: dict[str, _Node], links: d
         link_ends[lname] = (parent, child)
     if any(p is None or c is None or p not in joints or c not in joints for p, c in link_ends.values()):
         return None
-    after = {p: l for l, (p, _) in link_ends.items()}
-    before = {c: l for l, (_, c) in link_ends.items()}
+    after = {p: link for link, (p, _) in link_ends.items()}
+    before = {c: link for link, (_, c) in link_ends.items()}
     for jname, node in joints.items():
         for role, table in (("parent", before), ("child", after)):
             ref = _ref(node.element, role, "link")
@@ -174,16 +177,20 @@ def _walk_chain(path: Path, beam_node: _Node, joints: dict[str, _Node], links: d
             expected = table.get(jname)
             if ref == expected:
                 continue
-            what = "itself" if ref == jname else ("a joint" if ref in joints else ("link " + ref if ref in links else "missing link " + ref))
+            what = "itself" if ref == jname else ("a joint" if ref in joints else
+                                                  ("link " + ref if ref in links else "missing link " + ref))
             if expected is not None:
                 log.warning("%s: %s: %s link names %s; using %s from the links' own references",
                             path, node.where(), role, what, expected)
-                warnings.append(f"{path}: {node.where()}: {role} link names {what}; used {expected} from the links' references")
+                warnings.append(f"{path}: {node.where()}: {role} link names {what}; "
+                                f"used {expected} from the links' references")
             else:
-                problems.append(f"{node.where()}: {role} link names {what} and no link has this joint as its {'child' if role == 'parent' else 'parent'}")
+                other = "child" if role == "parent" else "parent"
+                problems.append(f"{node.where()}: {role} link names {what} and no link has this joint as its {other}")
     starts = [j for j in joints if j not in before]
     if len(starts) != 1:
-        problems.append(f"{beam}: broken chain: expected one first joint, found {len(starts)} ({', '.join(starts) or 'none: the chain loops'})")
+        found = ", ".join(starts) or "none: the chain loops"
+        problems.append(f"{beam}: broken chain: expected one first joint, found {len(starts)} ({found})")
         return None
     chain: list[str] = []
     joint: str | None = starts[0]
@@ -277,19 +284,21 @@ def _load_connection(node: _Node, beamset: BeamSet, components: list[str], lines
     for element in elements:
         where = _Node(element, lines[id(element)]).where()
         beam, joint = element.get("component"), element.get("joint")
-        if beam not in components:
+        if beam is None or beam not in components:
             problems.append(f"{where} in connection {name}: component {beam} is not a component of the assembly")
             continue
         try:
-            part = beamset.by_name[beam].joint(joint or "").part
+            if joint is None:
+                raise KeyError(joint)
+            part = beamset.by_name[beam].joint(joint).part
         except KeyError:
             problems.append(f"{where} in connection {name}: beam {beam} has no joint {joint}")
             continue
         if joint in joint_use:
             problems.append(f"{where}: joint {joint} is used in two connections: {joint_use[joint]} and {name}")
         else:
-            joint_use[joint] = name  # type: ignore[index]
-        sides.append((beam, joint, part))  # type: ignore[arg-type]
+            joint_use[joint] = name
+        sides.append((beam, joint, part))
     if len(sides) != 2:
         return None
     (b1, j1, p1), (b2, j2, p2) = sides
@@ -297,7 +306,8 @@ def _load_connection(node: _Node, beamset: BeamSet, components: list[str], lines
         problems.append(f"{node.where()}: connection {name} joins beam {b1} to itself")
         return None
     if p1.sex is p2.sex:
-        problems.append(f"{node.where()}: connection {name} has two {p1.sex.value} sides: {j1} ({p1.value}) and {j2} ({p2.value})")
+        problems.append(f"{node.where()}: connection {name} has two {p1.sex.value} sides: "
+                        f"{j1} ({p1.value}) and {j2} ({p2.value})")
         return None
     if p1.sex is Sex.FEMALE:
         (b1, j1, p1), (b2, j2, p2) = (b2, j2, p2), (b1, j1, p1)

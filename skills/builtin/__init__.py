@@ -11,8 +11,9 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-from ..api import Skill
 from joinery.hookspecs import hookimpl
+
+from ..api import Skill
 from .assemble import Assemble, assemble_skills
 from .fasten import Fasten
 from .grasp import PickUpF, PutdownF

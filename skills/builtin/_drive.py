@@ -12,13 +12,11 @@ from typing import TypeVar
 
 import numpy as np
 
-from joinery.se3 import Pose
+from joinery.se3 import Pose, pose_error
 
 from ..context import SkillContext
 from ..sim.motion import JointLimits, JointTrajectory, LineLimits, TimedPath, interpolate, line
 from ..sim.panda import HOME
-from joinery.se3 import pose_error
-
 from ..sim.scene import PROFILE
 
 T = TypeVar("T")

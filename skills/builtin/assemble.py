@@ -23,12 +23,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from joinery.domains.beams.locations import LocationKind
-from joinery.se3 import Pose
+from joinery.se3 import Pose, pose_error
 
 from ..api import SkillCall, SkillOutcome, SkillRun
 from ..context import SkillContext
 from ..sim.motion import TimedPath, arc, line
-from joinery.se3 import pose_error
 from ..sim.world import ROBOT
 from ._args import unpack
 from ._drive import correct_held, follow_path, grip_transform, insert_limits, settle

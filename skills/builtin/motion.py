@@ -14,10 +14,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from joinery.errors import SimulationError
+from joinery.se3 import pose_error
 
 from ..api import SkillCall, SkillOutcome, SkillRun
 from ..context import SkillContext
-from joinery.se3 import pose_error
 from ._args import unpack
 from ._drive import move_to, servo
 

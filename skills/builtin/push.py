@@ -13,12 +13,21 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from joinery.se3 import pose_error
+
 from ..api import SkillCall, SkillOutcome, SkillRun
 from ..context import SkillContext
-from joinery.se3 import pose_error
 from ._args import unpack
-from ._drive import (close_fingers, commanded_pose, correct_held, grip_transform, insert_limits, line_move,
-                     open_fingers, ready_width)
+from ._drive import (
+    close_fingers,
+    commanded_pose,
+    correct_held,
+    grip_transform,
+    insert_limits,
+    line_move,
+    open_fingers,
+    ready_width,
+)
 
 REACH = 0.02
 """The hand only goes for a beam whose grasp link is this close (m)."""

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from itertools import pairwise
 
 import numpy as np
 from ruckig import InputParameter, Result, Ruckig, Trajectory
@@ -59,7 +60,7 @@ class JointTrajectory:
         self.segments: list[Trajectory] = []
         self.starts: list[float] = []
         t = 0.0
-        for a, b in zip(waypoints[:-1], waypoints[1:]):
+        for a, b in pairwise(waypoints):
             segment = _segment(np.asarray(a, float), np.asarray(b, float), limits)
             self.starts.append(t)
             self.segments.append(segment)
@@ -125,7 +126,8 @@ class TimedPath:
         if self.length > 1e-9:
             inp = InputParameter(1)
             inp.current_position, inp.target_position = [0.0], [self.length]
-            inp.max_velocity, inp.max_acceleration, inp.max_jerk = [limits.velocity], [limits.acceleration], [limits.jerk]
+            inp.max_velocity, inp.max_acceleration = [limits.velocity], [limits.acceleration]
+            inp.max_jerk = [limits.jerk]
             self._profile = Trajectory(1)
             result = Ruckig(1).calculate(inp, self._profile)
             if result not in (Result.Working, Result.Finished):

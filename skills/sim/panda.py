@@ -25,7 +25,6 @@ from joinery.se3 import Pose, pose_error
 
 from .physics import Physics
 
-
 log = logging.getLogger(__name__)
 
 URDF = "franka_panda/panda.urdf"
@@ -143,7 +142,7 @@ class Panda:
     # -- kinematics -----------------------------------------------------------
     def fk(self, q: np.ndarray) -> Pose:
         """Grasp-target pose for arm joints ``q`` (computed on the kinematic copy)."""
-        self._ik_reset(self._ik_uid, ARM, [[float(v)] for _, v in zip(ARM, q)])
+        self._ik_reset(self._ik_uid, ARM, [[float(v)] for _, v in zip(ARM, q, strict=True)])
         s = self._ik_link(self._ik_uid, EE_LINK, computeForwardKinematics=True)
         return Pose.from_quaternion(s[4], s[5])
 
@@ -160,7 +159,7 @@ class Panda:
         position, orientation = list(pose.translation), list(pose.quaternion_xyzw())
         best: IKSolution | None = None
         for round_ in range(IK_ROUNDS):
-            self._ik_reset(self._ik_uid, ARM, [[float(v)] for _, v in zip(ARM, q)])
+            self._ik_reset(self._ik_uid, ARM, [[float(v)] for _, v in zip(ARM, q, strict=True)])
             extra = {}
             if posture is not None and round_ == 0:
                 extra = dict(lowerLimits=[*self.lower, 0, 0], upperLimits=[*self.upper, 0.04, 0.04],

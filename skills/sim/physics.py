@@ -205,7 +205,7 @@ class Physics:
     def reset_joints(self, name: str, joints: Sequence[int], values: Sequence[float] | np.ndarray) -> None:
         """Set the body's ``joints`` to ``values`` at rest (kinematically, no dynamics)."""
         uid, reset = self.uid(name), self.bullet.resetJointState
-        for joint, value in zip(joints, values):
+        for joint, value in zip(joints, values, strict=True):
             reset(uid, joint, float(value), 0.0)
 
     # -- contacts -------------------------------------------------------------

@@ -17,6 +17,7 @@ about the beam axis, so a beam turned over about x fills the same volume.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -24,6 +25,9 @@ from joinery.domains.beams.model import Beam
 from joinery.se3 import Pose
 
 from .physics import Physics
+
+if TYPE_CHECKING:
+    from joinery.domains.beams.task import BeamTask
 
 PROFILE = 0.020
 """Side of the square extrusion (m)."""
@@ -116,15 +120,15 @@ def create_peg(physics: Physics, name: str, pose: Pose) -> Body:
     return Body(name, "peg", uid, frame_in_com, 2 * PEG_RADIUS)
 
 
-def touching_beams(task) -> list[tuple[str, str]]:
+def touching_beams(task: BeamTask) -> list[tuple[str, str]]:
     """Beam pairs whose joints meet in the goal without a connection of their own (a
     cross piece's free ends against the uprights, say): their blocks interlock too."""
     holes = {j.name: (b.name, task.geometry.joint_poses[j.name].position)
              for b in task.assembly.beams for j in b.joints}
     connected = {frozenset(c.beams) for c in task.assembly.connections}
     pairs = set()
-    for name_a, (a, pa) in holes.items():
-        for name_b, (b, pb_) in holes.items():
+    for a, pa in holes.values():
+        for b, pb_ in holes.values():
             if a < b and frozenset((a, b)) not in connected and np.linalg.norm(pa - pb_) < PROFILE:
                 pairs.add((a, b))
     return sorted(pairs)

@@ -35,11 +35,11 @@ from joinery.domains.beams.locations import LocationKind
 from joinery.domains.beams.model import Connection
 from joinery.errors import SimulationError
 from joinery.se3 import Pose
+from joinery.skills.sim.settings import SimSettings
 
 from .panda import EE_LINK, FINGERS, Panda
 from .physics import Contact, Physics
 from .scene import AXIS_HEIGHT, HOLE_CLEARANCE, PROFILE, Body, create_beam, create_peg, touching_beams
-from .settings import SimSettings
 
 if TYPE_CHECKING:
     from joinery.domains.beams.task import BeamTask
@@ -126,15 +126,15 @@ class SimWorld:
         for name in assembly.components:
             z_sign = geometry.placements[name].z_sign
             if name == assembly.base:
-                pose = graph.object_poses[(name, graph.of(name, LocationKind.TARGET))]
+                pose = graph.object_poses[(name, graph.owned(name, LocationKind.TARGET))]
             else:
-                pose = self._jitter(graph.object_poses[(name, graph.of(name, LocationKind.INPUT))])
+                pose = self._jitter(graph.object_poses[(name, graph.owned(name, LocationKind.INPUT))])
             self._add(create_beam(self.physics, assembly.beam(name), pose, z_sign, name == assembly.base))
 
     def _build_pegs(self) -> None:
         graph = self.task.graph
         for peg in self.task.assembly.pegs:
-            pose = self._jitter(graph.object_poses[(peg, graph.of(peg, LocationKind.INPUT))])
+            pose = self._jitter(graph.object_poses[(peg, graph.owned(peg, LocationKind.INPUT))])
             self._add(create_peg(self.physics, peg, pose))
 
     def _filter_connections(self) -> None:

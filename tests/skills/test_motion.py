@@ -7,9 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from joinery.se3 import Pose
 from joinery.errors import SimulationError
-from joinery.se3 import pose_error
+from joinery.se3 import Pose, pose_error
 from joinery.skills.sim import HOME, JointLimits, JointTrajectory, LineLimits, SimWorld, arc, interpolate, line
 
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pybullet
 import pytest
 
 from joinery.errors import SimulationError
@@ -105,7 +106,7 @@ def test_close_is_idempotent_and_disconnects():
     physics.close()
     physics.close()
     assert not physics.connected
-    with pytest.raises(Exception):
+    with pytest.raises(pybullet.error, match="Not connected"):
         physics.pose("box")
     with Physics() as other:
         assert other.connected

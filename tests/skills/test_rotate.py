@@ -7,9 +7,9 @@ import pytest
 
 from joinery.domains.beams.task import BeamTask
 from joinery.skills.context import SkillContext
+from tests.conftest import DATA
 
 from .conftest import RAMP_BEAMS, execute, execute_all
-from tests.conftest import DATA
 
 
 @pytest.fixture

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from joinery.errors import SkillError
+from joinery.se3 import pose_error
 from joinery.skills.api import Skill
 from joinery.skills.registry import SkillRegistry
-from joinery.se3 import pose_error
 from joinery.skills.sim.motion import LineLimits
 
 from .conftest import FASTEN_C1, PEG_C1, PICK_B4, PLACE_B4, execute, execute_all

@@ -6,10 +6,9 @@ import numpy as np
 import pytest
 
 from joinery.domains.beams.locations import LocationKind
-from joinery.se3 import Pose
 from joinery.errors import SimulationError
+from joinery.se3 import Pose, pose_error
 from joinery.skills.context import SkillContext
-from joinery.se3 import pose_error
 from joinery.skills.sim import PEG_LENGTH, PROFILE, SimSettings, SimWorld
 
 from .conftest import PICK_B4, execute_all

@@ -9,8 +9,8 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
-from joinery.skills.api import Skill, SkillCall, SkillOutcome, SkillRun
 from joinery.hookspecs import hookimpl
+from joinery.skills.api import Skill, SkillCall, SkillOutcome, SkillRun
 
 __all__ = ["WaitSkill", "joinery_register_skills"]
 

@@ -76,7 +76,8 @@ def test_every_connection_has_its_two_holes_together(ramp, assembly_path, beamse
     geometry = solve_geometry(assembly)
     assert set(geometry.placements) == set(assembly.components)
     for c in assembly.connections:
-        gap = np.linalg.norm(geometry.joint_poses[c.male_joint].position - geometry.joint_poses[c.female_joint].position)
+        poses = geometry.joint_poses
+        gap = np.linalg.norm(poses[c.male_joint].position - poses[c.female_joint].position)
         assert gap < 1e-3, f"{assembly.name} {c.name}: holes {gap * 1000:.2f} mm apart"
     assert set(geometry.connection_angles_deg) == {c.name for c in assembly.connections}
     # every beam lies in the base's plane

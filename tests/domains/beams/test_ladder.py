@@ -33,7 +33,8 @@ def test_ladder_loads_and_closes(tmp_path, rungs):
 
     geometry = solve_geometry(assembly)
     for c in assembly.connections:
-        gap = np.linalg.norm(geometry.joint_poses[c.male_joint].position - geometry.joint_poses[c.female_joint].position)
+        poses = geometry.joint_poses
+        gap = np.linalg.norm(poses[c.male_joint].position - poses[c.female_joint].position)
         assert gap < 1e-3, c.name
     rb = geometry.placements["rb"]
     assert (*rb.origin_mm, rb.theta, rb.z_sign) == pytest.approx((0.0, RUNG_SPAN_MM, 0.0, -1), abs=1e-6)

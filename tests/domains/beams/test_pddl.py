@@ -26,7 +26,8 @@ _NAME = re.compile(r"[a-z][a-z0-9_-]*")
 def driver() -> Path:
     found = fast_downward_driver()
     if found is None:
-        pytest.skip("Fast Downward is not installed (up-fast-downward's fast-downward.py or its search binary is missing)")
+        pytest.skip("Fast Downward is not installed "
+                    "(up-fast-downward's fast-downward.py or its search binary is missing)")
     return found
 
 
@@ -70,8 +71,8 @@ def test_fast_downward_plan_replays_through_coarse_system(name: str, driver: Pat
 
 
 @pytest.mark.parametrize("name", sorted(CASES))
-def test_shortest_pddl_plan_is_as_long_as_the_asp_coarse_optimum(name: str, driver: Path,
-                                                                 request: pytest.FixtureRequest, tmp_path: Path) -> None:
+def test_shortest_pddl_plan_is_as_long_as_the_asp_coarse_optimum(
+        name: str, driver: Path, request: pytest.FixtureRequest, tmp_path: Path) -> None:
     """Neither encoding allows a shorter plan than the other (blind A* is optimal and supports axioms)."""
     task = _task(request, name)
     initial, goal = task.coarse_initial(), task.full_goal()

@@ -271,7 +271,8 @@ CASES = {
         ["line 5", "<component b99>", "b99 is not in beam set"]),
     "connection naming a missing joint": (
         ['<component beam="b7" base="True"/>', '<component beam="b4"/>',
-         '<connection name="C1"><element component="b4" joint="b4j9"/><element component="b7" joint="b7j1"/></connection>'],
+         '<connection name="C1"><element component="b4" joint="b4j9"/>'
+         '<element component="b7" joint="b7j1"/></connection>'],
         ["line 5", "C1", "has no joint b4j9"]),
     "no base": (
         ['<component beam="b7"/>', '<component beam="b4"/>', C1],
@@ -281,14 +282,16 @@ CASES = {
         ["two or more bases", "b7", "b4"]),
     "two male sides": (
         ['<component beam="b7" base="True"/>', '<component beam="b4"/>', '<component beam="b5"/>', C1,
-         '<connection name="C2"><element component="b4" joint="b4j3"/><element component="b5" joint="b5j1"/></connection>'],
+         '<connection name="C2"><element component="b4" joint="b4j3"/>'
+         '<element component="b5" joint="b5j1"/></connection>'],
         ["line 7", "<connection C2>", "two male sides", "b4j3", "b5j1"]),
     "beam not connected to the base": (
         ['<component beam="b7" base="True"/>', '<component beam="b4"/>', '<component beam="b5"/>', C1],
         ["not connected to the base b7", "b5"]),
     "duplicate connection names": (
         ['<component beam="b7" base="True"/>', '<component beam="b4"/>', '<component beam="b5"/>', C1,
-         '<connection name="c1"><element component="b5" joint="b5j1"/><element component="b7" joint="b7j5"/></connection>'],
+         '<connection name="c1"><element component="b5" joint="b5j1"/>'
+         '<element component="b7" joint="b7j5"/></connection>'],
         ["line 7", "connection name c1 is used twice"]),
 }
 
@@ -305,7 +308,8 @@ def test_bad_assembly_names_file_element_and_line(tmp_path, shipped, lines, expe
 
 def test_every_problem_of_an_assembly_is_reported_together(tmp_path, shipped):
     path = _assembly(tmp_path, '<component beam="b7"/>', '<component beam="b99"/>', '<component beam="b4"/>',
-                     '<connection name="C1"><element component="b4" joint="b4j9"/><element component="b7" joint="b7j1"/></connection>')
+                     '<connection name="C1"><element component="b4" joint="b4j9"/>'
+                     '<element component="b7" joint="b7j1"/></connection>')
     error = _problems(load_assembly, path, shipped)
     assert len(error.problems) == 3
     assert any("b99" in p for p in error.problems)
