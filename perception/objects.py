@@ -125,8 +125,8 @@ def _cup(draw: _Draw) -> _Shape:
         return bottom_radius + (top_radius - bottom_radius) * z / height
 
     chamfer = 0.002
-    body = lathe([(0, 0), (bottom_radius - chamfer, 0), (outer(chamfer), chamfer), (top_radius, height),
-                  (top_radius - wall, height), (outer(floor) - wall, floor), (0, floor)], segments=64)
+    body = lathe([(0, 0), (bottom_radius - chamfer, 0), (float(outer(chamfer)), chamfer), (top_radius, height),
+                  (top_radius - wall, height), (float(outer(floor)) - wall, floor), (0, floor)], segments=64)
     theta = np.linspace(np.pi / 2, -np.pi / 2, 33)   # a superellipse from the top joint to the bottom one
     sin, cos = np.sin(theta), np.cos(theta)
     z = (z_top + z_bottom) / 2 + (z_top - z_bottom) / 2 * np.sign(sin) * np.abs(sin) ** (2 / roundness)

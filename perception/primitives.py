@@ -2,14 +2,16 @@
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Sequence
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .mesh import Mesh
 
 
-def lathe(profile: np.ndarray, segments: int = 48) -> Mesh:
+def lathe(profile: ArrayLike, segments: int = 48) -> Mesh:
     """Solid of revolution about z from a profile of (radius, z) points.
 
     The profile runs from the axis back to the axis (first and last radius 0)
@@ -20,22 +22,23 @@ def lathe(profile: np.ndarray, segments: int = 48) -> Mesh:
     if profile[0, 0] != 0 or profile[-1, 0] != 0:
         raise ValueError("a lathe profile must start and end on the axis (radius 0)")
     angles = np.linspace(0, 2 * np.pi, segments, endpoint=False)
-    ring_index, vertices = [], []
+    ring_index: list[list[int]] = []
+    vertices: list[tuple[float, float, float]] = []
     for radius, z in profile:
         if radius == 0:
             ring_index.append([len(vertices)] * segments)
             vertices.append((0.0, 0.0, z))
         else:
             ring_index.append(list(range(len(vertices), len(vertices) + segments)))
-            vertices.extend(zip(radius * np.cos(angles), radius * np.sin(angles), np.full(segments, z)))
+            vertices.extend(zip(radius * np.cos(angles), radius * np.sin(angles), np.full(segments, z), strict=True))
     return Mesh.solid(np.array(vertices), lathe_triangles(ring_index))
 
 
-def lathe_triangles(rings: Sequence[Sequence[int]]) -> np.ndarray:
+def lathe_triangles(rings: Sequence[Sequence[int] | np.ndarray]) -> np.ndarray:
     """Outward triangles joining consecutive rings of vertex indices (an axis vertex is a ring
     of one index repeated), skipping the degenerate ones at the axis: the layout of :func:`lathe`."""
     triangles = []
-    for lower, upper in zip(rings, rings[1:]):
+    for lower, upper in itertools.pairwise(rings):
         segments = len(lower)
         for k in range(segments):
             k1 = (k + 1) % segments
@@ -59,11 +62,11 @@ def _frames(path: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         normal = normal - t * (normal @ t)
         normal /= np.linalg.norm(normal)
         normals.append(normal)
-    normals = np.array(normals)
-    return normals, np.cross(tangents, normals)
+    transported = np.array(normals)
+    return transported, np.cross(tangents, transported)
 
 
-def tube(path: np.ndarray, radius: float | np.ndarray, segments: int = 24,
+def tube(path: ArrayLike, radius: ArrayLike, segments: int = 24,
          squash: float = 1.0) -> Mesh:
     """Capped tube of (per-point) ``radius`` swept along a polyline of at least two points.
 
@@ -96,7 +99,7 @@ def tube_triangles(rings: int, segments: int) -> np.ndarray:
     return np.concatenate(sides + [caps])
 
 
-def box(size: tuple[float, float, float], centre: tuple[float, float, float] = (0, 0, 0)) -> Mesh:
+def box(size: ArrayLike, centre: ArrayLike = (0, 0, 0)) -> Mesh:
     """Axis-aligned box of full extents ``size`` about ``centre``."""
     half = np.asarray(size, dtype=float) / 2
     corners = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], dtype=float)

@@ -93,12 +93,13 @@ class Shape:
         if self.kind == "sphere":
             rings = [circle, circle[:, [0, 2, 1]], circle[:, [2, 0, 1]]]
             return self.centre + self.radius * np.concatenate(rings)
-        rotation = rotation_from_z(self.axis)
-        ring = self.radius * circle @ rotation.T
-        ends = [self.centre + sign * self.half_length * self.axis for sign in (-1, 1)]
+        axis = self.axis
+        assert axis is not None, f"a {self.kind} shape has an axis"
+        ring = self.radius * circle @ rotation_from_z(axis).T
+        ends = [self.centre + sign * self.half_length * axis for sign in (-1, 1)]
         rims = [end + ring for end in ends]
         if self.kind == "capsule":
-            rims += [(ends[0] - self.radius * self.axis)[None], (ends[1] + self.radius * self.axis)[None]]
+            rims += [(ends[0] - self.radius * axis)[None], (ends[1] + self.radius * axis)[None]]
         return np.concatenate(rims)
 
 

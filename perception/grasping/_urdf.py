@@ -155,14 +155,14 @@ def read_hand(spec: HandSpec) -> HandTree:
         raise PerceptionError(f"hand {spec.name!r}: no touch links (a hand needs touch links and eigengrasps)")
     if not spec.eigengrasps:
         raise PerceptionError(f"hand {spec.name!r}: no eigengrasps (a hand needs touch links and eigengrasps)")
-    elements = {e.get("name"): e for e in root.findall("link")}
-    joint_elements = {e.get("name"): e for e in root.findall("joint")}
-    children: dict[str, list[ET.Element]] = {}
+    elements = {e.get("name", ""): e for e in root.findall("link")}
+    joint_elements = {e.get("name", ""): e for e in root.findall("joint")}
+    children: dict[str, list[tuple[str, ET.Element]]] = {}   # parent link: (child link, joint) for each joint
     for element in joint_elements.values():
-        parent, child = element.find("parent"), element.find("child")
-        if parent is None or child is None:
+        parent_element, child_element = element.find("parent"), element.find("child")
+        if parent_element is None or child_element is None:
             raise reader.fail(f"<joint name={element.get('name')!r}>", "needs a <parent> and a <child>")
-        children.setdefault(parent.get("link", ""), []).append(element)
+        children.setdefault(parent_element.get("link", ""), []).append((child_element.get("link", ""), element))
     named = {"base_link": [spec.base_link], "primary_link": [spec.primary_link],
              "touch link": list(spec.touch_links), "kept link": list(spec.links)}
     for role, names in named.items():
@@ -177,14 +177,14 @@ def read_hand(spec: HandSpec) -> HandTree:
     kept = set(spec.links) | {spec.base_link} if spec.links else None
     links, joints, order = [spec.base_link], [], [spec.base_link]
     while order:  # breadth first from the base link: parents before children
-        for element in children.get(order.pop(0), []):
-            child = element.find("child").get("link", "")
+        parent = order.pop(0)
+        for child, element in children.get(parent, []):
             if kept is not None and child not in kept:
                 continue
             if child in links:
                 raise reader.fail(f"<joint name={element.get('name')!r}>",
                                   f"link {child!r} is reached twice (the links must form a tree)")
-            joints.append(_joint(reader, element, spec))
+            joints.append(_joint(reader, element, parent, child, spec))
             links.append(child)
             order.append(child)
     missing = [name for name in (*spec.links, *spec.touch_links) if name not in links]
@@ -209,7 +209,8 @@ def read_hand(spec: HandSpec) -> HandTree:
     return HandTree(tuple(links), tuple(joints), shapes, limits)
 
 
-def _joint(reader: UrdfReader, element: ET.Element, spec: HandSpec) -> Joint:
+def _joint(reader: UrdfReader, element: ET.Element, parent: str, child: str, spec: HandSpec) -> Joint:
+    """The joint ``element`` between links ``parent`` and ``child``."""
     name, kind = element.get("name", ""), element.get("type", "")
     where = f"<joint name={name!r}>"
     if kind not in (*MOVING, "fixed"):
@@ -232,5 +233,4 @@ def _joint(reader: UrdfReader, element: ET.Element, spec: HandSpec) -> Joint:
         lower = reader.numbers(limit, "lower", 1, [0], f"{where} <limit>")[0]
         upper = reader.numbers(limit, "upper", 1, [0], f"{where} <limit>")[0]
         limits = (float(lower), float(upper))
-    return Joint(name, kind, element.find("parent").get("link", ""), element.find("child").get("link", ""),
-                 reader.origin(element, where), axis, limits, index)
+    return Joint(name, kind, parent, child, reader.origin(element, where), axis, limits, index)

@@ -34,8 +34,7 @@ def hand_urdf(spec: HandSpec, folder: Path | None = None) -> Path:
     for element in root:
         if element.tag == "link" and element.get("name") in keep:
             robot.append(element)
-        elif element.tag == "joint" and {element.find("parent").get("link"),
-                                         element.find("child").get("link")} <= keep:
+        elif element.tag == "joint" and _joint_links(spec, element) <= keep:
             robot.append(element)
         elif element.tag == "material":
             robot.append(element)
@@ -48,3 +47,11 @@ def hand_urdf(spec: HandSpec, folder: Path | None = None) -> Path:
     if not path.is_file():
         write_atomic(path, text)
     return path
+
+
+def _joint_links(spec: HandSpec, joint: ET.Element) -> set[str | None]:
+    """The parent and child link of a URDF ``<joint>``; PerceptionError when it lacks either."""
+    parent, child = joint.find("parent"), joint.find("child")
+    if parent is None or child is None:
+        raise PerceptionError(f"{spec.urdf}: <joint name={joint.get('name')!r}> needs a <parent> and a <child>")
+    return {parent.get("link"), child.get("link")}

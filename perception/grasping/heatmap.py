@@ -30,7 +30,7 @@ def heatmap_figure(points_list: Sequence[np.ndarray], scores_list: Sequence[np.n
     figure = plt.figure(figsize=(3.4 * count + 0.9, 3.6))
     figure.subplots_adjust(left=0.0, right=1 - 0.9 / (3.4 * count + 0.9), bottom=0.0, top=0.93, wspace=0.0)
     scatter = None
-    for panel, (points, scores, title) in enumerate(zip(points_list, scores_list, titles), 1):
+    for panel, (points, scores, title) in enumerate(zip(points_list, scores_list, titles, strict=True), 1):
         points, scores = np.asarray(points, dtype=float).reshape(-1, 3), np.asarray(scores, dtype=float)
         if scores.shape != (len(points),):
             raise PerceptionError(f"panel {title!r}: {len(points)} points but scores of shape {scores.shape}")
@@ -46,6 +46,7 @@ def heatmap_figure(points_list: Sequence[np.ndarray], scores_list: Sequence[np.n
         axes.set_title(title, fontsize=9)
         axes.set_xticklabels([]), axes.set_yticklabels([]), axes.set_zticklabels([])
     bar = figure.add_axes((1 - 0.75 / (3.4 * count + 0.9), 0.15, 0.12 / (3.4 * count + 0.9), 0.7))
+    assert scatter is not None   # there is at least one panel
     figure.colorbar(scatter, cax=bar, label="task suitability T")
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)

@@ -33,8 +33,10 @@ class ScoreWeights:
     def normalised(self) -> tuple[float, float, float]:
         values = np.array([self.contact, self.recovery, self.task], dtype=float)
         if np.any(values < 0) or values.sum() <= 0:
-            raise PerceptionError(f"grasp score weights must be non-negative with a positive sum, got {values.tolist()}")
-        return tuple(float(v) for v in values / values.sum())
+            raise PerceptionError(f"grasp score weights must be non-negative with a positive sum, "
+                                  f"got {values.tolist()}")
+        contact, recovery, task = (float(v) for v in values / values.sum())
+        return contact, recovery, task
 
 
 def contact_angle_score(pushes: np.ndarray, normals: np.ndarray, cone: float = FRICTION_CONE) -> float:

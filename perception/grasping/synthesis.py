@@ -25,8 +25,7 @@ from joinery.se3 import Pose
 from ..psdf import SurfaceCloud
 from .grasp import Grasp, Placement
 from .hand import Hand
-from .scores import (ScoreWeights, contact_angle_score, grasp_score, recovery_score, surface_variation,
-                     task_product)
+from .scores import ScoreWeights, contact_angle_score, grasp_score, recovery_score, surface_variation, task_product
 
 log = logging.getLogger(__name__)
 
@@ -48,7 +47,8 @@ class SynthesisSettings:
     """Surface samples (and how many fresh batches to draw while none gives a valid grasp),
     rolls about the contact axis, how samples are drawn (``uniform`` or
     ``task``: in proportion to the task score), the cloud's thinning for contact tests (m), contact
-    depths along the pad towards the fingertip (m, so thin objects lying on the table can be held), the pad's stand-off from the surface (m),
+    depths along the pad towards the fingertip (m, so thin objects lying on the table can be held),
+    the pad's stand-off from the surface (m),
     the lowest allowed hand height above the table (m), how much wider than at contact the
     hand may open for the approach (amplitudes, tried in turn: the first opening whose
     hand is clear of the cloud at the grasp pose and along ``approach`` metres back is
@@ -203,19 +203,19 @@ class Synthesiser:
             return (surface.points[indices] - origin) @ rotation
 
         spec = hand.spec
-        touching = {}
+        first_touches: dict[str, tuple[int, np.ndarray]] = {}   # link: (closing step, cloud indices touched)
         for link in spec.touch_links:
             if link == spec.primary_link:
                 continue
             near = self._near(link, eigengrasp, rotation, origin)
             if len(near):
-                step, inside = self._first_touch(link, local(near), poses[link])
-                if step is not None:
-                    touching[link] = (step, near[inside])
-        if not touching:
+                first_step, inside = self._first_touch(link, local(near), poses[link])
+                if first_step is not None:
+                    first_touches[link] = (first_step, near[inside])
+        if not first_touches:
             return None
-        step = min(first for first, _ in touching.values())
-        touching = {link: hits for link, (first, hits) in touching.items() if first == step}
+        step = min(first for first, _ in first_touches.values())
+        touching = {link: hits for link, (first, hits) in first_touches.items() if first == step}
         final = base.copy()
         final[:3, 3] += rotation @ shift[step]
         for link in hand.collision_links:
@@ -231,7 +231,10 @@ class Synthesiser:
         if opening is None:
             return None
         primary = int(surface.tree.query(placement.point)[1])
-        contacts, indices, pushes, normals = [placement.point], [primary], [-placement.normal], [surface.normals[primary]]
+        contacts: list[np.ndarray] = [placement.point]
+        indices = [primary]
+        pushes: list[np.ndarray] = [-placement.normal]
+        normals: list[np.ndarray] = [surface.normals[primary]]
         for link, chosen in touching.items():
             point = surface.points[chosen].mean(axis=0)
             contacts.append(point)
@@ -240,13 +243,13 @@ class Synthesiser:
             before = poses[link][max(step - 1, 0), :3, 3]
             after = poses[link][min(step + 1, len(q) - 1), :3, 3]
             pushes.append(rotation @ (after - before))
-        contacts, indices, pushes = np.array(contacts), np.array(indices), np.array(pushes)
-        p1 = contact_angle_score(pushes, np.array(normals))
-        p2 = recovery_score(surface.sigma[indices], surface.variation[indices])
-        p3 = task_product(surface.task_scores[:, indices]) if len(surface.task_scores) else 0.0
+        contact_points, contact_indices, push_directions = np.array(contacts), np.array(indices), np.array(pushes)
+        p1 = contact_angle_score(push_directions, np.array(normals))
+        p2 = recovery_score(surface.sigma[contact_indices], surface.variation[contact_indices])
+        p3 = task_product(surface.task_scores[:, contact_indices]) if len(surface.task_scores) else 0.0
         score = grasp_score(p1, p2, p3, self.weights)
         return Grasp(spec.name, Pose.from_matrix(final), eigengrasp, float(self._amplitudes[step]), opening, score,
-                     p1, p2, p3, contacts, indices, pushes, placement)
+                     p1, p2, p3, contact_points, contact_indices, push_directions, placement)
 
     def _opening(self, pose: np.ndarray, eigengrasp: int, amplitude: float) -> float | None:
         """The widest allowed opening with which the hand, its base at ``pose``, is clear of the

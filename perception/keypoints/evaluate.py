@@ -18,7 +18,7 @@ import numpy as np
 
 from .. import objects
 from .cropping import mask_bounds
-from .data import held_out_indices, full_view, place
+from .data import full_view, held_out_indices, place
 from .detection import detect
 from .model import TrainedModel
 
@@ -51,7 +51,8 @@ def pck(model: TrainedModel, object_class: str, instances: int | Iterable[int] =
     start = time.perf_counter()
     indices = held_out_indices(instances) if isinstance(instances, int) else list(instances)
     rng = np.random.default_rng([seed, objects.OBJECT_CLASSES.index(object_class), 1])
-    errors, diagonals = [], []
+    view_errors: list[np.ndarray] = []      # per view: the keypoints' pixel errors (K,)
+    view_diagonals: list[float] = []        # per view: the diagonal of the object's mask (px)
     for index in indices:
         instance = objects.make_instance(object_class, index)
         for _ in range(views_per_instance):
@@ -59,10 +60,10 @@ def pck(model: TrainedModel, object_class: str, instances: int | Iterable[int] =
             view = full_view(placement)
             truth = placement.camera.project(placement.keypoints())[0]
             found = detect(model, view)
-            errors.append(np.linalg.norm(found.uv - truth, axis=1))
+            view_errors.append(np.linalg.norm(found.uv - truth, axis=1))
             low, high = mask_bounds(view.mask)
-            diagonals.append(float(np.linalg.norm(high - low)))
-    errors, diagonals = np.array(errors), np.array(diagonals)
+            view_diagonals.append(float(np.linalg.norm(high - low)))
+    errors, diagonals = np.array(view_errors), np.array(view_diagonals)
     score = float(np.mean(errors <= fraction * diagonals[:, None]))
     result = PckResult(score, float(np.median(errors)), errors)
     log.info("%s on %d held-out views: PCK@%.2g %.3f, median error %.2f px (%.0f s)", object_class, result.views,

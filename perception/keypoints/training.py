@@ -19,14 +19,17 @@ import time
 from collections.abc import Sequence
 from dataclasses import replace
 from pathlib import Path
+from typing import cast
 
 import numpy as np
 import torch
 
+from joinery.perception.keypoints.model import TrainSettings
+
 from .. import objects
 from .data import Samples, training_samples
 from .heatmaps import gaussians
-from .model import TrainedModel, TrainSettings, build_network, model_path, models_directory
+from .model import TrainedModel, build_network, model_path, models_directory
 
 log = logging.getLogger(__name__)
 
@@ -48,7 +51,8 @@ def train(object_class: str, settings: TrainSettings = TrainSettings(), seed: in
             torch.manual_seed(seed)
             network = build_network(len(keypoint_names), settings)
             losses = _optimise(network, samples, settings, rng)
-            network.to(memory_format=torch.contiguous_format)
+            # torch documents Module.to(memory_format=...), but its overloads of Module.to lack that form
+            network.to(memory_format=torch.contiguous_format)  # type: ignore[call-overload]
     finally:
         torch.set_num_threads(threads)
         torch.use_deterministic_algorithms(deterministic)
@@ -67,7 +71,8 @@ def _optimise(network: torch.nn.Module, samples: Samples, settings: TrainSetting
     keypoints = torch.from_numpy(samples.keypoints)
     optimiser = torch.optim.Adam(network.parameters(), lr=settings.lr)
     schedule = torch.optim.lr_scheduler.LambdaLR(optimiser, lambda step: _rate(step, settings.steps))
-    network.to(memory_format=torch.channels_last)   # about a quarter faster on CPU
+    # about a quarter faster on CPU; torch's overloads of Module.to lack its documented memory_format form
+    network.to(memory_format=torch.channels_last)  # type: ignore[call-overload]
     network.train()
     order = np.empty(0, dtype=np.int64)
     window = max(settings.steps // 10, 1)
@@ -79,7 +84,8 @@ def _optimise(network: torch.nn.Module, samples: Samples, settings: TrainSetting
         index = torch.from_numpy(batch)
         x = _augment(images[index], masks[index], rng).contiguous(memory_format=torch.channels_last)
         target = gaussians(keypoints[index], samples.heatmap_size, settings.sigma)
-        loss = sum(torch.mean((heat - target) ** 2) for heat in network(x))
+        # a sum over one or more stacks: a tensor, never sum()'s start value 0
+        loss = cast(torch.Tensor, sum(torch.mean((heat - target) ** 2) for heat in network(x)))
         optimiser.zero_grad(set_to_none=True)
         loss.backward()
         optimiser.step()
