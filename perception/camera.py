@@ -92,7 +92,12 @@ class Camera:
         return local @ self.pose[:3, :3].T + self.pose[:3, 3]
 
 
-def look_at(eye: np.ndarray, target: np.ndarray, up: np.ndarray = np.array([0.0, 0.0, 1.0])) -> np.ndarray:
+WORLD_UP = np.array([0.0, 0.0, 1.0])
+"""The world's up direction, +z (read-only): :func:`look_at`'s default image-up."""
+WORLD_UP.flags.writeable = False
+
+
+def look_at(eye: np.ndarray, target: np.ndarray, up: np.ndarray = WORLD_UP) -> np.ndarray:
     """Camera-to-world pose at ``eye`` looking at ``target`` with image-up towards ``up``."""
     eye, target = np.asarray(eye, dtype=float), np.asarray(target, dtype=float)
     forward = target - eye

@@ -26,8 +26,9 @@ def uncertainty_figure(clouds: Sequence[SurfaceCloud], path: Path, title: str = 
         shown = cloud.points[:: max(1, len(cloud) // 20000)]
         sigma = cloud.sigma[:: max(1, len(cloud) // 20000)] * 1000
         scatter = axes.scatter(*shown.T, c=sigma, s=0.4, cmap="viridis", vmin=0, vmax=limit)
-        axes.set_title(f"{number} view{'s' if number > 1 else ''}: {len(cloud)} points,\nmedian σ {np.median(sigma):.2f} mm")
-        for set_limits, c in zip((axes.set_xlim, axes.set_ylim, axes.set_zlim), centre):
+        axes.set_title(f"{number} view{'s' if number > 1 else ''}: {len(cloud)} points,\n"
+                       f"median σ {np.median(sigma):.2f} mm")
+        for set_limits, c in zip((axes.set_xlim, axes.set_ylim, axes.set_zlim), centre, strict=True):
             set_limits(c - radius, c + radius)
         axes.set_box_aspect((1, 1, 1))
         axes.view_init(elev=30, azim=-60)
@@ -44,7 +45,7 @@ def keypoint_figure(views: Sequence[View], detected: Sequence[np.ndarray], names
                     path: Path, truth: Sequence[np.ndarray] | None = None) -> Path:
     """The views cropped to the object with detected keypoints (dots) and, if given, the truth (crosses)."""
     figure, axes = plt.subplots(1, len(views), figsize=(3.2 * len(views), 3.4), squeeze=False)
-    for index, (view, uv) in enumerate(zip(views, detected)):
+    for index, (view, uv) in enumerate(zip(views, detected, strict=True)):
         ax = axes[0, index]
         rows, cols = np.nonzero(view.mask)
         pad = 20

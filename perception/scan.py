@@ -107,7 +107,8 @@ def locate_keypoints(model: TrainedModel, views: Sequence[View], tolerance: floa
     detections = detect_all(model, views)
     points, used = [], []
     for k, name in enumerate(model.keypoint_names):
-        origins, directions = zip(*(view.camera.rays(detection.uv[[k]]) for view, detection in zip(views, detections)))
+        rays = [view.camera.rays(detection.uv[[k]]) for view, detection in zip(views, detections, strict=True)]
+        origins, directions = zip(*rays, strict=True)
         result = triangulate(np.concatenate(origins), np.concatenate(directions), tolerance)
         points.append(result.point)
         used.append(result.inliers)
@@ -121,7 +122,8 @@ def perceive(instance: ObjectInstance, views: Sequence[View], cloud: SurfaceClou
     """The three-level representation of the object seen in ``views`` and fused into ``cloud``
     (class taken from ``instance``, never its geometry)."""
     if model.object_class != instance.object_class:
-        raise PerceptionError(f"the keypoint model is for {model.object_class}, the object is a {instance.object_class}")
+        raise PerceptionError(f"the keypoint model is for {model.object_class}, "
+                              f"the object is a {instance.object_class}")
     keypoints, used, detected = locate_keypoints(model, views, settings.tolerance)
     frames = link_frames(keypoints, instance.links, cloud.points)
     return PerceivedObject(instance.object_class, cloud, model.keypoint_names, keypoints, instance.links,

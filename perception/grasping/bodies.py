@@ -12,9 +12,9 @@ body's own pose is ``physics.pose(name) @ frame_in_com``.
 
 from __future__ import annotations
 
+import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
-import xml.etree.ElementTree as ET
 
 import numpy as np
 

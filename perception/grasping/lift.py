@@ -10,8 +10,8 @@ or with 20 iterations, wrapping three-finger grasps that hold at 1/240 s and 50 
 the Panda's gear-coupled fingers drift apart. The protocol, in the world frame (metres, s):
 
 1. the hand, opened to the grasp's ``opening`` amplitude, is checked for penetrating the
-   table or the object at the grasp pose and at the pre-grasp pose (the grasp pose moved back ``approach`` along the hand's
-   approach axis); deep penetration ends the test with a reason naming it;
+   table or the object at the grasp pose and at the pre-grasp pose (the grasp pose moved back
+   ``approach`` along the hand's approach axis); deep penetration ends the test with a reason naming it;
 2. the object settles on the table with the hand at the pre-grasp pose;
 3. linear approach to the grasp pose;
 4. every joint is driven along the grasp's eigengrasp towards amplitude 1 (or
@@ -185,7 +185,7 @@ class LiftWorld:
         force of the touch links it moves; a revolute joint that force at their lever
         (distance from its axis), at most its URDF effort; a joint moving no touch link its effort."""
         h, spec, physics, bullet = self.hand, self.spec, self.physics, self.physics.bullet
-        pressing = dict(zip(spec.touch_links, self.touch_forces(eigengrasp)))
+        pressing = dict(zip(spec.touch_links, self.touch_forces(eigengrasp), strict=True))
         parents = {j: bullet.getJointInfo(h.uid, j)[16] for j in range(max(h.links.values()) + 1)}
         forces = []
         for j in h.joints:
@@ -263,7 +263,7 @@ class LiftWorld:
         """Position targets for the hand's joints (clipped to their limits), at the force limits
         and at most the URDF's joint velocity limits."""
         q = np.clip(q, self.hand.limits[:, 0], self.hand.limits[:, 1])
-        for j, target, force, speed in zip(self.hand.joints, q, self.forces, self.hand.speeds):
+        for j, target, force, speed in zip(self.hand.joints, q, self.forces, self.hand.speeds, strict=True):
             extra = {"maxVelocity": float(speed)} if speed > 0 else {}
             self._motor(self.hand.uid, j, self._position_control, targetPosition=float(target), force=float(force),
                         **extra)

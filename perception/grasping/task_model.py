@@ -223,7 +223,8 @@ def transferred(model: TaskModel, target_class: str) -> TaskModel:
     for a, b in model.links:
         if a not in to_target or b not in to_target or frozenset((to_target[a], to_target[b])) not in target_links:
             raise PerceptionError(f"transfer {target_class}<-{source}: the {source} link "
-                                  f"{model.keypoint_names[a]}-{model.keypoint_names[b]} maps onto no {target_class} link")
+                                  f"{model.keypoint_names[a]}-{model.keypoint_names[b]} "
+                                  f"maps onto no {target_class} link")
         links.append((to_target[a], to_target[b]))
     frames = tuple(FrameModel(to_target[f.keypoint], f.link, f.mixture, f.reference) for f in model.frames)
     return TaskModel(target_class, model.task, target.keypoint_names, tuple(links), frames, model.source_class)

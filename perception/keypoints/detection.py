@@ -61,7 +61,7 @@ def detect_all(model: TrainedModel, views: Sequence[View]) -> list[Detection]:
     network.train(was_training)
     uv, confidence = peaks(heat, model.settings.blur)
     detections = []
-    for window, points, score in zip(windows, uv.numpy(), confidence.numpy()):
+    for window, points, score in zip(windows, uv.numpy(), confidence.numpy(), strict=True):
         full = window.to_full(points * model.settings.stride + (model.settings.stride - 1) / 2, size)
         detections.append(Detection(model.keypoint_names, full, score.astype(float)))
     return detections

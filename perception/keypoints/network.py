@@ -79,7 +79,8 @@ class StackedHourglass(nn.Module):
     def forward(self, image: torch.Tensor) -> list[torch.Tensor]:
         x = self.stem(image - 0.5)
         heatmaps = []
-        for index, (hourglass, features, head) in enumerate(zip(self.hourglasses, self.features, self.heads)):
+        stacks = zip(self.hourglasses, self.features, self.heads, strict=True)
+        for index, (hourglass, features, head) in enumerate(stacks):
             y = features(hourglass(x))
             heatmap = head(y)
             heatmaps.append(heatmap)

@@ -129,7 +129,7 @@ def test_three_keypoint_frames_move_rigidly() -> None:
     t = pose_of(rotation_about([0.3, -1.0, 0.5], 2.1), np.array([0.4, -0.2, 0.7]))
     before = link_frames(HAMMER_LIKE, LINKS)
     after = link_frames(_moved(HAMMER_LIKE, t), LINKS)
-    for old, new in zip(before, after):
+    for old, new in zip(before, after, strict=True):
         np.testing.assert_allclose(new.pose, t @ old.pose, atol=1e-12)
         assert new.length == pytest.approx(old.length)
 
@@ -142,7 +142,7 @@ def test_two_keypoint_frames_move_rigidly_about_the_vertical(angle: float) -> No
     t = pose_of(rotation_about([0, 0, 1], angle), np.array([0.3, 0.1, 0.02]))
     before = link_frames(keypoints, [(0, 1)], cloud)
     after = link_frames(_moved(keypoints, t), [(0, 1)], _moved(cloud, t))
-    for old, new in zip(before, after):
+    for old, new in zip(before, after, strict=True):
         np.testing.assert_allclose(new.pose, t @ old.pose, atol=1e-9)
 
 
@@ -155,6 +155,6 @@ def test_frames_of_object_instances_are_rigid(object_class: str) -> None:
     before = link_frames(obj.keypoints, obj.links, cloud)
     after = link_frames(_moved(obj.keypoints, t), obj.links, _moved(cloud, t))
     assert len(before) == 2 * len(obj.links)
-    for old, new in zip(before, after):
+    for old, new in zip(before, after, strict=True):
         _assert_frame(old, obj.keypoints, obj.links)
         np.testing.assert_allclose(new.pose, t @ old.pose, atol=1e-9)

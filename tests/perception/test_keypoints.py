@@ -19,7 +19,6 @@ from joinery.perception.render import View
 from tests.perception.helpers import TINY
 
 
-
 def test_network_gives_one_heatmap_per_keypoint_and_stack():
     network = StackedHourglass(keypoints=5, channels=16, stacks=2, depth=3, stride=2)
     heatmaps = network(torch.zeros(3, 3, 64, 64))
@@ -54,11 +53,11 @@ def test_training_crops_hold_the_object_and_its_keypoints():
 def test_training_is_deterministic_for_a_seed():
     first, second, other = train("cup", TINY, seed=3), train("cup", TINY, seed=3), train("cup", TINY, seed=4)
     same = [torch.equal(a, b) for a, b in zip(first.network.state_dict().values(),
-                                                second.network.state_dict().values())]
+                                                second.network.state_dict().values(), strict=True)]
     assert all(same)
     assert first.losses == second.losses
     assert not all(torch.equal(a, b) for a, b in zip(first.network.state_dict().values(),
-                                                      other.network.state_dict().values()))
+                                                      other.network.state_dict().values(), strict=True))
 
 
 def test_saved_model_loads_with_the_same_weights(tmp_path):
@@ -68,7 +67,7 @@ def test_saved_model_loads_with_the_same_weights(tmp_path):
     loaded = load_or_train("spoon", TINY, seed=1, directory=tmp_path)
     assert loaded.keypoint_names == model.keypoint_names and loaded.settings == TINY
     assert loaded.seconds == model.seconds  # read from the file: a retrained model would take its own time
-    for a, b in zip(model.network.state_dict().values(), loaded.network.state_dict().values()):
+    for a, b in zip(model.network.state_dict().values(), loaded.network.state_dict().values(), strict=True):
         assert torch.equal(a, b)
 
 

@@ -55,14 +55,14 @@ def test_parts_keypoints_and_skeleton(obj: ObjectInstance) -> None:
     assert obj.keypoints.shape == (len(obj.keypoint_names), 3)
     assert len(set(obj.keypoint_names)) == len(obj.keypoint_names)
     assert len(obj.links) == len(obj.link_parts) > 0
-    for (a, b), part in zip(obj.links, obj.link_parts):
+    for (a, b), part in zip(obj.links, obj.link_parts, strict=True):
         assert 0 <= a < len(obj.keypoints) and 0 <= b < len(obj.keypoints) and a != b
         assert part in mesh.part_names
     distances = np.linalg.norm(obj.keypoints[:, None] - obj.keypoints[None], axis=2)
     assert distances[~np.eye(len(distances), dtype=bool)].min() > 0.005   # distinguishable
     low, high = mesh.bounds()
     assert ((obj.keypoints >= low - 0.005) & (obj.keypoints <= high + 0.005)).all()
-    for name, point in zip(obj.keypoint_names, obj.keypoints):
+    for name, point in zip(obj.keypoint_names, obj.keypoints, strict=True):
         np.testing.assert_array_equal(obj.keypoint(name), point)
 
 

@@ -181,7 +181,7 @@ PLATE = box((0.2, 0.2, PLANE_Z), (0.0, 0.0, PLANE_Z / 2))
 
 def _fuse(scene: Scene, cameras: list[Camera], seeds: list[int | None]) -> SurfaceCloud:
     volume = PsdfVolume()
-    for camera, seed in zip(cameras, seeds):
+    for camera, seed in zip(cameras, seeds, strict=True):
         view = render(scene, camera)
         if seed is not None:
             view = add_noise(view, np.random.default_rng(seed))
@@ -324,8 +324,8 @@ def test_sphere_coverage_grows_and_sigma_falls_with_views(sphere_clouds, kind: s
         coverage.append(np.mean(cKDTree(cloud.points).query(truth)[0] <= 0.002))
         sizes.append(len(cloud))
         sigmas.append(np.median(cloud.sigma))
-    assert all(later > earlier for earlier, later in zip(coverage, coverage[1:])), coverage
-    assert all(later > earlier for earlier, later in zip(sizes, sizes[1:])), sizes
+    assert all(later > earlier for earlier, later in itertools.pairwise(coverage)), coverage
+    assert all(later > earlier for earlier, later in itertools.pairwise(sizes)), sizes
     assert coverage[0] < 0.35 and coverage[-1] > 0.9
     assert sigmas[-1] < sigmas[0]
 

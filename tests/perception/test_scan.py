@@ -16,7 +16,6 @@ from joinery.perception.scan import ScanSettings, scan
 from tests.perception.helpers import TINY
 
 
-
 @pytest.fixture(scope="module")
 def cup_model(tmp_path_factory):
     model = train("cup", TINY, seed=0)

@@ -39,7 +39,7 @@ def _least_squares(origins: np.ndarray, directions: np.ndarray) -> np.ndarray:
     b = directions / np.linalg.norm(directions, axis=1, keepdims=True)
     blocks = [np.eye(3) - np.outer(d, d) for d in b]
     design = np.concatenate(blocks)
-    rhs = np.concatenate([m @ a for m, a in zip(blocks, origins)])
+    rhs = np.concatenate([m @ a for m, a in zip(blocks, origins, strict=True)])
     return np.linalg.lstsq(design, rhs, rcond=None)[0]
 
 

@@ -26,9 +26,9 @@ def three() -> Hand:
     return Hand.load("three_finger")
 
 
-def _pose(xyz=(0.0, 0.0, 0.0), rotation=np.eye(3)) -> np.ndarray:
+def _pose(xyz=(0.0, 0.0, 0.0), rotation=None) -> np.ndarray:
     pose = np.eye(4)
-    pose[:3, :3], pose[:3, 3] = rotation, xyz
+    pose[:3, :3], pose[:3, 3] = np.eye(3) if rotation is None else rotation, xyz
     return pose
 
 
@@ -399,7 +399,8 @@ def test_hand_file_that_does_not_fit_its_urdf(tmp_path, change, message):
      r"shapes.urdf: <link name='ball'> <collision> 0 <cone>: unsupported collision geometry"),
     (("package://meshes/cube.obj", "package://meshes/missing.obj"),
      r"<link name='hull'> <collision> 0 <mesh>: mesh 'package://meshes/missing.obj' not found"),
-    (("<box size=\"0.04 0.02 0.01\"/>", "<box size=\"0.04 0.02\"/>"), r"<link name='boxy'> .*size='0.04 0.02' is not 3"),
+    (("<box size=\"0.04 0.02 0.01\"/>", "<box size=\"0.04 0.02\"/>"),
+     r"<link name='boxy'> .*size='0.04 0.02' is not 3"),
 ])
 def test_broken_urdf(tmp_path, change, message):
     with pytest.raises(PerceptionError, match=message):

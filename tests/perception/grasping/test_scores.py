@@ -8,8 +8,16 @@ import numpy as np
 import pytest
 
 from joinery.errors import PerceptionError
-from joinery.perception.grasping.scores import (FRICTION_CONE, ScoreWeights, centre_preference, contact_angle_score,
-                                        grasp_score, recovery_score, surface_variation, task_product)
+from joinery.perception.grasping.scores import (
+    FRICTION_CONE,
+    ScoreWeights,
+    centre_preference,
+    contact_angle_score,
+    grasp_score,
+    recovery_score,
+    surface_variation,
+    task_product,
+)
 
 
 def _tilted(angle: float) -> np.ndarray:

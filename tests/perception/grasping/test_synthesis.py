@@ -8,13 +8,19 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from joinery.executive.cli import EXIT_BAD_INPUT, main
 from joinery.errors import PerceptionError
+from joinery.executive.cli import EXIT_BAD_INPUT, main
 from joinery.perception.grasping.hand import Hand
 from joinery.perception.grasping.planner import GraspingConfig, plan_task_grasp, tasks_of
 from joinery.perception.grasping.scores import ScoreWeights
-from joinery.perception.grasping.synthesis import (Placement, Surface, SynthesisSettings, Synthesiser, contact_normals,
-                                          plan_grasp)
+from joinery.perception.grasping.synthesis import (
+    Placement,
+    Surface,
+    Synthesiser,
+    SynthesisSettings,
+    contact_normals,
+    plan_grasp,
+)
 from joinery.perception.grasping.trial import run_trial
 from joinery.perception.keypoints.training import train
 from joinery.perception.objects import make_instance
