@@ -6,13 +6,13 @@ from collections.abc import Sequence
 from pathlib import Path
 
 import matplotlib
+import numpy as np
+
+from .psdf import SurfaceCloud
+from .render import View
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from .psdf import SurfaceCloud  # noqa: E402
-from .render import View  # noqa: E402
+import matplotlib.pyplot as plt  # noqa: E402  (after choosing the headless backend)
 
 
 def uncertainty_figure(clouds: Sequence[SurfaceCloud], path: Path, title: str = "") -> Path:
