@@ -17,6 +17,7 @@ about the beam axis, so a beam turned over about x fills the same volume.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from itertools import combinations
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -123,12 +124,12 @@ def create_peg(physics: Physics, name: str, pose: Pose) -> Body:
 def touching_beams(task: BeamTask) -> list[tuple[str, str]]:
     """Beam pairs whose joints meet in the goal without a connection of their own (a
     cross piece's free ends against the uprights, say): their blocks interlock too."""
-    holes = {j.name: (b.name, task.geometry.joint_poses[j.name].position)
-             for b in task.assembly.beams for j in b.joints}
-    connected = {frozenset(c.beams) for c in task.assembly.connections}
+    assembly, hole = task.assembly, task.geometry.joint_poses
+    connected = {frozenset(c.beams) for c in assembly.connections}
     pairs = set()
-    for a, pa in holes.values():
-        for b, pb_ in holes.values():
-            if a < b and frozenset((a, b)) not in connected and np.linalg.norm(pa - pb_) < PROFILE:
-                pairs.add((a, b))
+    for joint_a, joint_b in combinations([j.name for b in assembly.beams for j in b.joints], 2):
+        a, b = sorted((assembly.beam_of_joint(joint_a), assembly.beam_of_joint(joint_b)))
+        if (a != b and frozenset((a, b)) not in connected
+                and np.linalg.norm(hole[joint_a].position - hole[joint_b].position) < PROFILE):
+            pairs.add((a, b))
     return sorted(pairs)

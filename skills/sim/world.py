@@ -325,10 +325,11 @@ class SimWorld:
         return frozenset(self._seats) | {self.task.assembly.base}
 
     def connection_of(self, peg: str) -> Connection:
-        for c in self.task.assembly.connections:
-            if c.peg == peg:
-                return c
-        raise SimulationError(f"{peg} is the peg of no connection of {self.task.name}")
+        """The connection ``peg`` fastens (``Assembly.connection_of_peg``; a ``SimulationError`` when none)."""
+        try:
+            return self.task.assembly.connection_of_peg(peg)
+        except KeyError:
+            raise SimulationError(f"{peg} is the peg of no connection of {self.task.name}") from None
 
     def pin(self, peg: str) -> None:
         """Pin the peg and the two beams of its connection rigidly at their current poses."""
