@@ -9,6 +9,7 @@ from pathlib import Path
 import pytest
 
 from joinery.domains.beams import facts as beam_facts
+from joinery.domains.beams.fluents import things_in_assembly
 from joinery.domains.beams.task import ABSTRACT, COARSE, DIAGNOSIS, DOMAINS, FINE_MOTION, FINE_TASK, BeamTask
 from joinery.domains.beams.transitions import Sequencing
 from joinery.planners.problem import Problem
@@ -123,7 +124,7 @@ def test_diagnosis_reports_the_beams_that_cannot_be_placed():
     problem = Problem("diagnosis", DIAGNOSIS, CYCLE + (("idle_allowed",),), frozenset(), (), 3, 3)
     outcome = optimise(problem, 3, (), "diagnose")
     assert outcome.status is PlanStatus.SOLVED
-    assert sorted(f[1] for f in outcome.final if f[0] == "in_assembly") == ["base", "g", "m"]
+    assert sorted(things_in_assembly(outcome.final)) == ["base", "g", "m"]
     assert [str(a) for a in outcome.actions] == ["assemble(m)", "assemble(g)"]  # an idle step may come anywhere
 
 

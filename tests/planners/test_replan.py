@@ -5,6 +5,7 @@ from __future__ import annotations
 import pytest
 
 from joinery.domains.beams.task import BeamTask
+from joinery.domains.robot.fluents import in_hand_f, moved_f
 from joinery.planners.pipeline import Start, plan_task
 from joinery.planners.result import PlanStatus
 from joinery.planners.validate import replay
@@ -51,8 +52,7 @@ def test_an_observed_misaligned_beam_is_pushed_before_the_next_insertion(d1):
 def test_a_peg_that_did_not_go_in_is_fastened_first(d1):
     task, result = d1
     start = _after(task, result, 11)  # robot in the assembly area holding peg_c1
-    fine = start.fine - {("in_hand_f", "rob0", "peg_c1")}
-    fine = {f for f in fine if not (f[0] == "loc_f" and f[1] == "peg_c1")} | {("loc_f", "peg_c1", "table_1")}
+    fine = moved_f(start.fine - {in_hand_f("rob0", "peg_c1")}, "peg_c1", "table_1")
     start = Start(task.fine_system.project(frozenset(fine)), frozenset(fine))
     again = plan_task(task, start=start)
     assert again.status is PlanStatus.SOLVED
@@ -64,7 +64,7 @@ def test_a_peg_that_did_not_go_in_is_fastened_first(d1):
 def test_a_robot_left_near_a_location_moves_back_locally(d1):
     task, result = d1
     start = _after(task, result, 12)
-    fine = {f for f in start.fine if not (f[0] == "loc_f" and f[1] == "rob0")} | {("loc_f", "rob0", "near_tgt_peg_c1")}
+    fine = moved_f(start.fine, "rob0", "near_tgt_peg_c1")
     again = plan_task(task, start=Start(start.coarse, frozenset(fine)))
     assert again.status is PlanStatus.SOLVED
     assert again.fine[0].name in ("move_local", "move_f")

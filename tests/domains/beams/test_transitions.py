@@ -5,6 +5,7 @@ from __future__ import annotations
 import pytest
 
 from joinery.domains.beams.facts import ROBOT, coarse_initial_state, fine_initial_state
+from joinery.domains.beams.fluents import misaligned_beams
 from joinery.domains.beams.geometry import solve_geometry
 from joinery.domains.beams.locations import build_location_graph
 from joinery.domains.beams.transitions import CoarseSystem, FineSystem, Sequencing
@@ -83,7 +84,7 @@ def test_coarse_accepts_a_valid_prefix(d1):
     state = _replay(system, coarse_initial_state(d1), _fetch("b4") + [_act("assemble", "b4")])
     assert ("in_assembly", "b4") in state
     assert ("loc", "b4", "assembly_area") in state and ("loc", ROBOT, "assembly_area") in state
-    assert not any(f[0] == "misaligned" for f in state)
+    assert not misaligned_beams(state)
 
 
 def test_coarse_rejects_what_the_domain_forbids(d1):
