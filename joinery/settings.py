@@ -305,8 +305,9 @@ def _resolve(cls: type, loc: tuple[Any, ...]) -> tuple[tuple[Any, ...], list[str
             continue
         kept.append(part)
         if is_dataclass(current) and isinstance(part, str):
-            known = [f.name for f in fields(current) if f.init]
-            current = get_type_hints(current, include_extras=True).get(part, Any)
+            keys = _written_keys(current)
+            known = list(keys)
+            current = get_type_hints(current, include_extras=True).get(keys.get(part, part), Any)
         elif get_origin(current) in (tuple, list) and isinstance(part, int):
             args = get_args(current)
             current = args[0] if len(args) == 2 and args[1] is Ellipsis else (args[part] if part < len(args) else Any)
@@ -316,6 +317,20 @@ def _resolve(cls: type, loc: tuple[Any, ...]) -> tuple[tuple[Any, ...], list[str
         else:
             current = Any
     return tuple(kept), known, parent, _unwrap(current)
+
+
+def _written_keys(cls: Any) -> dict[str, str]:
+    """The keys a file writes for a dataclass's fields (a field's alias, else its name) → field names."""
+    hints = get_type_hints(cls, include_extras=True)
+    keys = {}
+    for f in fields(cls):
+        if not f.init:
+            continue
+        hint = hints.get(f.name)
+        metadata = get_args(hint)[1:] if get_origin(hint) is Annotated else ()
+        alias = next((m.alias for m in metadata if isinstance(getattr(m, "alias", None), str)), None)
+        keys[alias or f.name] = f.name
+    return keys
 
 
 def _unwrap(tp: Any) -> Any:

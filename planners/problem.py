@@ -12,8 +12,9 @@ from .result import Fluent, State, Term
 class Problem:
     """One horizon search: the plan length lies in ``lower..upper`` (both admissible).
 
-    ``facts`` are static atoms (terms, possibly nested: ``("start", ("loc", "a", "left"))``); ``initial`` the inertial fluents at step 0 (given to
-    the programs as ``init/1``); ``goal`` the fluents required at the horizon.
+    ``facts`` are static atoms (terms, possibly nested: ``("start", ("loc", "a", "left"))``);
+    ``initial`` the inertial fluents at step 0 (given to the programs as ``init/1``); ``goal``
+    the fluents required at the horizon.
     """
 
     label: str

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Literal
 
+import pydantic
 import pytest
 from annotated_types import Ge, Gt, MinLen
 from pydantic import AllowInfNan
@@ -197,3 +198,17 @@ def test_problems_go_into_one_config_error_naming_the_source():
     assert error.value.path == "tasks/d1.yaml"
     assert len(error.value.problems) == 2
     assert str(error.value).startswith("tasks/d1.yaml: 2 problem(s):\n  - key simulation.gui")
+
+
+@dataclass(frozen=True)
+class Aliased:
+    from_: Annotated[float, pydantic.Field(alias="from")] = 0.0
+    to: float = 1.0
+
+
+def test_a_field_written_under_an_alias_is_named_by_its_alias():
+    assert parse(Aliased, {"from": 0.5}, "a.yaml") == Aliased(from_=0.5)
+    with pytest.raises(ConfigError) as caught:
+        parse(Aliased, {"frm": 0.5, "to": "x"}, "a.yaml", "range")
+    assert caught.value.problems == ["unknown key range.frm (did you mean range.from?)",
+                                     "key range.to: expected a number, found a string ('x')"]
