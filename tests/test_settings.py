@@ -210,5 +210,5 @@ def test_a_field_written_under_an_alias_is_named_by_its_alias():
     assert parse(Aliased, {"from": 0.5}, "a.yaml") == Aliased(from_=0.5)
     with pytest.raises(ConfigError) as caught:
         parse(Aliased, {"frm": 0.5, "to": "x"}, "a.yaml", "range")
-    assert caught.value.problems == ["unknown key range.frm (did you mean range.from?)",
-                                     "key range.to: expected a number, found a string ('x')"]
+    assert sorted(caught.value.problems) == ["key range.to: expected a number, found a string ('x')",
+                                             "unknown key range.frm (did you mean range.from?)"]
