@@ -63,6 +63,11 @@ class Plan(_Behaviour):
         self.thread: threading.Thread | None = None
 
     def initialise(self) -> None:
+        rt = self.runtime
+        if rt.pending_replan is not None:
+            rt.replans += 1
+            rt.event("replan", reason=rt.pending_replan)
+            rt.pending_replan = None
         self.result: PlanResult | None = None
         self.error: str | None = None
         self.cancel = threading.Event()
@@ -82,6 +87,8 @@ class Plan(_Behaviour):
         rt = self.runtime
         if self.error is not None or self.result is None:
             rt.internal_errors += 1
+            rt.plans_failed += 1
+            rt.failed("the planner raised")
             rt.event("error", where="plan", message=self.error)
             return Status.FAILURE
         result = self.result
@@ -91,6 +98,8 @@ class Plan(_Behaviour):
         rt.progress(f"plan: {result.status.value}, {len(result.fine)} fine actions "
                     f"({result.seconds.get('total', 0):.2f} s)")
         if result.status is not PlanStatus.SOLVED:
+            rt.plans_failed += 1
+            rt.failed(f"no plan ({result.status.value}: {result.reason})")
             return Status.FAILURE
         self.blackboard.set(PLAN, result)
         return Status.SUCCESS
@@ -200,7 +209,7 @@ class Execute(_Behaviour):
         problems = self._observe(action, outcome)
         if outcome.success and not problems:
             return Status.RUNNING
-        self._replan(action, outcome, problems)
+        self._note_failure(action, outcome, problems)
         return Status.FAILURE
 
     def _inject_fault(self, action: Action, outcome: SkillOutcome) -> None:
@@ -208,6 +217,7 @@ class Execute(_Behaviour):
         assert call is not None
         fault = rt.faults.after(call, rt.world, rt.task) if outcome.success else None
         if fault:
+            rt.failures[action.name] = rt.failures.get(action.name, 0) + 1
             rt.event("fault", action=str(action), message=fault)
 
     def _observe(self, action: Action, outcome: SkillOutcome) -> list[str]:
@@ -221,11 +231,11 @@ class Execute(_Behaviour):
         rt.note_completion(rt.task.progress(observed).completion)
         return problems
 
-    def _replan(self, action: Action, outcome: SkillOutcome, problems: list[str]) -> None:
+    def _note_failure(self, action: Action, outcome: SkillOutcome, problems: list[str]) -> None:
+        """Count the failure; the next planning attempt is the replan (``Plan.initialise``)."""
         rt = self.runtime
         if not outcome.success:
             rt.failures[action.name] = rt.failures.get(action.name, 0) + 1
         what = "failed: " + outcome.message if not outcome.success else "left the world off plan"
         rt.progress(f"  {action} {what}" + (f" ({'; '.join(problems)})" if problems else ""))
-        rt.replans += 1
-        rt.event("replan", action=str(action), reason=outcome.message if not outcome.success else "; ".join(problems))
+        rt.failed(f"{action} {what}" + (f" ({'; '.join(problems)})" if problems else ""))

@@ -5,7 +5,9 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import os
 import sys
+import traceback
 from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -19,7 +21,8 @@ if TYPE_CHECKING:
 
 log = logging.getLogger(__name__)
 
-EXIT_OK, EXIT_NO_PLAN, EXIT_BAD_INPUT, EXIT_FAILURE = 0, 1, 2, 3
+EXIT_OK, EXIT_NO_PLAN, EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
+"""Every command: 0 done, 1 no plan / incomplete, 2 bad input, 3 an internal or plugin failure, 130 Ctrl-C."""
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -251,15 +254,27 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     level = {0: logging.WARNING, 1: logging.INFO}.get(args.verbose, logging.DEBUG)
     logging.basicConfig(level=level, format="%(levelname)s %(name)s: %(message)s")
+    commands = {"plan": _plan, "run": _run, "tree": _tree, "skills": _skills, "domains": _domains, "scan": _scan,
+                "grasp": _grasp, "train-keypoints": _train_keypoints}
     try:
-        commands = {"plan": _plan, "run": _run, "tree": _tree, "skills": _skills, "domains": _domains, "scan": _scan,
-                    "grasp": _grasp, "train-keypoints": _train_keypoints}
         return commands[args.command](args)
     except InputError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except JoineryError as exc:
         print(f"error: {exc}", file=sys.stderr)
+        return EXIT_FAILURE
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except BrokenPipeError:  # the reader went away (joinery skills | head): nothing more to say
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return EXIT_OK
+    except Exception as exc:  # a bug: say what and where, the traceback only when asked for (-v)
+        if args.verbose:
+            traceback.print_exc()
+        print(f"internal error in joinery {args.command}: {type(exc).__name__}: {exc}"
+              + ("" if args.verbose else " (run with -v for the traceback)"), file=sys.stderr)
         return EXIT_FAILURE
 
 

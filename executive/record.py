@@ -5,7 +5,12 @@ A run's directory holds
 - ``events.jsonl``: one JSON object per line, ``{"t_sim", "t_wall", "kind", ...payload}``,
   flushed after every line so that a crashed run leaves a readable record;
 - ``plan.json``: the plan executed (the latest after replanning);
-- ``summary.json``: the ``Summary`` of the run, written once at its end (absent after a crash).
+- ``summary.json``: the ``Summary`` of the run, written once at its end (absent after a crash);
+- ``run.gif`` and ``completion.png`` (``executive.report``), written at the end.
+
+While the run goes, these are written into a fresh sibling directory
+(``.<name>.running-<pid>``), moved into place when the run ends: an earlier record in the
+same place is replaced only then, and never by a run that fails to start or is killed.
 
 ``t_sim`` is simulated seconds since the world was built, ``t_wall`` wall-clock seconds
 since the record was opened.
@@ -17,12 +22,16 @@ import dataclasses
 import enum
 import json
 import logging
+import os
+import shutil
 import time
 from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import TracebackType
 from typing import Any, TextIO
+
+from joinery.errors import ConfigError
 
 log = logging.getLogger(__name__)
 
@@ -75,12 +84,17 @@ class Summary:
     completion: float
     actions_executed: int
     replans: int
+    """Planning attempts after the first (at most the task's ``max_replans``)."""
     counts: Mapping[str, int] = field(default_factory=dict)
+    plans_failed: int = 0
+    """Planning attempts that found no plan (unsatisfiable, timeout, the planner raised)."""
     failures: Mapping[str, int] = field(default_factory=dict)
-    """Failed actions per skill name."""
+    """Failed actions per skill name, those that an injected fault spoiled included."""
     sim_seconds: float = 0.0
     wall_seconds: float = 0.0
     seed: int = 0
+    reason: str = ""
+    """Why the run stopped: the goal reached, the replan budget spent, a time limit, interrupted..."""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "status", RunStatus(self.status))
@@ -93,10 +107,12 @@ class Summary:
             **dict(self.counts),
             "actions_executed": self.actions_executed,
             "replans": self.replans,
+            "plans_failed": self.plans_failed,
             "failures": dict(sorted(self.failures.items())),
             "sim_seconds": self.sim_seconds,
             "wall_seconds": self.wall_seconds,
             "seed": self.seed,
+            "reason": self.reason,
         }
 
     @classmethod
@@ -125,34 +141,58 @@ def _dump(data: object, **kwargs: Any) -> str:
     return json.dumps(data, default=_jsonable, **kwargs)
 
 
+def check_output(out_dir: Path, source: str = "command line") -> None:
+    """Refuse a record directory that would overwrite something that is no run record
+    (``ConfigError`` naming it): a file, or a directory with files but no ``events.jsonl``."""
+    out_dir = Path(out_dir)
+    if out_dir.exists() and not out_dir.is_dir():
+        raise ConfigError(source, [f"output {out_dir}: is a file, not a directory for the run record"])
+    if out_dir.is_dir() and any(out_dir.iterdir()) and not (out_dir / EVENTS).is_file():
+        raise ConfigError(source, [f"output {out_dir}: a directory that is not empty and holds no run record "
+                                   f"({EVENTS}): refusing to replace it"])
+
+
 class RunRecord:
     """Writes one run's directory; ``sim_clock`` returns the simulated time for each event.
 
-    Opening a record starts a fresh ``events.jsonl`` and removes a ``plan.json`` and
-    ``summary.json`` left by an earlier run in the same directory.
+    Nothing of an earlier record is touched while the run goes: the record is written,
+    as it happens, into a fresh sibling directory (``.<name>.running-<pid>``), and
+    ``close()`` moves it into place, replacing the earlier record. A run that is killed
+    leaves its fresh directory (readable) and the earlier record as they were.
     """
 
     def __init__(self, out_dir: Path, sim_clock: Callable[[], float] | None = None) -> None:
         self.out_dir = Path(out_dir)
-        self.out_dir.mkdir(parents=True, exist_ok=True)
-        for stale in (PLAN, SUMMARY):
-            (self.out_dir / stale).unlink(missing_ok=True)
+        check_output(self.out_dir)
+        self.out_dir.parent.mkdir(parents=True, exist_ok=True)
+        self.work_dir = self.out_dir.parent / f".{self.out_dir.name}.running-{os.getpid()}"
+        if self.work_dir.exists():
+            shutil.rmtree(self.work_dir)
+        self.work_dir.mkdir()
         self.sim_clock = sim_clock
         self._started = time.monotonic()
-        self._events: TextIO | None = open(self.events_path, "w", encoding="utf-8")  # noqa: SIM115 (closed in close())
+        self._events: TextIO | None = open(self.work_dir / EVENTS, "w", encoding="utf-8")  # noqa: SIM115 (closed in close())
         self.count = 0
+
+    def path(self, name: str) -> Path:
+        """Where the record's file ``name`` is: the fresh directory while open, then its place."""
+        return (self.work_dir if self._open else self.out_dir) / name
+
+    @property
+    def _open(self) -> bool:
+        return getattr(self, "_events", None) is not None
 
     @property
     def events_path(self) -> Path:
-        return self.out_dir / EVENTS
+        return self.path(EVENTS)
 
     @property
     def plan_path(self) -> Path:
-        return self.out_dir / PLAN
+        return self.path(PLAN)
 
     @property
     def summary_path(self) -> Path:
-        return self.out_dir / SUMMARY
+        return self.path(SUMMARY)
 
     def event(self, kind: str, **fields: Any) -> dict[str, Any]:
         """Append one event line and flush it; ``t_sim`` in ``fields`` overrides the clock.
@@ -190,10 +230,16 @@ class RunRecord:
         return path
 
     def close(self) -> None:
-        if self._events is not None:
-            self._events.close()
-            self._events = None
-            log.info("%s: %d events", self.events_path, self.count)
+        """Close the events file and move the record into place (replacing an earlier one)."""
+        if self._events is None:
+            return
+        self._events.close()
+        self._events = None
+        if self.out_dir.exists():
+            check_output(self.out_dir)  # still a record (or empty): replace it
+            shutil.rmtree(self.out_dir)
+        self.work_dir.rename(self.out_dir)
+        log.info("%s: %d events", self.events_path, self.count)
 
     def __enter__(self) -> RunRecord:
         return self

@@ -9,6 +9,7 @@ from collections.abc import Callable
 
 import numpy as np
 import py_trees
+from py_trees.common import Status
 
 from joinery.domains.api import DomainTask
 from joinery.errors import ConfigError
@@ -16,7 +17,7 @@ from joinery.skills.registry import SkillRegistry
 
 from .config import TaskConfig
 from .faults import FaultInjector, unknown_faults
-from .record import RunRecord, RunStatus, Summary
+from .record import RunRecord, RunStatus, Summary, check_output
 from .report import plot_completion, write_gif
 from .runtime import Runtime
 from .tree import build_tree
@@ -46,16 +47,20 @@ def run_task(config: TaskConfig, progress: Callable[[str], None] = lambda text: 
              skills: SkillRegistry | None = None) -> Summary:
     """Plan and carry out ``config``'s task in simulation; the record is written as it goes.
 
-    Bad input (the task, missing skills, unknown faults) is refused with ``InputError``
-    before the world is built or the record directory touched.
+    Bad input (the task, the tree, missing skills, unknown faults, an output that is no
+    record) is refused with ``InputError`` before the world is built or any record is
+    touched. Ctrl-C stops the run: its record is finished (reason ``interrupted``) and
+    the ``KeyboardInterrupt`` goes on to the caller.
     """
     task = config.load()
     skills = skills or SkillRegistry.discover()
     check_skills(config, task, skills)
+    check_output(config.output, str(config.path or "command line"))
     tree = build_tree(config)
     sim = config.simulation
     world = task.build_world(sim, config.seed)
     record = RunRecord(config.output, sim_clock=lambda: world.time)
+    progress(f"record: {record.work_dir} (moved to {config.output} when the run ends)")
     for message in skills.load_errors:
         record.event("error", where="skills", message=message)
     runtime = Runtime(domain=config.domain, task=task, world=world, skills=skills,
@@ -64,37 +69,65 @@ def run_task(config: TaskConfig, progress: Callable[[str], None] = lambda text: 
                       faults=FaultInjector(dict(config.faults), np.random.default_rng(config.seed)),
                       progress=progress, frame_every=sim.frame_every if sim.gif else 0.0)
     runtime.event("status", message="start", task=str(config.path), domain=config.domain, seed=config.seed,
-                  faults=dict(config.faults))
-    status = RunStatus.INCOMPLETE
+                  faults=dict(config.faults), max_replans=config.max_replans)
+    interrupted = False
     try:
-        tree.setup(timeout=30, runtime=runtime)
-        while world.time < sim.sim_time_limit:
-            steps = world.steps
-            tree.tick()
-            if tree.root.status in (py_trees.common.Status.SUCCESS, py_trees.common.Status.FAILURE):
-                break
-            if world.steps == steps:
-                time.sleep(IDLE_TICK)  # the planner is thinking: leave it the interpreter
-        if tree.root.status is py_trees.common.Status.RUNNING:  # the time limit: stop a planner or skill
-            tree.root.stop(py_trees.common.Status.INVALID)
-        progress_now = task.progress(task.observe(world).fine)
-        status = RunStatus.COMPLETE if progress_now.complete else (
+        try:
+            tree.setup(timeout=30, runtime=runtime)
+            _tick_to_end(tree, runtime, sim.sim_time_limit)
+        except KeyboardInterrupt:
+            interrupted = True
+        finally:
+            if tree.root.status is Status.RUNNING:  # a limit or Ctrl-C: stop a planner or skill still running
+                tree.root.stop(Status.INVALID)
+        reached = task.progress(task.observe(world).fine)
+        status = RunStatus.COMPLETE if reached.complete else (
             RunStatus.ERROR if runtime.internal_errors else RunStatus.INCOMPLETE)
-        completion, counts = progress_now.completion, dict(progress_now.counts)
+        completion, counts = reached.completion, dict(reached.counts)
+        reason = "interrupted" if interrupted else _stop_reason(config, runtime, tree, reached.complete)
     except Exception:
-        status = RunStatus.ERROR
+        status, completion, counts = RunStatus.ERROR, 0.0, {}
+        reason = "the executive failed (traceback in the error event)"
         runtime.event("error", where="executive", message=traceback.format_exc())
-        completion, counts = 0.0, {}
     summary = Summary(status=status, completion=completion, counts=counts,
                       actions_executed=runtime.actions_executed, replans=runtime.replans,
-                      failures=dict(runtime.failures), sim_seconds=round(world.time, 3),
-                      wall_seconds=round(runtime.wall(), 3), seed=config.seed)
-    runtime.event("status", message=str(status), completion=summary.completion)
+                      plans_failed=runtime.plans_failed, failures=dict(runtime.failures),
+                      sim_seconds=round(world.time, 3), wall_seconds=round(runtime.wall(), 3), seed=config.seed,
+                      reason=reason)
+    runtime.event("status", message=str(status), completion=summary.completion, reason=reason)
     record.write_summary(summary)
     if runtime.frames:
-        write_gif(runtime.frames, config.output / "run.gif", sim.frame_every)
+        write_gif(runtime.frames, record.path("run.gif"), sim.frame_every)
     plot_completion([(0.0, 0.0), *runtime.completion, (world.time, summary.completion)],
-                    config.output / "completion.png", f"{task.name} (seed {config.seed})")
+                    record.path("completion.png"), f"{task.name} (seed {config.seed})")
     record.close()
     world.close()
+    if interrupted:
+        raise KeyboardInterrupt
     return summary
+
+
+def _tick_to_end(tree: py_trees.trees.BehaviourTree, runtime: Runtime, sim_time_limit: float) -> None:
+    """Tick until the tree succeeds or fails, or the simulated time limit is reached."""
+    world = runtime.world
+    while world.time < sim_time_limit:
+        steps = world.steps
+        tree.tick()
+        if tree.root.status in (Status.SUCCESS, Status.FAILURE):
+            return
+        if world.steps == steps:
+            time.sleep(IDLE_TICK)  # the planner is thinking: leave it the interpreter
+
+
+def _stop_reason(config: TaskConfig, runtime: Runtime, tree: py_trees.trees.BehaviourTree, complete: bool) -> str:
+    """Why the run stopped, in words (the final event and the summary carry it)."""
+    last = f"; last: {runtime.last_failure}" if runtime.last_failure else ""
+    if complete:
+        return "the goal is reached"
+    if runtime.world.time >= config.simulation.sim_time_limit:
+        return f"the simulated time limit of {config.simulation.sim_time_limit:g} s is reached{last}"
+    if tree.root.status is Status.FAILURE:
+        if runtime.replans >= config.max_replans:
+            return f"the replan budget is spent ({runtime.replans} of {config.max_replans}){last}"
+        return f"the tree failed{last}"
+    return f"the plan is carried out but the goal is not reached{last}"

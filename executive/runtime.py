@@ -38,6 +38,10 @@ class Runtime:
     failures: dict[str, int] = field(default_factory=dict)
     actions_executed: int = 0
     replans: int = 0
+    plans_failed: int = 0
+    pending_replan: str | None = None
+    """Why the next planning attempt is a replan (set when an action or a plan fails)."""
+    last_failure: str | None = None
     internal_errors: int = 0
     """Failures of the executive's own machinery (a planner that raised): the run's status is error."""
     _next_frame: float = 0.0
@@ -55,6 +59,10 @@ class Runtime:
 
     def event(self, kind: str, **fields: Any) -> None:
         self.record.event(kind, **fields)
+
+    def failed(self, why: str) -> None:
+        """Something failed that sends the tree round again: the next plan is a replan."""
+        self.pending_replan = self.last_failure = why
 
     def note_completion(self, completion: float) -> None:
         """Add a point to the completion-over-time curve when completion changed."""

@@ -69,8 +69,8 @@ def _tick_to_end(tree, seconds=60.0) -> py_trees.common.Status:
     raise AssertionError("the tree did not finish")
 
 
-def _events(tmp_path) -> list[dict]:
-    return [json.loads(line) for line in (tmp_path / "events.jsonl").read_text().splitlines()]
+def _events(record: RunRecord) -> list[dict]:
+    return [json.loads(line) for line in record.events_path.read_text().splitlines()]
 
 
 def test_first_ticks_observe_then_plan_without_blocking(tmp_path):
@@ -89,7 +89,7 @@ def test_d1_is_built_action_by_action(tmp_path):
     assert _tick_to_end(_tree(runtime)) is py_trees.common.Status.SUCCESS
     observed = runtime.task.observe(runtime.world)
     assert sum(1 for f in observed.fine if f[0] == "fastened_f") == 4
-    events = _events(tmp_path)
+    events = _events(runtime.record)
     starts = [e for e in events if e["kind"] == "action_start"]
     skipped = [e for e in events if e["kind"] == "action_end" and e["status"] == "skipped"]
     assert skipped and all(e["action"].startswith("push") for e in skipped)  # nothing was knocked: no pushes
@@ -103,7 +103,7 @@ def test_a_failed_fasten_is_replanned_from_the_observed_state(tmp_path):
     runtime = _runtime(tmp_path, plugin)
     assert _tick_to_end(_tree(runtime)) is py_trees.common.Status.SUCCESS
     assert runtime.replans == 1 and runtime.failures == {"fasten": 1}
-    kinds = [e["kind"] for e in _events(tmp_path)]
+    kinds = [e["kind"] for e in _events(runtime.record)]
     assert kinds.count("plan") == 2 and "replan" in kinds
     fastens = [str(c) for c in plugin.skills["fasten"].calls]
     assert fastens[0] == fastens[1]  # the same peg again, from the robot's observed place
@@ -132,4 +132,33 @@ def test_a_skill_that_always_fails_ends_after_the_replan_budget(tmp_path):
     plugin = ScriptedPlugin(pick_up_f=1000)
     runtime = _runtime(tmp_path, plugin)
     assert _tick_to_end(_tree(runtime)) is py_trees.common.Status.FAILURE
-    assert runtime.replans == d1_config().max_replans + 1
+    assert runtime.replans == d1_config().max_replans  # the budget, never one more
+    events = _events(runtime.record)
+    assert sum(1 for e in events if e["kind"] == "replan") == runtime.replans
+    assert sum(1 for e in events if e["kind"] == "plan") == runtime.replans + 1
+
+
+class Raising:
+    """A skill that raises in its second control period."""
+
+    name = "pick_up_f"
+
+    def run(self, context, call):
+        yield
+        raise RuntimeError("gripper firmware fault")
+
+
+def test_a_skill_that_raises_is_reported_with_its_plugin_and_its_traceback_is_kept(tmp_path):
+    plugin = ScriptedPlugin()
+    plugin.skills["pick_up_f"] = Raising()  # type: ignore[assignment]
+    runtime = _runtime(tmp_path, plugin)
+    tree = _tree(runtime)
+    while not any(e["kind"] == "replan" for e in _events(runtime.record)):
+        _tick(tree)
+    events = _events(runtime.record)
+    (error,) = [e for e in events if e["kind"] == "error"]
+    assert error["where"] == "skill" and error["skill"] == "pick_up_f" and error["plugin"] == "plugin scripted (local)"
+    assert "Traceback" in error["message"] and "gripper firmware fault" in error["message"]
+    failed = next(e for e in events if e["kind"] == "action_end" and e["status"] == "failure")
+    assert "skill pick_up_f (plugin scripted (local)) raised RuntimeError: gripper firmware fault" in failed["message"]
+    assert runtime.failures == {"pick_up_f": 1}

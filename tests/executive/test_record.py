@@ -8,10 +8,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from joinery.errors import ConfigError
 from joinery.executive.record import EventKind, RunRecord, RunStatus, Summary, read_events
 
 SUMMARY_KEYS = ["status", "completion", "connections_fastened", "connections_total", "beams_placed",
-                "beams_total", "actions_executed", "replans", "failures", "sim_seconds", "wall_seconds", "seed"]
+                "beams_total", "actions_executed", "replans", "plans_failed", "failures", "sim_seconds",
+                "wall_seconds", "seed", "reason"]
 
 
 BEAM_COUNTS = {"connections_fastened": 3, "connections_total": 4, "beams_placed": 4, "beams_total": 4}
@@ -29,7 +31,7 @@ def test_events_are_readable_while_the_file_is_still_open(tmp_path):
     kinds = ["plan", "action_start", "action_end"]
     for i, kind in enumerate(kinds):
         record.event(kind, step=i + 1, action="pick", args=("rob0", "b4"))
-        lines = (tmp_path / "run" / "events.jsonl").read_text().splitlines()  # another reader, file still open
+        lines = record.events_path.read_text().splitlines()  # another reader, file still open
         assert len(lines) == i + 1
         event = json.loads(lines[-1])
         assert list(event)[:3] == ["t_sim", "t_wall", "kind"]
@@ -39,6 +41,7 @@ def test_events_are_readable_while_the_file_is_still_open(tmp_path):
     assert all(e["t_wall"] >= 0 for e in events)
     assert [e["t_wall"] for e in events] == sorted(e["t_wall"] for e in events)
     record.close()
+    assert record.events_path == tmp_path / "run" / "events.jsonl" and len(list(read_events(record.events_path))) == 3
 
 
 def test_every_documented_kind_is_accepted_and_others_are_not(tmp_path):
@@ -51,7 +54,7 @@ def test_every_documented_kind_is_accepted_and_others_are_not(tmp_path):
             record.event("explode")
         with pytest.raises(ValueError, match="t_wall"):
             record.event("status", t_wall=3)
-    assert len(list(read_events(tmp_path / "events.jsonl"))) == len(EventKind)
+    assert len(list(read_events(record.events_path))) == len(EventKind)
     with pytest.raises(ValueError, match="closed"):
         record.event("status")
 
@@ -60,7 +63,7 @@ def test_payload_of_paths_numpy_and_dataclasses_is_written_as_json(tmp_path):
     with RunRecord(tmp_path) as record:
         event = record.event("observation", t_sim=4.0, where=Path("/a/b"), error=np.float64(0.5),
                              pose=np.arange(3.0), things={"b5", "b4"}, summary=summary())
-    written = next(read_events(tmp_path / "events.jsonl"))
+    written = next(read_events(record.events_path))
     assert written == json.loads(json.dumps(written))
     assert (written["t_sim"], written["where"], written["error"], written["pose"], written["things"]) == \
         (4.0, "/a/b", 0.5, [0.0, 1.0, 2.0], ["b4", "b5"])
@@ -74,20 +77,48 @@ def test_a_cut_off_last_line_is_skipped(tmp_path):
     assert [e["kind"] for e in read_events(path)] == ["plan"]
 
 
-def test_plan_and_summary_files(tmp_path):
-    (tmp_path / "summary.json").write_text("{}")  # left by an earlier run
-    record = RunRecord(tmp_path)
-    assert not (tmp_path / "summary.json").exists()
+def test_plan_and_summary_files_replace_an_earlier_record_only_when_closed(tmp_path):
+    out = tmp_path / "run"
+    out.mkdir()
+    for name, text in (("events.jsonl", "{}\n"), ("summary.json", "{}"), ("run.gif", "GIF")):  # an earlier run's
+        (out / name).write_text(text)
+    record = RunRecord(out)
     record.write_plan({"status": "solved", "fine": [{"step": 1, "action": "move", "args": ["rob0", "l1"]}]})
-    assert json.loads((tmp_path / "plan.json").read_text())["fine"][0]["action"] == "move"
+    assert json.loads(record.plan_path.read_text())["fine"][0]["action"] == "move"
     record.write_summary(summary())
-    data = json.loads((tmp_path / "summary.json").read_text())
+    assert (out / "summary.json").read_text() == "{}" and (out / "run.gif").is_file()  # untouched while running
+    data = json.loads(record.summary_path.read_text())
     assert list(data) == SUMMARY_KEYS
     assert data["status"] == "incomplete" and data["completion"] == 0.75
     assert data["failures"] == {"fasten": 2, "pick": 1}
     assert Summary.from_dict(data) == summary()
-    assert not list(tmp_path.glob("*.partial"))
     record.close()
+    assert json.loads((out / "summary.json").read_text()) == data and not (out / "run.gif").exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]  # the fresh directory moved into place
+    assert not list(out.glob("*.partial"))
+
+
+@pytest.mark.parametrize("what", ["file", "foreign directory"])
+def test_an_output_that_is_no_record_is_refused_untouched(tmp_path, what):
+    out = tmp_path / "out"
+    if what == "file":
+        out.write_text("mine")
+    else:
+        out.mkdir()
+        (out / "notes.txt").write_text("mine")
+    with pytest.raises(ConfigError, match="output .*out"):
+        RunRecord(out)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
+
+
+def test_a_killed_run_leaves_the_earlier_record_and_its_own(tmp_path):
+    out = tmp_path / "run"
+    with RunRecord(out) as first:
+        first.event("status", message="first")
+    second = RunRecord(out)
+    second.event("status", message="second")  # never closed: the process died
+    assert [e["message"] for e in read_events(out / "events.jsonl")] == ["first"]
+    assert [e["message"] for e in read_events(second.events_path)] == ["second"]
 
 
 def test_summary_has_exactly_the_documented_keys():

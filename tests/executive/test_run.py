@@ -47,8 +47,10 @@ def test_injected_fasten_faults_are_recovered_by_replanning(tmp_path):
     events = _events(tmp_path)
     faults = [e for e in events if e["kind"] == "fault"]
     assert faults and summary.replans >= len(faults)
-    assert summary.status == "complete"
+    assert summary.status == "complete" and summary.reason == "the goal is reached"
+    assert summary.failures["fasten"] >= len(faults)  # a fault spoils the action it follows
     assert sum(1 for e in events if e["kind"] == "plan") == summary.replans + 1
+    assert events[0]["faults"] == {"fasten": 0.5} and events[-1]["reason"] == "the goal is reached"
 
 
 def test_a_fault_for_no_skill_is_refused_before_the_record_is_touched(tmp_path):
@@ -57,3 +59,38 @@ def test_a_fault_for_no_skill_is_refused_before_the_record_is_touched(tmp_path):
     with pytest.raises(ConfigError, match="faults: fastn is not a skill of domain beams"):
         run_task(_config(tmp_path, faults={"fastn": 0.5}))
     assert earlier.read_text() == "{}" and not (tmp_path / "events.jsonl").exists()
+
+
+def test_ctrl_c_stops_the_run_and_finishes_its_record(tmp_path):
+    actions = []
+
+    def progress(text: str) -> None:
+        actions.append(text)
+        if len(actions) == 12:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        run_task(_config(tmp_path / "run"), progress=progress)
+    summary = json.loads((tmp_path / "run" / "summary.json").read_text())
+    assert summary["status"] == "incomplete" and summary["reason"] == "interrupted"
+    events = _events(tmp_path / "run")
+    assert events[-1]["kind"] == "status" and events[-1]["reason"] == "interrupted"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]  # moved into place, nothing left running
+
+
+def test_a_bad_tree_is_reported_on_the_console_and_the_earlier_record_is_kept(tmp_path, capsys):
+    from joinery.executive.cli import main
+
+    out = tmp_path / "run"
+    out.mkdir()
+    (out / "events.jsonl").write_text('{"t_sim": 0, "t_wall": 0, "kind": "status"}\n')
+    (out / "summary.json").write_text('{"status": "complete"}')
+    tree = tmp_path / "tree.yaml"
+    tree.write_text("sequence:\n  children: 3\n")
+    task = tmp_path / "task.yaml"
+    task.write_text(f"assembly: {DATA / 'd1.xml'}\nbeams: {DATA / 'ramp_beams.xml'}\ntree: {tree}\n")
+    assert main(["run", str(task), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert str(tree) in err and "children" in err and "Traceback" not in err
+    assert (out / "summary.json").read_text() == '{"status": "complete"}'
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run", "task.yaml", "tree.yaml"]
