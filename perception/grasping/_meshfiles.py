@@ -1,5 +1,8 @@
 """Mesh files: OBJ files of several convex pieces (written and read back), and the vertices
-of an OBJ or STL file (binary or ASCII). Coordinates in metres, as in the file."""
+of an OBJ or STL file (binary or ASCII). Coordinates in metres, as in the file.
+
+The meshes a hand's URDF names are input: :func:`mesh_vertices` raises ``ConfigError``
+naming the file for one that cannot be read, is cut short, or holds no finite vertices."""
 
 from __future__ import annotations
 
@@ -7,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from joinery.errors import PerceptionError
+from joinery.errors import ConfigError
 
 from .cache import write_atomic
 
@@ -43,22 +46,29 @@ def read_obj(path: Path) -> list[tuple[np.ndarray, np.ndarray]]:
 
 def mesh_vertices(path: Path) -> np.ndarray:
     """The vertices (V, 3) of an OBJ file (``v x y z`` lines) or an STL file (binary or ASCII)."""
-    data = path.read_bytes()
     suffix = path.suffix.lower()
-    if suffix == ".obj":
-        rows = [line.split()[1:4] for line in data.decode("utf-8", "replace").splitlines() if line.startswith("v ")]
-    elif suffix == ".stl":
-        if data[:5].lower() == b"solid" and b"vertex" in data[:1000]:
-            rows = [line.split()[1:4] for line in data.decode("utf-8", "replace").splitlines()
-                    if line.strip().startswith("vertex")]
-        else:
-            count = int(np.frombuffer(data[80:84], dtype="<u4")[0]) if len(data) >= 84 else 0
-            facets = np.frombuffer(data[84:84 + 50 * count], dtype=np.dtype([("n", "<f4", 3), ("v", "<f4", (3, 3)),
-                                                                               ("a", "<u2")]))
-            return facets["v"].reshape(-1, 3).astype(float)
-    else:
-        raise PerceptionError(f"{path}: unsupported mesh format {suffix!r} (OBJ or STL)")
+    if suffix not in (".obj", ".stl"):
+        raise ConfigError(str(path), [f"unsupported mesh format {suffix!r} (OBJ or STL)"])
     try:
-        return np.asarray(rows, dtype=float).reshape(-1, 3)
-    except ValueError as error:
-        raise PerceptionError(f"{path}: cannot read the mesh's vertices ({error})") from error
+        data = path.read_bytes()
+    except OSError as error:
+        raise ConfigError(str(path), [f"cannot read the mesh: {error.strerror or error}"]) from error
+    if suffix == ".stl" and not (data[:5].lower() == b"solid" and b"vertex" in data[:1000]):
+        count = int(np.frombuffer(data[80:84], dtype="<u4")[0]) if len(data) >= 84 else 0
+        if len(data) < 84 + 50 * count:
+            raise ConfigError(str(path), [f"binary STL cut short: its header and {count} triangle(s) need "
+                                          f"{84 + 50 * count} bytes, the file has {len(data)}"])
+        facets = np.frombuffer(data[84:84 + 50 * count], dtype=np.dtype([("n", "<f4", 3), ("v", "<f4", (3, 3)),
+                                                                           ("a", "<u2")]))
+        vertices = facets["v"].reshape(-1, 3).astype(float)
+    else:
+        lines = data.decode("utf-8", "replace").splitlines()
+        rows = [line.split()[1:4] for line in lines if line.startswith("v ")] if suffix == ".obj" else \
+            [line.split()[1:4] for line in lines if line.strip().startswith("vertex")]
+        try:
+            vertices = np.asarray(rows, dtype=float).reshape(-1, 3)
+        except ValueError as error:
+            raise ConfigError(str(path), [f"cannot read the mesh's vertices ({error})"]) from error
+    if not len(vertices) or not np.all(np.isfinite(vertices)):
+        raise ConfigError(str(path), ["no vertices" if not len(vertices) else "vertices that are not finite"])
+    return vertices

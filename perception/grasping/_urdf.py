@@ -6,7 +6,8 @@ rooted at the base link. Collision shapes are boxes, cylinders (along their z ax
 capsules and meshes (OBJ or STL, reduced to their convex hull), each stored in its link's
 frame. Mesh files are found like pybullet does: ``package://a/b.obj`` and relative names
 against the URDF's folder (then, for ``package://``, without the package name and beside the
-folders above). Errors name the URDF and the element.
+folders above). A URDF is input, like the hand file naming it: what is wrong with it (or with a
+mesh file it names) is a ``ConfigError`` naming the URDF and the element.
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ import numpy as np
 from scipy.spatial import ConvexHull, QhullError
 from scipy.spatial.transform import Rotation
 
-from joinery.errors import PerceptionError
+from joinery.errors import ConfigError, PerceptionError
 
 from ._kinematics import MOVING, Joint
 from ._meshfiles import mesh_vertices
@@ -52,16 +53,27 @@ class UrdfReader:
     def __init__(self, urdf: Path):
         self.urdf = urdf
         if not urdf.is_file():
-            raise PerceptionError(f"URDF {urdf} does not exist")
+            raise ConfigError(str(urdf), ["is not a file (a URDF)" if urdf.exists() else "URDF file not found"])
         try:
             self.root = ET.parse(urdf).getroot()
         except ET.ParseError as error:
-            raise PerceptionError(f"{urdf}: cannot parse the URDF ({error})") from error
+            raise ConfigError(str(urdf), [f"cannot parse the URDF ({error})"]) from error
+        except OSError as error:
+            raise ConfigError(str(urdf), [f"cannot read the URDF: {error.strerror or error}"]) from error
         if self.root.tag != "robot":
-            raise PerceptionError(f"{urdf}: the root element is <{self.root.tag}>, not <robot>")
+            raise ConfigError(str(urdf), [f"the root element is <{self.root.tag}>, not <robot>"])
 
-    def fail(self, where: str, what: str) -> PerceptionError:
-        return PerceptionError(f"{self.urdf}: {where}: {what}")
+    def fail(self, where: str, what: str) -> ConfigError:
+        return ConfigError(str(self.urdf), [f"{where}: {what}"])
+
+    def positive(self, element: ET.Element, attribute: str, where: str, count: int = 1,
+                 zero: bool = False) -> np.ndarray:
+        """``count`` numbers of an attribute that must be positive (or, with ``zero``, at least 0)."""
+        values = self.numbers(element, attribute, count, None, where)
+        if np.any(values < 0) or (not zero and np.any(values == 0)):
+            raise self.fail(where, f"{attribute}={element.get(attribute)!r}: expected "
+                                   f"{'numbers of at least 0' if zero else 'positive numbers'}")
+        return values
 
     def numbers(self, element: ET.Element | None, attribute: str, count: int, default: list[float] | None,
                 where: str) -> np.ndarray:
@@ -113,26 +125,31 @@ class UrdfReader:
         pose = self.origin(collision, where)
         rotation, shift = pose[:3, :3], pose[:3, 3]
         if kind == "box":
-            half = self.numbers(element, "size", 3, None, where) / 2
+            half = self.positive(element, "size", where, 3) / 2
             corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]) * half
             normals = np.concatenate([np.eye(3), -np.eye(3)])
             planes = np.concatenate([normals, -np.concatenate([half, half])[:, None]], axis=1)
             return polytope("box", corners, planes, rotation, shift)
         if kind in ("cylinder", "capsule"):
-            radius = float(self.numbers(element, "radius", 1, None, where)[0])
-            length = float(self.numbers(element, "length", 1, None, where)[0])
+            radius = float(self.positive(element, "radius", where)[0])
+            length = float(self.positive(element, "length", where, zero=kind == "capsule")[0])
             bound = np.hypot(radius, length / 2) if kind == "cylinder" else radius + length / 2
             return Shape(kind, shift, float(bound), axis=rotation[:, 2].copy(), radius=radius,
                           half_length=length / 2)
         if kind == "sphere":
-            radius = float(self.numbers(element, "radius", 1, None, where)[0])
+            radius = float(self.positive(element, "radius", where)[0])
             return Shape("sphere", shift, radius, radius=radius)
         if kind == "mesh":
             filename = element.get("filename")
             if not filename:
                 raise self.fail(where, "missing attribute 'filename'")
             scale = self.numbers(element, "scale", 3, [1, 1, 1], where)
-            vertices = mesh_vertices(self.mesh_file(filename, where)) * scale
+            if np.any(scale == 0):
+                raise self.fail(where, f"scale={element.get('scale')!r}: a zero scale flattens the mesh")
+            try:
+                vertices = mesh_vertices(self.mesh_file(filename, where)) * scale
+            except ConfigError as error:
+                raise self.fail(where, f"mesh {filename!r}: {'; '.join(error.problems)}") from error
             try:
                 hull = ConvexHull(vertices)
             except (QhullError, ValueError) as error:
@@ -145,9 +162,11 @@ class UrdfReader:
 def read_hand(spec: HandSpec) -> HandTree:
     """Read the spec's URDF: keep the hand's links, check the spec against them.
 
-    Raises PerceptionError naming the URDF (and the element) for a URDF that is missing or
+    Raises ``ConfigError`` naming the URDF (and the element) for a URDF that is missing or
     unparsable, a base, touch, primary or kept link or a joint the URDF lacks, a touch link
-    without collision geometry, an unsupported geometry or joint type, a missing mesh.
+    without collision geometry, an unsupported geometry or joint type, a size, radius or
+    length that is not positive, joint limits the wrong way round, a missing or unreadable
+    mesh; ``PerceptionError`` for a spec without touch links or eigengrasps.
     """
     reader = UrdfReader(spec.urdf)
     root, urdf = reader.root, spec.urdf
@@ -160,20 +179,22 @@ def read_hand(spec: HandSpec) -> HandTree:
     children: dict[str, list[tuple[str, ET.Element]]] = {}   # parent link: (child link, joint) for each joint
     for element in joint_elements.values():
         parent_element, child_element = element.find("parent"), element.find("child")
-        if parent_element is None or child_element is None:
-            raise reader.fail(f"<joint name={element.get('name')!r}>", "needs a <parent> and a <child>")
+        if parent_element is None or child_element is None or not parent_element.get("link") \
+                or not child_element.get("link"):
+            raise reader.fail(f"<joint name={element.get('name')!r}>", "needs a <parent link=...> and a "
+                                                                     "<child link=...>")
         children.setdefault(parent_element.get("link", ""), []).append((child_element.get("link", ""), element))
     named = {"base_link": [spec.base_link], "primary_link": [spec.primary_link],
              "touch link": list(spec.touch_links), "kept link": list(spec.links)}
     for role, names in named.items():
         for name in names:
             if name not in elements:
-                raise PerceptionError(f"{urdf}: {role} {name!r} of hand {spec.name!r} is not a link of the "
-                                      f"URDF (links: {', '.join(sorted(elements))})")
+                raise ConfigError(str(urdf), [f"{role} {name!r} of hand {spec.name!r} is not a link of the "
+                                              f"URDF (links: {', '.join(sorted(elements))})"])
     for name in spec.joints:
         if name not in joint_elements:
-            raise PerceptionError(f"{urdf}: joint {name!r} of hand {spec.name!r} is not a joint of the URDF "
-                                  f"(joints: {', '.join(sorted(joint_elements))})")
+            raise ConfigError(str(urdf), [f"joint {name!r} of hand {spec.name!r} is not a joint of the URDF "
+                                          f"(joints: {', '.join(sorted(joint_elements))})"])
     kept = set(spec.links) | {spec.base_link} if spec.links else None
     links, joints, order = [spec.base_link], [], [spec.base_link]
     while order:  # breadth first from the base link: parents before children
@@ -189,13 +210,13 @@ def read_hand(spec: HandSpec) -> HandTree:
             order.append(child)
     missing = [name for name in (*spec.links, *spec.touch_links) if name not in links]
     if missing:
-        raise PerceptionError(f"{urdf}: link(s) {', '.join(missing)} of hand {spec.name!r} do not hang below "
-                              f"base_link {spec.base_link!r} through the kept links")
+        raise ConfigError(str(urdf), [f"link(s) {', '.join(missing)} of hand {spec.name!r} do not hang below "
+                                      f"base_link {spec.base_link!r} through the kept links"])
     moved = {joint.name for joint in joints}
     for name in spec.joints:
         if name not in moved:
-            raise PerceptionError(f"{urdf}: joint {name!r} of hand {spec.name!r} moves no link below "
-                                  f"{spec.base_link!r}")
+            raise ConfigError(str(urdf), [f"joint {name!r} of hand {spec.name!r} moves no link below "
+                                          f"{spec.base_link!r}"])
     shapes = {}
     for name in links:
         collisions = elements[name].findall("collision")
@@ -203,7 +224,7 @@ def read_hand(spec: HandSpec) -> HandTree:
                              for i, c in enumerate(collisions))
     for name in spec.touch_links:
         if not shapes[name]:
-            raise PerceptionError(f"{urdf}: touch link {name!r} of hand {spec.name!r} has no collision geometry")
+            raise ConfigError(str(urdf), [f"touch link {name!r} of hand {spec.name!r} has no collision geometry"])
     by_index = {joint.index: joint for joint in joints if joint.index is not None}
     limits = np.array([by_index[i].limits for i in range(len(spec.joints))], dtype=float).reshape(-1, 2)
     return HandTree(tuple(links), tuple(joints), shapes, limits)
@@ -232,5 +253,7 @@ def _joint(reader: UrdfReader, element: ET.Element, parent: str, child: str, spe
             raise reader.fail(where, f"a {kind} joint needs a <limit>")
         lower = reader.numbers(limit, "lower", 1, [0], f"{where} <limit>")[0]
         upper = reader.numbers(limit, "upper", 1, [0], f"{where} <limit>")[0]
+        if lower > upper:
+            raise reader.fail(f"{where} <limit>", f"lower {lower:g} is above upper {upper:g}")
         limits = (float(lower), float(upper))
     return Joint(name, kind, parent, child, reader.origin(element, where), axis, limits, index)

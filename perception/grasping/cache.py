@@ -11,10 +11,15 @@ import os
 from pathlib import Path
 
 
-def cache_dir() -> Path:
-    """``$JOINERY_CACHE/bodies``, else ``~/.cache/joinery/bodies`` (created)."""
+def cache_path() -> Path:
+    """``$JOINERY_CACHE/bodies``, else ``~/.cache/joinery/bodies`` (not created)."""
     root = os.environ.get("JOINERY_CACHE")
-    path = (Path(root) if root else Path.home() / ".cache" / "joinery") / "bodies"
+    return (Path(root) if root else Path.home() / ".cache" / "joinery") / "bodies"
+
+
+def cache_dir() -> Path:
+    """:func:`cache_path`, created."""
+    path = cache_path()
     path.mkdir(parents=True, exist_ok=True)
     return path
 

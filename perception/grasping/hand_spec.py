@@ -17,6 +17,7 @@ one ``ConfigError`` naming the file and the key.
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated
@@ -95,10 +96,15 @@ def load_hand_spec(name_or_path: str | Path) -> HandSpec:
 
     Raises PerceptionError for an unknown name and ``ConfigError`` listing every problem
     of a hand file: unreadable, no mapping, an unknown key, a wrong type, a joint vector
-    without one value per joint, a primary link that is no touch link, a missing URDF.
+    without one value per joint, a primary link that is no touch link, a missing URDF, a
+    name that cannot be part of a file name; a path to anything but a ``.yaml``/``.yml``
+    file is a ``ConfigError`` too.
     """
     path = Path(name_or_path)
     if path.suffix not in (".yaml", ".yml"):
+        if path.suffix or len(path.parts) != 1:
+            raise ConfigError(str(path), [f"expected a hand file (.yaml or .yml), found "
+                                          f"{'the suffix ' + repr(path.suffix) if path.suffix else 'no suffix'}"])
         path = HANDS / f"{name_or_path}.yaml"
         if not path.is_file():
             known = sorted(p.stem for p in HANDS.glob("*.yaml"))
@@ -122,6 +128,9 @@ def _problems(hand: _HandFile, urdf: Path) -> list[str]:
     """What is wrong with a well-typed hand file as a whole."""
     joints = f"{len(hand.joints)} joint{'s' if len(hand.joints) > 1 else ''} ({', '.join(hand.joints)})"
     problems = []
+    if hand.name is not None and not re.fullmatch(r"[A-Za-z0-9_.-]+", hand.name):
+        problems.append(f"key name: expected letters, digits, '_', '-' or '.' (it names cache files), "
+                        f"found {hand.name!r}")
     if hand.primary_link not in hand.touch_links:
         problems.append(f"key primary_link: {hand.primary_link!r} is not one of the touch links "
                         f"({', '.join(hand.touch_links)})")

@@ -1,22 +1,33 @@
 """Training settings and a trained keypoint model: its network, what it was trained on,
 and its file (``torch.save`` of a plain dict, no pickled classes).
 
+:meth:`TrainedModel.load` checks everything it reads before it builds the network: a
+file torch cannot read (weights only), something that is no mapping, a missing or
+unknown key, a wrong type or range (with ``joinery.settings``), settings whose network
+does not run (built and run on torch's ``meta`` device, no memory used), weights that are
+missing, unexpected, of another shape than the settings give, or not finite. Every
+problem is reported in one ``ConfigError`` naming the file and the key.
+
 Model files live in :func:`models_directory` and are named
 ``<class>-<settings hash>-s<seed>.pt``, so a file is found again only for the settings
 and seed that produced it. Weights are never committed: ``joinery train-keypoints``
-(``perception.keypoints.training.main``) reproduces them.
+(``executive.perceive.train_command``) reproduces them.
 """
 
 from __future__ import annotations
 
 import hashlib
 import os
+import re
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
+from typing import Annotated, Any
 
 import torch
+from annotated_types import Ge, Gt, MinLen
 
-from joinery.errors import PerceptionError
+from joinery.errors import ConfigError, PerceptionError
+from joinery.settings import kind, parse
 
 from .network import StackedHourglass
 
@@ -37,19 +48,19 @@ class TrainSettings:
     file name; the same seed gives the same weights for the same thread count).
     """
 
-    instances: int = 24
-    views: int = 48
-    steps: int = 1500
-    batch: int = 16
-    lr: float = 2e-3
-    channels: int = 32
-    stacks: int = 2
-    depth: int = 3
-    input_size: int = 128
-    heatmap_size: int = 32
-    sigma: float = 1.5
-    blur: float = 1.0
-    threads: int = 2
+    instances: Annotated[int, Ge(0)] = 24
+    views: Annotated[int, Gt(0)] = 48
+    steps: Annotated[int, Gt(0)] = 1500
+    batch: Annotated[int, Gt(0)] = 16
+    lr: Annotated[float, Gt(0)] = 2e-3
+    channels: Annotated[int, Ge(2)] = 32
+    stacks: Annotated[int, Gt(0)] = 2
+    depth: Annotated[int, Gt(0)] = 3
+    input_size: Annotated[int, Gt(0)] = 128
+    heatmap_size: Annotated[int, Gt(0)] = 32
+    sigma: Annotated[float, Gt(0)] = 1.5
+    blur: Annotated[float, Ge(0)] = 1.0
+    threads: Annotated[int, Gt(0)] = 2
 
     @property
     def stride(self) -> int:
@@ -83,30 +94,125 @@ class TrainedModel:
         return self.losses[-1] if self.losses else float("nan")
 
     def save(self, path: Path) -> Path:
+        """Write the model file (through a temporary file and a rename: never half a file under ``path``)."""
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
+        partial = path.with_name(f".{path.name}.{os.getpid()}.partial")
         torch.save({"format": FORMAT, "object_class": self.object_class,
                     "keypoint_names": list(self.keypoint_names), "settings": asdict(self.settings),
                     "seed": self.seed, "losses": list(self.losses), "seconds": self.seconds,
-                    "state": self.network.state_dict()}, path)
+                    "state": self.network.state_dict()}, partial)
+        partial.replace(path)
         return path
 
     @staticmethod
     def load(path: Path) -> TrainedModel:
+        """The model saved at ``path``; ``ConfigError`` naming the file and every problem of it."""
         path = Path(path)
+        stored = _read(path)
+        state = stored.pop("state", None)
+        if isinstance(stored.get("settings"), dict):  # keys of other versions of the settings are ignored
+            known = {f.name for f in fields(TrainSettings)}
+            stored["settings"] = {k: v for k, v in stored["settings"].items() if k in known}
+        problems: list[str] = []
         try:
-            stored = torch.load(path, map_location="cpu", weights_only=True)
-        except (OSError, RuntimeError) as error:
-            raise PerceptionError(f"{path}: cannot read keypoint model ({error})") from error
-        if stored.get("format") != FORMAT:
-            raise PerceptionError(f"{path}: keypoint model format {stored.get('format')}, expected {FORMAT}")
-        known = {f.name for f in fields(TrainSettings)}
-        settings = TrainSettings(**{k: v for k, v in stored["settings"].items() if k in known})
-        network = build_network(len(stored["keypoint_names"]), settings)
-        network.load_state_dict(stored["state"])
+            data: _ModelFile | None = parse(_ModelFile, stored, str(path))
+        except ConfigError as error:
+            data, problems = None, error.problems
+        if state is None:
+            problems.append("key state is missing (the network's weights)")
+        if data is not None and state is not None:
+            problems += _network_problems(len(data.keypoint_names), data.settings, state)
+        if problems or data is None or state is None:
+            raise ConfigError(str(path), problems)
+        network = build_network(len(data.keypoint_names), data.settings)
+        network.load_state_dict(state)
         network.eval()
-        return TrainedModel(stored["object_class"], tuple(stored["keypoint_names"]), settings, int(stored["seed"]),
-                            network, tuple(stored["losses"]), float(stored["seconds"]))
+        return TrainedModel(data.object_class, data.keypoint_names, data.settings, data.seed, network,
+                            data.losses, data.seconds)
+
+
+@dataclass(frozen=True)
+class _ModelFile:
+    """A model file as :meth:`TrainedModel.save` writes it, but for ``state`` (the weights)."""
+
+    format: int
+    object_class: Annotated[str, MinLen(1)]
+    keypoint_names: Annotated[tuple[Annotated[str, MinLen(1)], ...], MinLen(1)]
+    settings: TrainSettings
+    seed: Annotated[int, Ge(0)]
+    losses: tuple[float, ...] = ()
+    seconds: Annotated[float, Ge(0)] = 0.0
+
+
+def _read(path: Path) -> dict[str, Any]:
+    """The mapping stored in a model file, its format checked first (the other keys mean what
+    this format says)."""
+    if not path.is_file():
+        raise ConfigError(str(path), ["is a directory, not a keypoint model file" if path.is_dir()
+                                      else "file not found"])
+    try:
+        stored = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as error:  # torch raises what its unpickler meets (KeyError for a text file, ...)
+        text = re.sub(r"\x1b\[[0-9;]*m", "", str(error))
+        unpickler = re.search(r"WeightsUnpickler error:\s*(\S.*)", text)  # the reason of a weights-only failure
+        if unpickler and "Unsupported global" in unpickler.group(1):
+            raise ConfigError(str(path), ["not a keypoint model file: it holds pickled Python objects, which are "
+                                          "never loaded (a model file holds only tensors and plain values)"]) from error
+        reason = unpickler.group(1) if unpickler else (text.strip().splitlines() or [""])[0]
+        raise ConfigError(str(path), [f"not a keypoint model file: torch cannot read it "
+                                      f"({type(error).__name__}: {reason[:160]})"]) from error
+    if not isinstance(stored, dict):
+        raise ConfigError(str(path), [f"not a keypoint model file: expected a mapping of format, object_class, "
+                                      f"keypoint_names, settings, seed and state, found {kind(stored)}"])
+    if stored.get("format") != FORMAT:
+        found = "no key format" if "format" not in stored else f"format {stored['format']!r}"
+        raise ConfigError(str(path), [f"key format: expected keypoint model format {FORMAT}, found {found} "
+                                      f"(train the model again with joinery train-keypoints)"])
+    return dict(stored)
+
+
+def _network_problems(keypoints: int, settings: TrainSettings, state: object) -> list[str]:
+    """What keeps ``state`` from being the weights of the network the settings describe; the
+    network is built and run on torch's ``meta`` device (shapes only, no memory)."""
+    try:
+        with torch.device("meta"):
+            network = build_network(keypoints, settings)
+            heatmaps = network(torch.empty(1, 3, settings.input_size, settings.input_size))
+    except PerceptionError as error:
+        return [f"key settings: {error}"]
+    except (RuntimeError, ValueError) as error:
+        return [f"key settings: the network they describe cannot run on {settings.input_size} px crops ({error})"]
+    size = (1, keypoints, settings.heatmap_size, settings.heatmap_size)
+    if [tuple(h.shape) for h in heatmaps] != [size] * settings.stacks:
+        return [f"key settings: the network they describe gives heatmaps of {[tuple(h.shape) for h in heatmaps]}, "
+                f"not {settings.stacks} of {size}"]
+    if not isinstance(state, dict) or not all(isinstance(k, str) and isinstance(v, torch.Tensor)
+                                              for k, v in state.items()):
+        return [f"key state: expected a mapping of parameter names to tensors, found {kind(state)}"]
+    expected = network.state_dict()
+    problems = []
+    missing, unexpected = sorted(set(expected) - set(state)), sorted(set(state) - set(expected))
+    if missing:
+        problems.append(f"key state: {len(missing)} weight(s) missing ({_few(missing)}) for the network of the "
+                        f"settings and the {keypoints} keypoint_names")
+    if unexpected:
+        problems.append(f"key state: {len(unexpected)} unexpected weight(s) ({_few(unexpected)})")
+    shared = sorted(set(expected) & set(state))
+    shapes = [f"{name} {tuple(state[name].shape)}, not {tuple(expected[name].shape)}" for name in shared
+              if tuple(state[name].shape) != tuple(expected[name].shape)]
+    if shapes:
+        problems.append(f"key state: {len(shapes)} weight(s) of another shape than the settings and the "
+                        f"{keypoints} keypoint_names give ({_few(shapes)})")
+    infinite = [name for name in shared if state[name].is_floating_point()
+                and state[name].shape == expected[name].shape and not bool(torch.isfinite(state[name]).all())]
+    if infinite:
+        problems.append(f"key state: {len(infinite)} weight(s) hold NaN or infinite values ({_few(infinite)})")
+    return problems
+
+
+def _few(names: list[str], count: int = 3) -> str:
+    return "; ".join(names[:count]) + (f", ... {len(names) - count} more" if len(names) > count else "")
 
 
 def build_network(keypoints: int, settings: TrainSettings) -> StackedHourglass:

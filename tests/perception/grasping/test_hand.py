@@ -379,7 +379,8 @@ def test_eigengrasp_of_the_wrong_length(tmp_path):
 
 def test_touch_link_missing_from_the_urdf(tmp_path):
     path = _write_hand(tmp_path, yaml=SHAPES_YAML.replace("[boxy, ball]", "[boxy, ball, thumb]"))
-    with pytest.raises(PerceptionError, match=r"shapes.urdf: touch link 'thumb' of hand 'shapes' is not a link"):
+    with pytest.raises(ConfigError, match=r"shapes.urdf: 1 problem\(s\):\n  - touch link 'thumb' of hand 'shapes' "
+                                          r"is not a link"):
         Hand.load(path)
 
 
@@ -389,22 +390,58 @@ def test_touch_link_missing_from_the_urdf(tmp_path):
     (("base_link: base", "base_link: palm"), r"base_link 'palm' of hand 'shapes' is not a link"),
 ])
 def test_hand_file_that_does_not_fit_its_urdf(tmp_path, change, message):
-    with pytest.raises(PerceptionError, match=message):
+    with pytest.raises(ConfigError, match=message):
         Hand.load(_write_hand(tmp_path, yaml=SHAPES_YAML.replace(*change)))
 
 
 @pytest.mark.parametrize("change, message", [
-    (("<robot name=\"shapes\">", "<robot name=\"shapes\""), r"shapes.urdf: cannot parse the URDF"),
+    (("<robot name=\"shapes\">", "<robot name=\"shapes\""), r"shapes.urdf: 1 problem.*\n  - cannot parse the URDF"),
     (("<sphere radius=\"0.015\"/>", "<cone radius=\"0.015\"/>"),
-     r"shapes.urdf: <link name='ball'> <collision> 0 <cone>: unsupported collision geometry"),
+     r"shapes.urdf: 1 problem.*\n  - <link name='ball'> <collision> 0 <cone>: unsupported collision geometry"),
     (("package://meshes/cube.obj", "package://meshes/missing.obj"),
      r"<link name='hull'> <collision> 0 <mesh>: mesh 'package://meshes/missing.obj' not found"),
     (("<box size=\"0.04 0.02 0.01\"/>", "<box size=\"0.04 0.02\"/>"),
      r"<link name='boxy'> .*size='0.04 0.02' is not 3"),
+    (("<box size=\"0.04 0.02 0.01\"/>", "<box size=\"0.04 -0.02 0.01\"/>"),
+     r"<link name='boxy'> .*size='0.04 -0.02 0.01': expected positive numbers"),
+    (("<sphere radius=\"0.015\"/>", "<sphere radius=\"nan\"/>"), r"<link name='ball'> .*radius='nan' is not 1"),
+    (("radius=\"0.01\" length=\"0.06\"", "radius=\"0\" length=\"0.06\""),
+     r"<link name='tube'> .*radius='0': expected positive numbers"),
+    (("lower=\"-3\" upper=\"3\"", "lower=\"3\" upper=\"-3\""),
+     r"<joint name='turn'> <limit>: lower 3 is above upper -3"),
+    (("scale=\"0.01 0.02 0.03\"", "scale=\"0.01 0 0.03\""), r"<link name='hull'> .*a zero scale flattens the mesh"),
+    (("<child link=\"pill\"/>", "<child/>"), r"<joint name='pill_fixed'>: needs a <parent link=...> and a <child"),
+    (("package://meshes/cube.obj", "package://meshes/cube.dae"), r"mesh 'package://meshes/cube.dae': "
+                                                                  r"unsupported mesh format '.dae'"),
 ])
 def test_broken_urdf(tmp_path, change, message):
-    with pytest.raises(PerceptionError, match=message):
+    if "cube.dae" in change[1]:
+        (tmp_path / "meshes").mkdir()
+        (tmp_path / "meshes" / "cube.dae").write_text("<COLLADA/>")
+    with pytest.raises(ConfigError, match=message):
         Hand.load(_write_hand(tmp_path, urdf=SHAPES_URDF.replace(*change)))
+
+
+@pytest.mark.parametrize("name, content, message", [
+    ("cube.stl", b"\0" * 80 + (1000).to_bytes(4, "little") + b"\0" * 50,
+     r"binary STL cut short: its header and 1000 triangle\(s\) need 50084 bytes, the file has 134"),
+    ("cube.stl", b"", r"binary STL cut short: .* the file has 0"),
+    ("cube.stl", b"solid x\n facet normal 0 0 1\n  outer loop\n   vertex 0 0 a\n", r"cannot read the mesh's vertices"),
+    ("cube.obj", b"# no vertices\n", r"no vertices"),
+    ("cube.obj", b"v 0 0 0\nv 1 inf 0\n", r"vertices that are not finite"),
+])
+def test_broken_mesh_file(tmp_path, name, content, message):
+    path = _write_hand(tmp_path, urdf=SHAPES_URDF.replace("package://meshes/cube.obj", f"package://meshes/{name}"))
+    (tmp_path / "meshes" / name).write_bytes(content)
+    with pytest.raises(ConfigError, match=r"shapes.urdf: 1 problem.*\n  - <link name='hull'> <collision> 0 <mesh>: "
+                                          rf"mesh 'package://meshes/{name}': " + message):
+        Hand.load(path)
+
+
+@pytest.mark.parametrize("value", ["hands/panda", "panda.txt"])
+def test_a_hand_path_that_is_no_yaml_file(value):
+    with pytest.raises(ConfigError, match=r"expected a hand file \(.yaml or .yml\)"):
+        Hand.load(value)
 
 
 def test_missing_urdf(tmp_path):

@@ -87,6 +87,9 @@ def test_shipped_hands_by_name():
     (HAND.replace("urdf: stick.urdf", "urdf: ''"), "key urdf: expected a non-empty string, found ''"),
     (HAND.replace("primary_link: tip\n", "primary_link: tip\nprimary_link: base\n"),
      "line 7: key primary_link given twice (first on line 6)"),
+    (HAND.replace("name: stick", "name: ../stick"),
+     "key name: expected letters, digits, '_', '-' or '.' (it names cache files), found '../stick'"),
+    (HAND + "grip_force: .nan\n", "key grip_force: expected a finite number, found nan"),
 ])
 def test_a_bad_hand_file_names_the_file_and_the_key(tmp_path, text, problem):
     assert _problems(_hand(tmp_path, text)) == [problem]
