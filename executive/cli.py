@@ -12,7 +12,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from joinery.errors import ConfigError, InputError, JoineryError, PerceptionError
+from joinery.errors import ConfigError, InputError, JoineryError
 
 if TYPE_CHECKING:
     from joinery.plugins import PluginHost
@@ -61,9 +61,10 @@ def _parser() -> argparse.ArgumentParser:
     scan.add_argument("object_class", metavar="CLASS", help="screwdriver, cup, hammer, spoon, brush or dustpan")
     scan.add_argument("--instance", type=int, default=1000, metavar="K",
                       help="instance of the family (default 1000, held out from keypoint training)")
-    scan.add_argument("--views", type=int, default=4, metavar="N", help="number of views (default 4)")
-    scan.add_argument("--seed", type=int, default=0, help="pose, camera and noise seed")
-    scan.add_argument("--out", metavar="DIR", help="output directory (default runs/scan-CLASS-K)")
+    scan.add_argument("--views", type=int, default=4, metavar="N", help="number of views, 2 to 24 (default 4)")
+    scan.add_argument("--seed", type=int, default=0, metavar="S", help="pose, camera and noise seed (>= 0)")
+    scan.add_argument("--out", metavar="DIR", help="output directory: empty, new or an earlier scan's "
+                                                   "(default runs/scan-CLASS-K)")
     scan.add_argument("--model", metavar="PATH", help="keypoint model file (default: the trained model for "
                                                       "CLASS, trained first when missing)")
 
@@ -76,15 +77,25 @@ def _parser() -> argparse.ArgumentParser:
     grasp.add_argument("object_class", metavar="CLASS", help="screwdriver, cup, hammer, spoon, brush or dustpan")
     grasp.add_argument("--task", required=True, help="baseline, stability, handover or tool_use")
     grasp.add_argument("--instance", type=int, default=1000, metavar="K", help="instance (default 1000, held out)")
-    grasp.add_argument("--seed", type=int, default=0, help="pose, camera, noise and sampling seed")
+    grasp.add_argument("--seed", type=int, default=0, metavar="S", help="pose, camera, noise and sampling seed (>= 0)")
     grasp.add_argument("--hand", default="panda", help="panda (default), three_finger or a hand YAML file")
     grasp.add_argument("--transfer-from", metavar="CLASS", help="use this class's task model (e.g. screwdriver)")
-    grasp.add_argument("--out", metavar="DIR", help="output directory (default runs/grasp-CLASS-TASK-K)")
+    grasp.add_argument("--out", metavar="DIR", help="output directory: empty, new or an earlier grasp's "
+                                                    "(default runs/grasp-CLASS-TASK-K)")
     grasp.add_argument("--model", metavar="PATH", help="keypoint model file (default: the class's trained model)")
 
-    train = commands.add_parser("train-keypoints", add_help=False,
-                                help="train the keypoint networks (see joinery train-keypoints --help)")
-    train.add_argument("arguments", nargs=argparse.REMAINDER)
+    train = commands.add_parser("train-keypoints", help="train the keypoint networks of object classes",
+                                description="Train, save and evaluate (on held-out instances) the keypoint "
+                                            "network of each CLASS. Exit 0, 2 on bad input.")
+    train.add_argument("classes", nargs="+", metavar="CLASS", help="screwdriver, cup, hammer, spoon, brush or dustpan")
+    train.add_argument("--seed", type=int, default=0, metavar="S", help="training seed (>= 0, default 0)")
+    train.add_argument("--steps", type=int, metavar="N", help="Adam steps (>= 1; default: the settings' 1500)")
+    train.add_argument("--out", metavar="DIR", help="models directory (default: $JOINERY_MODELS or "
+                                                    "~/.cache/joinery/keypoints)")
+    train.add_argument("--eval-instances", type=int, default=10, metavar="M",
+                       help="held-out instances to evaluate on (>= 1, default 10)")
+    train.add_argument("--eval-views", type=int, default=4, metavar="V",
+                       help="full images of each held-out instance (>= 1, default 4)")
 
     skills = commands.add_parser("skills", help="list the installed skills and the plugins that failed to load",
                                  description="Exit 0, or 3 when a plugin failed to load.")
@@ -205,49 +216,21 @@ def _plan(args: argparse.Namespace) -> int:
 
 
 def _scan(args: argparse.Namespace) -> int:
-    from joinery.perception.objects import make_instance
-    from joinery.perception.scan import ScanSettings, scan
+    from .perceive import scan_command  # the perception stack loads only for these commands
 
-    from .perceive import keypoint_model, report_scan
-
-    try:
-        instance = make_instance(args.object_class, args.instance)
-    except PerceptionError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    model = keypoint_model(args.object_class, args.model)
-    result = scan(instance, model, ScanSettings(views=args.views), seed=args.seed, every_view=True)
-    out = Path(args.out or f"runs/scan-{args.object_class}-{args.instance}")
-    print(report_scan(result, instance, out))
-    return EXIT_OK
+    return scan_command(args)
 
 
 def _grasp(args: argparse.Namespace) -> int:
-    from joinery.perception.grasping.hand import Hand
-    from joinery.perception.grasping.planner import check_task
-    from joinery.perception.grasping.trial import run_trial
-    from joinery.perception.objects import make_instance
+    from .perceive import grasp_command
 
-    from .perceive import keypoint_model, report_grasp
-
-    try:
-        instance = make_instance(args.object_class, args.instance)
-        check_task(args.object_class, args.task)
-        hand = Hand.load(args.hand)
-    except PerceptionError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    model = keypoint_model(args.object_class, args.model)
-    result = run_trial(instance, args.task, hand, model, args.seed, transfer_from=args.transfer_from)
-    out = Path(args.out or f"runs/grasp-{args.object_class}-{args.task}-{args.instance}")
-    print(report_grasp(result, args.task, out))
-    return EXIT_OK if result.stable else EXIT_NO_PLAN
+    return grasp_command(args)
 
 
 def _train_keypoints(args: argparse.Namespace) -> int:
-    from joinery.perception.keypoints.training import main as train_main
+    from .perceive import train_command
 
-    return train_main(args.arguments)
+    return train_command(args)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -9,7 +9,7 @@ heatmaps and decodes their peaks to sub-pixel full-image coordinates (:mod:`.hea
 Public surface::
 
     TrainSettings, TrainedModel, models_directory, model_path      (model)
-    train, load_or_train, main                                     (training)
+    train, load_or_train                                           (training)
     Detection, detect, detect_all                                  (detection)
     Window, crop_window, crop                                      (cropping)
     PckResult, pck                                                 (evaluate)
@@ -23,8 +23,8 @@ from .data import HELD_OUT_START
 from .detection import Detection, detect, detect_all
 from .evaluate import PckResult, pck
 from .model import TrainedModel, TrainSettings, model_path, models_directory
-from .training import load_or_train, main, train
+from .training import load_or_train, train
 
 __all__ = ["HELD_OUT_START", "Detection", "PckResult", "TrainSettings", "TrainedModel", "Window", "crop",
-           "crop_window", "detect", "detect_all", "load_or_train", "main", "model_path", "models_directory",
+           "crop_window", "detect", "detect_all", "load_or_train", "model_path", "models_directory",
            "pck", "train"]

@@ -6,30 +6,28 @@ colour and noise augmentation in tensor space. Torch's random state, thread coun
 deterministic-algorithm flag are set for the run and restored afterwards, so the
 same seed, settings and thread count give the same weights bit for bit.
 
-``main`` is the ``joinery train-keypoints CLASS... [--seed S] [--steps N] [--out DIR]``
-command: it trains, saves and evaluates each class on held-out instances.
+The ``joinery train-keypoints`` command (``executive.perceive.train_command``) checks its
+options, then trains, saves and evaluates each class on held-out instances.
 """
 
 from __future__ import annotations
 
-import argparse
 import logging
 import math
 import time
-from collections.abc import Sequence
-from dataclasses import replace
 from pathlib import Path
 from typing import cast
 
 import numpy as np
 import torch
 
+from joinery.errors import PerceptionError
 from joinery.perception.keypoints.model import TrainSettings
 
 from .. import objects
 from .data import Samples, training_samples
 from .heatmaps import gaussians
-from .model import TrainedModel, build_network, model_path, models_directory
+from .model import TrainedModel, build_network, model_path
 
 log = logging.getLogger(__name__)
 
@@ -38,6 +36,8 @@ WARMUP_STEPS = 50
 
 def train(object_class: str, settings: TrainSettings = TrainSettings(), seed: int = 0) -> TrainedModel:
     """Render ``object_class``'s training crops and train a network on them."""
+    if settings.steps < 1:
+        raise PerceptionError(f"training needs at least one step, got {settings.steps}")
     start = time.perf_counter()
     keypoint_names = objects.make_instance(object_class, 0).keypoint_names
     rng = np.random.default_rng([seed, objects.OBJECT_CLASSES.index(object_class)])
@@ -129,27 +129,3 @@ def load_or_train(object_class: str, settings: TrainSettings = TrainSettings(), 
     model.save(path)
     return model
 
-
-def main(argv: Sequence[str] | None = None) -> int:
-    """Train, save and evaluate keypoint networks; print one line per class."""
-    from .evaluate import pck
-
-    parser = argparse.ArgumentParser(prog="joinery train-keypoints", description=main.__doc__)
-    parser.add_argument("classes", nargs="+", metavar="CLASS", choices=objects.OBJECT_CLASSES)
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--steps", type=int, default=None, help="Adam steps (default: the settings')")
-    parser.add_argument("--out", type=Path, default=None, help="models directory (default: $JOINERY_MODELS "
-                        "or ~/.cache/joinery/keypoints)")
-    parser.add_argument("--eval-instances", type=int, default=10, help="held-out instances to evaluate on")
-    parser.add_argument("--eval-views", type=int, default=4, help="full images of each held-out instance")
-    args = parser.parse_args(argv)
-    settings = TrainSettings() if args.steps is None else replace(TrainSettings(), steps=args.steps)
-    directory = args.out or models_directory()
-    for object_class in args.classes:
-        model = train(object_class, settings, args.seed)
-        path = model.save(model_path(object_class, settings, args.seed, directory))
-        score = pck(model, object_class, args.eval_instances, args.eval_views, seed=args.seed)
-        print(f"{object_class}: loss {model.final_loss:.3g}, trained in {model.seconds:.0f} s, held-out "
-              f"PCK@0.1 {score.pck:.3f}, median error {score.median_px:.1f} px "
-              f"({score.count} keypoints in {score.views} views) -> {path}", flush=True)
-    return 0

@@ -9,7 +9,8 @@ import open3d as o3d
 import pytest
 from scipy.spatial import cKDTree
 
-from joinery.executive.cli import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_OK, main
+from joinery.errors import PerceptionError
+from joinery.executive.cli import EXIT_BAD_INPUT, EXIT_OK, main
 from joinery.perception.keypoints.training import train
 from joinery.perception.objects import make_instance
 from joinery.perception.scan import ScanSettings, scan
@@ -82,6 +83,7 @@ def test_joinery_scan_rejects_an_unknown_class(capsys):
     assert "teapot" in error and "screwdriver" in error
 
 
-def test_joinery_scan_with_one_view_cannot_triangulate(cup_model, tmp_path, capsys):
-    assert main(["scan", "cup", "--views", "1", "--model", str(cup_model[1]), "--out", str(tmp_path)]) == EXIT_FAILURE
-    assert "two views" in capsys.readouterr().err
+def test_a_scan_with_one_view_cannot_triangulate(cup_model):
+    # (joinery scan refuses --views 1 before scanning: tests/executive/test_perception_cli.py)
+    with pytest.raises(PerceptionError, match="two views"):
+        scan(make_instance("cup", 1000), cup_model[0], ScanSettings(views=1), seed=1)

@@ -119,4 +119,4 @@ def test_joinery_grasp_with_a_bad_hand_file_exits_2(tmp_path, capsys):
     path = _hand(tmp_path, "[1, 2]\n")
     assert cli.main(["grasp", "screwdriver", "--task", "handover", "--hand", str(path)]) == cli.EXIT_BAD_INPUT
     err = capsys.readouterr().err
-    assert f"error: {path}: 1 problem(s):" in err and "expected a mapping, found a list" in err
+    assert f"error: command line: 1 problem(s):\n  - --hand {path}: the file: expected a mapping, found a list" in err
