@@ -35,7 +35,19 @@ def _parser() -> argparse.ArgumentParser:
     plan.add_argument("--layers", type=int, choices=(2, 3), default=3,
                       help="3: abstract, coarse, fine (default); 2: the REBA baseline without the abstract layer")
     plan.add_argument("--no-prune", action="store_true", help="switch the location-pruning heuristic off")
-    plan.add_argument("--time-limit", type=float, default=None, metavar="S", help="give up after S seconds")
+
+    def seconds(text: str) -> float | None:
+        """A time limit: a number of seconds above 0, or inf for none (0, negatives and nan are refused)."""
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a number of seconds, found {text!r}") from None
+        if not value > 0:  # NaN too
+            raise argparse.ArgumentTypeError(f"must be more than 0 seconds (inf: no limit), found {text!r}")
+        return None if value == float("inf") else value
+
+    plan.add_argument("--time-limit", type=seconds, default=None, metavar="S",
+                      help="give up after S seconds (inf: no limit, the default)")
     plan.add_argument("--json", action="store_true", help="print one JSON object")
     plan.add_argument("--pddl", metavar="DIR", help="also write the coarse task as PDDL domain and problem to DIR")
 
@@ -202,9 +214,22 @@ def _plan(args: argparse.Namespace) -> int:
     from .config import task_for
     from .tables import render
 
+    pddl = Path(args.pddl) if args.pddl else None
+    if pddl is not None:  # before any work: a directory, or one that can be made
+        existing = next(p for p in (pddl, *pddl.parents) if p.exists())
+        if not existing.is_dir():
+            raise InputError(str(pddl), [f"--pddl {pddl}: " + ("exists and is not a directory" if existing == pddl
+                                                               else f"cannot be created: {existing} is a file")])
+        if not os.access(existing, os.W_OK | os.X_OK):
+            raise InputError(str(pddl), [f"--pddl {pddl}: cannot be written: no permission to write in {existing}"])
     task = task_for("beams", {"assembly": args.assembly, "beams": args.beams}, Path.cwd()).load()
-    if args.pddl and isinstance(task, PddlExport):
-        for path in task.write_pddl(Path(args.pddl)):
+    if pddl is not None and isinstance(task, PddlExport):
+        try:
+            written = task.write_pddl(pddl)
+        except OSError as exc:
+            problem = f"--pddl {pddl}: cannot write {exc.filename or pddl}: {exc.strerror}"
+            raise InputError(str(pddl), [problem]) from exc
+        for path in written:
             print(f"wrote {path}", file=sys.stderr)
     result = plan_task(task.planning, PlanOptions(layers=args.layers, prune=not args.no_prune,
                                                   time_limit=args.time_limit))

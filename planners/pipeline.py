@@ -12,6 +12,7 @@ event ends the call with ``PlanStatus.CANCELLED``.
 from __future__ import annotations
 
 import logging
+import math
 import threading
 import time
 from dataclasses import dataclass, replace
@@ -37,9 +38,19 @@ class PlanOptions:
     prune: bool = True
     """The fine layer's location-pruning heuristic."""
     time_limit: Annotated[float, Gt(0)] | None = None
-    """Seconds for the whole call (None: no limit)."""
+    """Seconds for the whole call (None or inf: no limit; 0, negative and NaN are refused)."""
     validate: bool = True
     """Replay every plan through the transition systems before returning it."""
+
+
+def checked_time_limit(seconds: float | None) -> float | None:
+    """A time limit as the planners take it: None (no limit) for None or inf, else the positive
+    number of seconds; ``ValueError`` for 0, a negative number or NaN."""
+    if seconds is None:
+        return None
+    if not seconds > 0:  # NaN too
+        raise ValueError(f"time limit must be more than 0 seconds (None or inf: no limit), not {seconds}")
+    return None if math.isinf(seconds) else seconds
 
 
 def _renumber(actions: tuple[Action, ...], offset: int) -> list[Action]:
@@ -68,9 +79,10 @@ def plan_task(domain: TaskDomain, options: PlanOptions = PlanOptions(), start: S
     """
     if options.layers not in (2, 3):
         raise ValueError(f"layers must be 2 or 3, not {options.layers}")
+    limit = checked_time_limit(options.time_limit)
     start = start or Start(domain.coarse_initial(), domain.fine_initial())
     started = time.monotonic()
-    deadline = None if options.time_limit is None else started + options.time_limit
+    deadline = None if limit is None else started + limit
     seconds = {"abstract": 0.0, "coarse": 0.0, "fine": 0.0}
     stats = {"coarse_subproblems": 0, "fine_subproblems": 0, "horizons": 0}
 
