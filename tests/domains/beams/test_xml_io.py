@@ -172,20 +172,26 @@ def test_wrong_root_element(tmp_path):
 
 
 def test_unknown_part_type_names_joint_line_and_value(tmp_path):
-    path = _write(tmp_path, "part.xml", _one_beam('<joint name="x1" part="in-q"/>'))
+    path = _write(tmp_path, "part.xml", _one_beam(
+        '<joint name="x1" part="in-q"><child link="xl1"/></joint>\n'
+        '<link name="xl1" length="10"><parent joint="x1"/><child joint="x2"/></link>\n'
+        '<joint name="x2" part="in-m-end"><parent link="xl1"/></joint>'))
     error = _problems(load_beamset, path)
     assert str(path) in str(error)
     assert len(error.problems) == 1
     assert "line 4" in error.problems[0] and "<joint x1>" in error.problems[0] and "'in-q'" in error.problems[0]
 
 
-@pytest.mark.parametrize("length", ["-5", "0", "abc"])
-def test_link_length_must_be_a_positive_number(tmp_path, length):
+@pytest.mark.parametrize(("length", "what"), [("-5", "is out of range"), ("0", "is out of range"),
+                                             ("abc", "is not a number")])
+def test_link_length_must_be_a_positive_number(tmp_path, length, what):
     body = ('<joint name="x1" part="in-m-end"><child link="xl1"/></joint>\n'
             f'<link name="xl1" length="{length}"><parent joint="x1"/><child joint="x2"/></link>\n'
             '<joint name="x2" part="in-m-end"><parent link="xl1"/></joint>')
     error = _problems(load_beamset, _write(tmp_path, "len.xml", _one_beam(body)))
-    assert error.problems == [f"line 5: <link xl1>: link length {length!r} is not a positive number of mm"]
+    assert error.problems == [f"line 5: <link xl1>: length={length!r} {what}: a link is 1 to 1000 mm long (the "
+                              "Panda reaches 855 mm: no longer part fits its cell; the RAMP kit's links are 70 to "
+                              "163.32 mm)"]
 
 
 @pytest.mark.parametrize("length", ["nan", "inf"])
