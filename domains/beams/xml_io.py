@@ -437,7 +437,9 @@ def load_assembly(path: str | Path, beamset: BeamSet) -> Assembly:
         if _boolean(node, "flipped", problems):
             flipped.add(beam)
     if len(components) > MAX_COMPONENTS:
-        problems.append(f"{len(components)} components: an assembly has at most {MAX_COMPONENTS} beams")
+        first = components[MAX_COMPONENTS]
+        problems.append(f"line {component_lines[first]}: <component {first}>: {len(components)} components: "
+                        f"an assembly has at most {MAX_COMPONENTS} beams")
     if not bases:
         problems.append("no component is marked base=\"True\"")
     elif len(bases) > 1:

@@ -12,6 +12,7 @@ from pathlib import Path
 import pytest
 
 from joinery.domains.beams.xml_io import MAX_COMPONENTS, load_assembly, load_beamset
+from joinery.errors import InputError
 from joinery.executive.cli import main
 from tests.conftest import DATA
 
@@ -93,7 +94,8 @@ def test_too_many_components_are_refused(tmp_path):
     beams.write_text("<data>" + "".join(f'<beam name="{b}">{chain.format(b=b)}</beam>' for b in names) + "</data>")
     assembly = tmp_path / "asm.xml"
     assembly.write_text("<assembly>" + "".join(f'<component beam="{b}"/>' for b in names) + "</assembly>")
-    with pytest.raises(Exception, match=f"{MAX_COMPONENTS + 1} components: an assembly has at most"):
+    expected = f"line 1: <component x{MAX_COMPONENTS}>: {MAX_COMPONENTS + 1} components: an assembly has at most"
+    with pytest.raises(InputError, match=expected):
         load_assembly(assembly, load_beamset(beams))
 
 
