@@ -11,9 +11,11 @@ chance to release what it holds (its generator sees ``GeneratorExit``).
 
 from __future__ import annotations
 
+import atexit
 import logging
 import threading
 import traceback
+import weakref
 from typing import Any
 
 import py_trees
@@ -54,6 +56,18 @@ class Observe(_Behaviour):
         return Status.SUCCESS
 
 
+_THINKING: weakref.WeakSet[Plan] = weakref.WeakSet()
+"""Plan behaviours whose worker thread may still run."""
+
+
+@atexit.register
+def _stop_thinking() -> None:
+    """At interpreter exit, cancel and join every planner still thinking (a thread left inside
+    clingo when the process ends aborts it)."""
+    for plan in list(_THINKING):
+        plan.stop_thinking()
+
+
 class Plan(_Behaviour):
     """Plans from the observed state in a worker thread; the plan goes on the blackboard."""
 
@@ -73,6 +87,7 @@ class Plan(_Behaviour):
         self.cancel = threading.Event()
         start = self.blackboard.get(OBSERVED)
         self.thread = threading.Thread(target=self._plan, args=(start, self.cancel), name=self.name, daemon=True)
+        _THINKING.add(self)
         self.thread.start()
 
     def _plan(self, start: Start, cancel: threading.Event) -> None:
@@ -106,16 +121,21 @@ class Plan(_Behaviour):
 
     def terminate(self, new_status: Status) -> None:
         """Cancel a planner still thinking (pre-emption) and wait for its thread."""
+        if self.stop_thinking():
+            log.info("%s: planning cancelled (%s)", self.name, new_status.value)
+
+    def stop_thinking(self) -> bool:
+        """Cancel the worker if it still runs and join it; whether there was one to stop."""
         thread = self.thread
+        _THINKING.discard(self)
         if thread is None or not thread.is_alive():
-            return
+            return False
         self.cancel.set()
         thread.join(JOIN_SECONDS)
         if thread.is_alive():
             log.error("%s: the planner thread did not stop within %.0f s of its cancellation", self.name,
                       JOIN_SECONDS)
-        else:
-            log.info("%s: planning cancelled (%s)", self.name, new_status.value)
+        return True
 
 
 def _failed(message: str) -> SkillRun:

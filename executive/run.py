@@ -127,6 +127,8 @@ def _stop_reason(config: TaskConfig, runtime: Runtime, tree: py_trees.trees.Beha
     if runtime.world.time >= config.simulation.sim_time_limit:
         return f"the simulated time limit of {config.simulation.sim_time_limit:g} s is reached{last}"
     if tree.root.status is Status.FAILURE:
+        if runtime.last_failure and runtime.last_failure.startswith("no plan"):
+            return f"{runtime.last_failure}, after {runtime.replans} replan(s)"
         if runtime.replans >= config.max_replans:
             return f"the replan budget is spent ({runtime.replans} of {config.max_replans}){last}"
         return f"the tree failed{last}"

@@ -162,3 +162,16 @@ def test_a_skill_that_raises_is_reported_with_its_plugin_and_its_traceback_is_ke
     failed = next(e for e in events if e["kind"] == "action_end" and e["status"] == "failure")
     assert "skill pick_up_f (plugin scripted (local)) raised RuntimeError: gripper firmware fault" in failed["message"]
     assert runtime.failures == {"pick_up_f": 1}
+
+
+def test_a_task_without_a_plan_stops_saying_so(tmp_path):
+    from joinery.executive.run import _stop_reason
+
+    runtime = _runtime(tmp_path, ScriptedPlugin())
+    runtime.options = PlanOptions(time_limit=1e-6)  # no planner finds a plan this fast
+    tree = _tree(runtime)
+    assert _tick_to_end(tree) is py_trees.common.Status.FAILURE
+    config = d1_config()
+    assert runtime.plans_failed == config.max_replans + 1 and runtime.replans == config.max_replans
+    reason = _stop_reason(config, runtime, tree, complete=False)
+    assert reason.startswith("no plan (timeout: ") and reason.endswith(f"after {config.max_replans} replan(s)")

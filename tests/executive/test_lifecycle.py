@@ -138,3 +138,32 @@ def test_stopping_a_finished_planner_is_harmless(tmp_path):
     plan = _find(tree, Plan)
     tree.root.stop(Status.INVALID)
     assert not plan.cancel.is_set() and not plan.thread.is_alive()
+
+
+EXIT_WHILE_PLANNING = """
+import sys
+from pathlib import Path
+from tests.executive.test_lifecycle import HoldingPlugin, _runtime, _tree
+from joinery.domains.beams.ladder import write_ladder
+from joinery.domains.beams.task import BeamTask
+out = Path(sys.argv[1])
+assembly, beams = write_ladder(12, out / "ladder")
+runtime = _runtime(out, BeamTask.load(assembly, beams), HoldingPlugin())
+tree = _tree(out, runtime, 60.0, "{observe: {}}, {plan: {}}")
+tree.tick()
+assert tree.root.status.value == "RUNNING"
+import time
+time.sleep(float(sys.argv[2]))
+"""
+
+
+@pytest.mark.parametrize("pause", [0.0, 0.2, 0.5, 1.0])
+def test_the_process_can_exit_while_a_planner_thinks(tmp_path, pause):
+    """A planner thread left inside clingo at exit would abort the process (exit 134)."""
+    import subprocess
+    import sys
+
+    run = subprocess.run([sys.executable, "-c", EXIT_WHILE_PLANNING, str(tmp_path), str(pause)], cwd=DATA.parent.parent.parent,
+                         capture_output=True, text=True, timeout=120)
+    assert run.returncode == 0, run.stderr
+    assert "terminate called" not in run.stderr
