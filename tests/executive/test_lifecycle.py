@@ -163,7 +163,8 @@ def test_the_process_can_exit_while_a_planner_thinks(tmp_path, pause):
     import subprocess
     import sys
 
-    run = subprocess.run([sys.executable, "-c", EXIT_WHILE_PLANNING, str(tmp_path), str(pause)], cwd=DATA.parent.parent.parent,
+    repository = DATA.parent.parent.parent
+    run = subprocess.run([sys.executable, "-c", EXIT_WHILE_PLANNING, str(tmp_path), str(pause)], cwd=repository,
                          capture_output=True, text=True, timeout=120)
     assert run.returncode == 0, run.stderr
     assert "terminate called" not in run.stderr
