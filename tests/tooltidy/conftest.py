@@ -37,7 +37,7 @@ def tooltidy_site(tmp_path_factory) -> Path:
 def tooltidy(tooltidy_site, monkeypatch):
     """The installed package (``joinery_tooltidy``) on ``sys.path`` for one test."""
     monkeypatch.syspath_prepend(str(tooltidy_site))
-    for module in ("plugin", "planning", "scene", "model"):
+    for module in ("plugin", "planning", "scene", "model", "world"):
         importlib.import_module(f"joinery_tooltidy.{module}")
     yield sys.modules["joinery_tooltidy"]
     for name in [m for m in sys.modules if m == "joinery_tooltidy" or m.startswith("joinery_tooltidy.")]:

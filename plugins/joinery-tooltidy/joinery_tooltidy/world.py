@@ -1,0 +1,356 @@
+"""``TidyWorld``: the simulated Tool Tidy cell for one scene and one seed, on the ``Physics`` facade it owns.
+
+World frame: the Panda's base at the origin, z up, metres, seconds; the table top is
+z = 0 (as in ``scene``). A tool's pose is that of its object frame (``scene``'s
+convention), not of its centre of mass. Bodies by name: ``table``, ``panda``, ``board``,
+``person`` and the tools (``scene.Tool.name``).
+
+- **Tools**: each held-out instance's true mesh as one dynamic body of convex pieces
+  (``perception.grasping.bodies.create_object``: the cached decomposition, mass per
+  class), with rolling friction ``ROLLING_FRICTION`` (a real handle does not roll on a
+  bench; without it a screwdriver rocks on its round handle for seconds). Each is dropped
+  from ``DROP`` above its seeded workbench pose and the world is stepped until every tool
+  is at rest (``settle``); those steps come before time 0.
+- **Shadow board**: a static tray of boxes (``board``), pockets ``board.DEPTH`` deep; a
+  tool in its pocket rests at ``board.FLOOR``.
+- **Person**: the kinematic hand at the handover point (``person``).
+- **Panda**: ``skills.sim.panda.Panda``, as in the beam cell; a grasp is a fixed
+  constraint made when both fingers touch the tool, and while held the tool does not
+  collide with the robot (``SimWorld.grasp``).
+
+The same scene and seed rebuild the same world (a new ``Physics``, deterministic
+overlapping pairs), so the same commands give the same poses.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time as _time
+from dataclasses import dataclass
+
+import numpy as np
+
+from joinery.errors import SimulationError
+from joinery.perception.camera import D415, Camera, Intrinsics
+from joinery.perception.grasping.bodies import ObjectBody, create_object
+from joinery.perception.objects import make_instance
+from joinery.se3 import Pose
+from joinery.skills.sim.panda import EE_LINK, FINGERS, HAND_LINK, Panda
+from joinery.skills.sim.physics import Physics
+from joinery.skills.sim.settings import SimSettings
+
+from . import board as _board
+from .person import Hold, PersonHand
+from .scene import Placement, Pocket, Scene, Tool, layout
+from .settings import TidySettings
+
+log = logging.getLogger(__name__)
+
+ROBOT, TABLE, BOARD, PERSON = "panda", "table", "board", "person"
+DROP = 0.002
+"""Height (m) above its seeded pose from which a tool is dropped to settle."""
+ROLLING_FRICTION = 0.001
+REST_SPEED = 0.002
+"""Largest linear speed (m/s) of a tool at rest..."""
+REST_SPIN = 0.02
+"""... and angular speed (rad/s)."""
+REST_STEPS = 24
+"""Physics steps every tool must stay at rest for the world to count as settled."""
+SETTLE_LIMIT = 3.0
+"""Simulated seconds of settling before the build gives up (``SimulationError``)."""
+STOW_POSITION = 0.010
+"""A stowed tool's horizontal distance from its pocket pose, and its height above the pocket floor, at most (m)."""
+STOW_ANGLE = math.radians(10.0)
+"""A stowed tool's yaw error, and the tilt of its z axis, at most (rad)."""
+GRASP_TOLERANCE = 0.0005
+"""Largest finger-to-tool distance (m) at which a Panda grasp still attaches."""
+GRASP_FORCE = 500.0
+CAMERA_ON_HAND = Pose.translation_only(0.065, 0.0, 0.03)
+"""The wrist camera in the Panda hand's link frame (link 8): beside the fingers, looking along the hand's z."""
+
+
+def yaw_of(pose: Pose) -> float:
+    """Yaw (rad) of a frame's x axis about the world z."""
+    x = pose.axis(0)
+    return math.atan2(float(x[1]), float(x[0]))
+
+
+def planar(place: Placement, z: float = 0.0) -> Pose:
+    """The pose of a ``Placement`` at height ``z`` (m)."""
+    c, s = math.cos(place.yaw), math.sin(place.yaw)
+    return Pose.from_rotation(np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]), (place.x, place.y, z))
+
+
+@dataclass(frozen=True)
+class StowError:
+    """How far a tool is from resting in its pocket: horizontal distance and height above
+    the pocket pose (m), yaw error and tilt (rad), linear (m/s) and angular (rad/s) speed."""
+
+    horizontal: float
+    height: float
+    yaw: float
+    tilt: float
+    speed: float
+    spin: float
+
+    @property
+    def stowed(self) -> bool:
+        """The issue's rule: within 10 mm and 10° of the pocket pose, and settled."""
+        return (self.horizontal <= STOW_POSITION and abs(self.height) <= STOW_POSITION and self.yaw <= STOW_ANGLE
+                and self.tilt <= STOW_ANGLE and self.speed <= REST_SPEED and self.spin <= REST_SPIN)
+
+
+class TidyWorld:
+    """The simulated cell for ``settings`` and ``seed`` (the scene is ``scene.layout(settings, seed)``)."""
+
+    def __init__(self, settings: TidySettings, sim: SimSettings = SimSettings(), seed: int = 0,
+                 scene: Scene | None = None):
+        started = _time.perf_counter()
+        self.settings, self.sim, self.seed = settings, sim, seed
+        self.scene = layout(settings, seed) if scene is None else scene
+        self.physics = Physics(gui=sim.gui, time_step=sim.time_step, solver_iterations=sim.solver_iterations)
+        """The pybullet world; bodies in it are named as the module docstring says."""
+        self.tools: dict[str, Tool] = {t.name: t for t in self.scene.tools}
+        self.pockets: dict[str, Pocket] = {p.tool: p for p in self.scene.pockets}
+        self._bodies: dict[str, ObjectBody] = {}
+        self._vertices: dict[str, np.ndarray] = {}
+        self._steps = 0
+        self._substeps, self._period = sim.substeps, sim.control_period
+        self._grasp: tuple[str, int] | None = None
+        self._released: set[str] = set()
+        try:
+            self.physics.load_urdf(TABLE, "plane.urdf", fixed=True)
+            self.panda = Panda(self.physics, finger_gap=sim.finger_gap, name=ROBOT)
+            self._build_board()
+            self.person = PersonHand(self.physics, Pose.translation_only(*self.scene.handover), PERSON)
+            for tool, place in zip(self.scene.tools, self.scene.poses, strict=True):
+                instance = make_instance(tool.object_class, tool.instance)
+                body = create_object(self.physics, tool.name, instance, planar(place, DROP))
+                self.physics.bullet.changeDynamics(body.uid, -1, rollingFriction=ROLLING_FRICTION)
+                self._bodies[tool.name] = body
+                self._vertices[tool.name] = instance.mesh.vertices
+            self.settle_steps = self.settle()
+        except BaseException:
+            self.close()
+            raise
+        self.build_seconds = _time.perf_counter() - started
+        log.info("tooltidy cell (seed %d): %d tools, board of %d boxes, settled in %d steps, built in %.2f s",
+                 seed, len(self.tools), self.board_boxes, self.settle_steps, self.build_seconds)
+
+    # -- building -------------------------------------------------------------
+    def _build_board(self) -> None:
+        """The tray as one static multibody: pybullet takes at most ``_board.COMPOUND`` shapes per
+        compound, so the boxes go in chunks, the first as the base, the rest as links on fixed joints."""
+        bullet = self.physics.bullet
+        boxes = _board.tray(self.settings.board, self.scene.pockets)
+        self.board_boxes = len(boxes)
+        shapes, looks = [], []
+        for i in range(0, len(boxes), _board.COMPOUND):
+            chunk = boxes[i:i + _board.COMPOUND]
+            kinds = [bullet.GEOM_BOX] * len(chunk)
+            half, centres = [list(b.half) for b in chunk], [list(b.centre) for b in chunk]
+            turns = [bullet.getQuaternionFromEuler([0.0, 0.0, b.yaw]) for b in chunk]
+            shapes.append(bullet.createCollisionShapeArray(kinds, halfExtents=half, collisionFramePositions=centres,
+                                                           collisionFrameOrientations=turns))
+            looks.append(bullet.createVisualShapeArray(kinds, halfExtents=half, visualFramePositions=centres,
+                                                       visualFrameOrientations=turns,
+                                                       rgbaColors=[[0.55, 0.4, 0.25, 1.0]] * len(chunk)))
+        if min(shapes) < 0 or min(looks) < 0:
+            raise SimulationError("pybullet could not create the shadow board's shapes")
+        links = len(shapes) - 1
+        uid = self.physics.create_body(
+            BOARD, 0.0, shapes[0], looks[0], linkMasses=[0.0] * links,
+            linkCollisionShapeIndices=shapes[1:], linkVisualShapeIndices=looks[1:],
+            linkPositions=[[0, 0, 0]] * links, linkOrientations=[[0, 0, 0, 1]] * links,
+            linkInertialFramePositions=[[0, 0, 0]] * links, linkInertialFrameOrientations=[[0, 0, 0, 1]] * links,
+            linkParentIndices=[0] * links, linkJointTypes=[bullet.JOINT_FIXED] * links,
+            linkJointAxis=[[0, 0, 1]] * links)
+        for link in range(-1, links):
+            bullet.changeDynamics(uid, link, lateralFriction=0.8)
+
+    def settle(self, limit: float = SETTLE_LIMIT) -> int:
+        """Step until every tool has been at rest for ``REST_STEPS`` steps; returns the steps taken.
+
+        Raises ``SimulationError`` naming the tools still moving after ``limit`` simulated seconds.
+        """
+        quiet, steps = 0, 0
+        while quiet < REST_STEPS:
+            if steps * self.physics.time_step > limit:
+                moving = [n for n in self.tools if not self._at_rest(n)]
+                raise SimulationError(f"tooltidy cell (seed {self.seed}): {', '.join(moving)} still moving after "
+                                      f"{limit} s of settling")
+            self.physics.step()
+            steps += 1
+            quiet = quiet + 1 if all(self._at_rest(n) for n in self.tools) else 0
+        return steps
+
+    def _at_rest(self, name: str) -> bool:
+        v, w = self.physics.velocity(name)
+        return bool(np.linalg.norm(v) <= REST_SPEED and np.linalg.norm(w) <= REST_SPIN)
+
+    # -- time (the executive's World) -----------------------------------------
+    def step(self) -> None:
+        """Advance one control period (the person's hand grasps what both pads touch)."""
+        self.physics.step(self._substeps)
+        self._steps += self._substeps
+        self.person.update({n: (self._vertices[n], b.frame_in_com) for n, b in self._bodies.items()
+                            if n != self.held()})
+        if self._released:
+            self._restore_collisions()
+
+    @property
+    def time(self) -> float:
+        """Simulated seconds since the world was built (settling not counted)."""
+        return self._steps * self.sim.time_step
+
+    @property
+    def steps(self) -> int:
+        """Control periods stepped since the world was built."""
+        return self._steps // self._substeps
+
+    @property
+    def dt(self) -> float:
+        """One control period (s)."""
+        return self._period
+
+    # -- tools ----------------------------------------------------------------
+    def _body(self, name: str) -> ObjectBody:
+        try:
+            return self._bodies[name]
+        except KeyError:
+            raise SimulationError(f"no tool named {name} in the cell (tools: {', '.join(self._bodies)})") from None
+
+    def pose(self, name: str) -> Pose:
+        """World pose of the tool's object frame."""
+        return self.physics.pose(name) @ self._body(name).frame_in_com
+
+    def poses(self) -> dict[str, Pose]:
+        return {n: self.pose(n) for n in self._bodies}
+
+    def set_pose(self, name: str, pose: Pose) -> None:
+        """Teleport a tool's object frame to ``pose``, at rest (scenario set-up; not a held tool)."""
+        body = self._body(name)
+        person = self.person.holding()
+        if name == self.held() or (person is not None and person.tool == name):
+            raise SimulationError(f"{name} is held: release it before moving it")
+        self.physics.set_pose(name, pose @ body.frame_in_com.inverse())
+
+    def workbench_pose(self, name: str) -> Pose:
+        """Where the layout put the tool on the workbench (object frame, on the table)."""
+        self._body(name)
+        return planar(self.scene.poses[list(self.tools).index(name)])
+
+    def pocket_pose(self, name: str) -> Pose:
+        """Where the tool rests in its pocket (object frame on the pocket floor)."""
+        self._body(name)
+        return planar(self.pockets[name].rest, _board.FLOOR)
+
+    def stow_error(self, name: str) -> StowError:
+        """How far the tool is from resting in its pocket (see ``StowError``)."""
+        now, target = self.pose(name), self.pocket_pose(name)
+        d = now.position - target.position
+        yaw = abs((yaw_of(now) - yaw_of(target) + math.pi) % (2 * math.pi) - math.pi)
+        tilt = math.acos(float(np.clip(now.axis(2)[2], -1.0, 1.0)))
+        v, w = self.physics.velocity(name)
+        return StowError(float(np.hypot(d[0], d[1])), float(d[2]), yaw, tilt, float(np.linalg.norm(v)),
+                         float(np.linalg.norm(w)))
+
+    def stowed(self, name: str) -> bool:
+        """Whether the tool rests in its pocket: within 10 mm and 10° of its pocket pose, settled."""
+        return self.stow_error(name).stowed
+
+    # -- the person -----------------------------------------------------------
+    def person_holds(self) -> Hold | None:
+        """What the person's hand holds (the tool and the part of its mesh between the pads)."""
+        return self.person.holding()
+
+    # -- the Panda ------------------------------------------------------------
+    def gripper_pose(self) -> Pose:
+        """World pose of the Panda's grasp target (z out of the hand, fingers along y)."""
+        return self.panda.ee_pose()
+
+    def wrist_camera_pose(self) -> Pose:
+        """World pose of the wrist camera (OpenCV axes: z forward along the hand's z, y along the fingers)."""
+        return self.physics.link_pose(ROBOT, HAND_LINK) @ CAMERA_ON_HAND
+
+    def wrist_camera(self, intrinsics: Intrinsics = D415) -> Camera:
+        """The wrist camera now, as ``perception.camera.Camera``."""
+        return Camera(intrinsics, self.wrist_camera_pose().matrix())
+
+    def held(self) -> str | None:
+        """The tool in the Panda's hand, None when empty."""
+        return self._grasp[0] if self._grasp else None
+
+    def finger_distance(self, name: str) -> float:
+        """Larger of the two fingers' distances to a tool (0 when both touch it), metres."""
+        self._body(name)
+        worst = 0.0
+        for finger in FINGERS:
+            points = self.physics.closest(ROBOT, name, 0.05, link_a=finger)
+            worst = max(worst, max(min((p.distance for p in points), default=math.inf), 0.0))
+        return worst
+
+    def grasp(self, name: str, tolerance: float = GRASP_TOLERANCE) -> bool:
+        """Attach the tool to the Panda hand if both fingers touch it (within ``tolerance``)."""
+        if self._grasp is not None:
+            raise SimulationError(f"cannot grasp {name}: already holding {self._grasp[0]}")
+        body = self._body(name)
+        if self.finger_distance(name) > tolerance:
+            return False
+        bullet = self.physics.bullet
+        relative = self.panda.ee_pose().inverse() @ self.physics.pose(name)
+        position, orientation = relative.to_pybullet()
+        cid = bullet.createConstraint(self.panda.uid, EE_LINK, body.uid, -1, bullet.JOINT_FIXED, [0, 0, 0], position,
+                                      [0, 0, 0], parentFrameOrientation=orientation)
+        bullet.changeConstraint(cid, maxForce=GRASP_FORCE)
+        self._set_robot_collision(name, False)
+        self._released.discard(name)
+        self.panda.command_fingers(self.panda.finger_width())
+        self._grasp = (name, cid)
+        return True
+
+    def release(self) -> str | None:
+        """Detach the held tool (it rests where it is); returns its name."""
+        if self._grasp is None:
+            return None
+        name, cid = self._grasp
+        self.physics.bullet.removeConstraint(cid)
+        self._grasp = None
+        self._released.add(name)
+        return name
+
+    def _set_robot_collision(self, name: str, enabled: bool) -> None:
+        for link in range(-1, self.physics.bullet.getNumJoints(self.panda.uid)):
+            self.physics.set_collision(ROBOT, name, enabled, link_a=link)
+
+    def _restore_collisions(self) -> None:
+        for name in sorted(self._released):
+            if not self.physics.closest(ROBOT, name, 0.002):
+                self._set_robot_collision(name, True)
+                self._released.discard(name)
+
+    # -- pictures -------------------------------------------------------------
+    def capture(self, width: int = 320, height: int = 240) -> np.ndarray:
+        """RGB image (height × width × 3, uint8) of the whole cell from the fixed camera (tiny renderer)."""
+        s, bullet = self.sim, self.physics.bullet
+        view = bullet.computeViewMatrixFromYawPitchRoll(list(s.camera_target), s.camera_distance, s.camera_yaw,
+                                                        s.camera_pitch, 0.0, 2)
+        projection = bullet.computeProjectionMatrixFOV(50.0, width / height, 0.05, 5.0)
+        image = bullet.getCameraImage(width, height, view, projection, renderer=bullet.ER_TINY_RENDERER)
+        rgba = np.reshape(np.asarray(image[2], dtype=np.uint8), (height, width, 4))
+        return rgba[:, :, :3].copy()
+
+    # -- lifetime -------------------------------------------------------------
+    def close(self) -> None:
+        """Close the world (and the Panda's kinematic copy); idempotent."""
+        panda = getattr(self, "panda", None)
+        if panda is not None:
+            panda.close()
+        self.physics.close()
+
+    def __enter__(self) -> TidyWorld:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()

@@ -1,0 +1,170 @@
+"""The simulated Tool Tidy cell (headless pybullet): tools at rest where the layout put them,
+the stowed rule, determinism, the person's hand and the Panda's reach."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from joinery.se3 import Pose
+
+from .test_settings import _read, _section
+
+
+@pytest.fixture(params=[("tidy_4", 0), ("tidy_4", 7), ("mixed_5", 0), ("mixed_5", 3)], ids=lambda p: f"{p[0]}-{p[1]}")
+def cell(request, tooltidy):
+    name, seed = request.param
+    world = tooltidy.world.TidyWorld(_read(tooltidy, _section(name), f"{name}.yaml"), seed=seed)
+    yield world
+    world.close()
+
+
+def _yaw_error(world_module, a: Pose, b: Pose) -> float:
+    return abs((world_module.yaw_of(a) - world_module.yaw_of(b) + math.pi) % (2 * math.pi) - math.pi)
+
+
+def test_tools_rest_where_the_layout_put_them_and_do_not_drift(tooltidy, cell):
+    w = tooltidy.world
+    assert set(cell.tools) == {t.name for t in cell.scene.tools}
+    settled = cell.poses()
+    for name, pose in settled.items():
+        laid = cell.workbench_pose(name)
+        assert np.hypot(*(pose.position - laid.position)[:2]) < 0.003, name
+        assert abs(pose.position[2] - laid.position[2]) < 0.008, name  # a lying screwdriver pitches ~3°
+        assert _yaw_error(w, pose, laid) < math.radians(2), name
+    for _ in range(round(5.0 / cell.dt)):
+        cell.step()
+    assert cell.time == pytest.approx(5.0)
+    for name, pose in cell.poses().items():
+        assert np.linalg.norm(pose.position - settled[name].position) < 0.001, name
+        assert _yaw_error(w, pose, settled[name]) < math.radians(0.5), name
+        assert not cell.stowed(name)
+
+
+def test_a_tool_in_its_pocket_is_stowed_one_beside_it_is_not(tooltidy, cell):
+    for name in cell.tools:
+        pocket = cell.pocket_pose(name)
+        cell.set_pose(name, pocket.shifted(np.array([0.0, 0.0, 0.001])))
+        for _ in range(60):
+            cell.step()
+        error = cell.stow_error(name)
+        assert error.stowed, (name, error)
+        assert cell.stowed(name)
+        # beside the pocket: 15 mm off along x
+        cell.set_pose(name, pocket.shifted(np.array([0.015, 0.0, 0.001])))
+        assert not cell.stowed(name)
+        turned = pocket @ Pose.from_rotation(np.array([[math.cos(0.3), -math.sin(0.3), 0],
+                                                       [math.sin(0.3), math.cos(0.3), 0], [0, 0, 1]]))
+        cell.set_pose(name, turned)
+        assert not cell.stowed(name)  # 17° off in yaw
+        cell.set_pose(name, cell.workbench_pose(name).shifted(np.array([0.0, 0.0, 0.002])))
+
+
+def test_same_seed_twice_same_poses_after_stepping(tooltidy):
+    settings = _read(tooltidy, _section("mixed_5"))
+    runs = []
+    for _ in range(2):
+        with tooltidy.world.TidyWorld(settings, seed=5) as world:
+            name = sorted(world.tools)[0]
+            world.set_pose(name, world.pocket_pose(name).shifted(np.array([0.004, -0.003, 0.03])))
+            for _ in range(240):
+                world.step()
+            runs.append({n: p.matrix() for n, p in world.poses().items()})
+    assert runs[0].keys() == runs[1].keys()
+    for name in runs[0]:
+        np.testing.assert_array_equal(runs[0][name], runs[1][name])
+
+
+def test_the_person_closes_on_a_presented_tool_and_holds_it(tooltidy):
+    person = tooltidy.person
+    with tooltidy.world.TidyWorld(_read(tooltidy, _section("tidy_4")), seed=0) as world:
+        name = "screwdriver_1"
+        hand = world.person.pose()
+        extent = world.tools[name].extent
+        height = float(np.ptp(world._vertices[name][:, 2]))
+        # the tool along the hand's x, its far end between the pads, its middle at the pads' height
+        at = hand @ Pose.translation_only(-person.PALM[0] - 0.005 - extent[0] / 2, 0.0, -height / 2)
+        world.set_pose(name, at)
+        bullet = world.physics.bullet  # the robot presenting it: a stand-in fixed constraint
+        com = world.physics.pose(name)
+        presenter = bullet.createConstraint(world.physics.uid(name), -1, -1, -1, bullet.JOINT_FIXED, [0, 0, 0],
+                                            [0, 0, 0], list(com.translation),
+                                            childFrameOrientation=list(com.quaternion_xyzw()))
+        assert world.person_holds() is None
+        world.person.close()
+        for _ in range(240):
+            world.step()
+            if world.person_holds() is not None:
+                break
+        hold = world.person_holds()
+        assert hold is not None and hold.tool == name
+        assert len(hold.points) > 0
+        assert hold.centre[0] > world._vertices[name][:, 0].max() - 0.05  # the far end of the tool
+        assert world.person.gap() < extent[1] + 0.002
+        bullet.removeConstraint(presenter)  # the robot lets go
+        before = world.pose(name).position
+        for _ in range(480):
+            world.step()
+        assert np.linalg.norm(world.pose(name).position - before) < 0.003  # held against gravity
+        assert world.person.open() == name and world.person_holds() is None
+        for _ in range(240):
+            world.step()
+        assert world.pose(name).position[2] < before[2] - 0.1  # let go, it falls
+
+
+def test_the_panda_reaches_above_a_tool_without_touching_the_board(tooltidy):
+    with tooltidy.world.TidyWorld(_read(tooltidy, _section("mixed_5")), seed=0) as world:
+        panda = world.panda
+        for name in ("hammer_1", "cup_1"):
+            tool = world.pose(name)
+            yaw = tooltidy.world.yaw_of(tool)
+            above = Pose.from_axes(np.array([math.cos(yaw), math.sin(yaw), 0.0]), np.array([0.0, 0.0, -1.0]),
+                                   tool.position + np.array([0.0, 0.0, 0.15]))
+            start, goal = panda.q(), panda.ik_checked(above)
+            touched = False
+            for k in range(1, 481):
+                panda.command(start + (goal - start) * min(1.0, k / 360))
+                world.step()
+                touched = touched or bool(world.physics.contacts("panda", "board"))
+            reached = world.gripper_pose()
+            assert np.linalg.norm(reached.position - above.position) < 0.005, name
+            assert not touched
+            assert not world.physics.contacts("panda", name)
+            camera = world.wrist_camera_pose()
+            assert camera.axis(2)[2] < -0.99  # looking down at the tool
+            assert 0.15 < camera.position[2] - tool.position[2] < 0.35
+            assert world.wrist_camera().project(tool.position[None])[1][0] > 0  # in front of the camera
+
+
+def test_the_panda_grasps_a_tool_between_its_fingers(tooltidy):
+    with tooltidy.world.TidyWorld(_read(tooltidy, _section("tidy_4")), seed=0) as world:
+        name = "screwdriver_1"
+        assert not world.grasp(name)  # fingers nowhere near it
+        ee = world.gripper_pose()
+        world.panda.command_fingers(0.08)
+        for _ in range(120):
+            world.step()
+        height = float(np.ptp(world._vertices[name][:, 2]))
+        # the tool's middle between the open fingers (its y along the closing axis), held there by a stand-in
+        world.set_pose(name, ee @ Pose.translation_only(0.0, 0.0, -height / 2))
+        bullet = world.physics.bullet
+        com = world.physics.pose(name)
+        presenter = bullet.createConstraint(world.physics.uid(name), -1, -1, -1, bullet.JOINT_FIXED, [0, 0, 0],
+                                            [0, 0, 0], list(com.translation),
+                                            childFrameOrientation=list(com.quaternion_xyzw()))
+        world.panda.command_fingers(0.0)
+        grasped = False
+        for _ in range(240):
+            world.step()
+            if world.grasp(name, tolerance=0.001):
+                grasped = True
+                break
+        bullet.removeConstraint(presenter)
+        assert grasped and world.held() == name
+        before = world.pose(name).position
+        for _ in range(240):
+            world.step()
+        assert np.linalg.norm(world.pose(name).position - before) < 0.005
+        assert world.release() == name and world.held() is None
