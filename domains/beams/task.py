@@ -8,6 +8,7 @@ from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
 
+from joinery.domains import INCREMENTAL, ROBOT_COARSE, ROBOT_FINE
 from joinery.domains.robot.fluents import held_things, location_of
 from joinery.planners import solver
 from joinery.planners.problem import Problem
@@ -25,13 +26,12 @@ from .zoom import relevant_places, relevant_things, restrict, zoom_locations
 
 log = logging.getLogger(__name__)
 
-DOMAINS = Path(__file__).resolve().parent.parent
-ABSTRACT = (DOMAINS / "core/incremental.lp", DOMAINS / "beams/sequencing.lp", DOMAINS / "beams/abstract.lp")
-DIAGNOSIS = ABSTRACT + (DOMAINS / "beams/abstract_diagnosis.lp",)
-COARSE = (DOMAINS / "core/incremental.lp", DOMAINS / "robot/coarse.lp", DOMAINS / "beams/sequencing.lp",
-          DOMAINS / "beams/coarse.lp")
-FINE_MOTION = (DOMAINS / "core/incremental.lp", DOMAINS / "robot/fine.lp", DOMAINS / "beams/fine_bridge.lp")
-FINE_TASK = FINE_MOTION + (DOMAINS / "beams/sequencing.lp", DOMAINS / "beams/fine.lp")
+HERE = Path(__file__).resolve().parent
+ABSTRACT = (INCREMENTAL, HERE / "sequencing.lp", HERE / "abstract.lp")
+DIAGNOSIS = ABSTRACT + (HERE / "abstract_diagnosis.lp",)
+COARSE = (*ROBOT_COARSE, HERE / "sequencing.lp", HERE / "coarse.lp")
+FINE_MOTION = (*ROBOT_FINE, HERE / "fine_bridge.lp")
+FINE_TASK = FINE_MOTION + (HERE / "sequencing.lp", HERE / "fine.lp")
 TASK_ACTIONS = frozenset({"assemble", "fasten", "push"})
 """Coarse actions whose fine refinement needs the task's assembly actions."""
 FINE_SLACK = 8

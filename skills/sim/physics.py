@@ -239,6 +239,17 @@ class Physics:
         self.bullet.setCollisionFilterPair(self.uid(a), self.uid(b), link_a, link_b, int(enabled))
 
     # -- time and lifetime ----------------------------------------------------
+    def overview(self, target: Sequence[float], distance: float, yaw: float, pitch: float,
+                 width: int = 320, height: int = 240) -> np.ndarray:
+        """RGB picture (height x width x 3, uint8) from a camera orbiting ``target`` (m) at
+        ``distance`` (m), ``yaw`` and ``pitch`` (degrees), 50 degrees field of view (tiny renderer)."""
+        bullet = self.bullet
+        view = bullet.computeViewMatrixFromYawPitchRoll(list(target), distance, yaw, pitch, 0.0, 2)
+        projection = bullet.computeProjectionMatrixFOV(50.0, width / height, 0.05, 5.0)
+        image = bullet.getCameraImage(width, height, view, projection, renderer=bullet.ER_TINY_RENDERER)
+        rgba = np.reshape(np.asarray(image[2], dtype=np.uint8), (height, width, 4))
+        return rgba[:, :, :3].copy()
+
     def step(self, count: int = 1) -> None:
         """Advance ``count`` physics steps of ``time_step`` seconds."""
         step = self._step

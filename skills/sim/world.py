@@ -37,7 +37,8 @@ from joinery.errors import SimulationError
 from joinery.se3 import Pose
 from joinery.skills.sim.settings import SimSettings
 
-from .panda import EE_LINK, FINGERS, Panda
+from .gripper import GRASP_TOLERANCE, Gripper
+from .panda import Panda
 from .physics import Contact, Physics
 from .scene import AXIS_HEIGHT, HOLE_CLEARANCE, PROFILE, Body, create_beam, create_peg, touching_beams
 
@@ -48,14 +49,11 @@ log = logging.getLogger(__name__)
 
 ROBOT = "panda"
 TABLE = "table"
-GRASP_TOLERANCE = 0.0005
-"""Largest finger-to-object distance (m) at which a grasp still attaches."""
 SURFACE_STIFFNESS = 5000.0
 """Stiffness of the virtual surface a peg meets beside its hole (N/m)."""
 HOLE_CAPTURE = 0.010
 """A peg farther than this (m) from its hole axis is not at its hole at all."""
 SEAT_FORCE = 2000.0
-GRASP_FORCE = 500.0
 
 
 @dataclass(frozen=True)
@@ -93,6 +91,7 @@ class SimWorld:
         try:
             self._add(Body(TABLE, "table", self.physics.load_urdf(TABLE, "plane.urdf", fixed=True)))
             self.panda = Panda(self.physics, finger_gap=settings.finger_gap, name=ROBOT)
+            self.gripper = Gripper(self.physics, self.panda, ROBOT)
             self._add(Body(ROBOT, "robot", self.panda.uid))
             self._build_beams()
             self._build_pegs()
@@ -104,10 +103,8 @@ class SimWorld:
         self._steps = 0
         self._substeps = settings.substeps
         self._period = settings.control_period
-        self._grasp: tuple[str, int] | None = None
         self._seats: dict[str, int] = {}
         self._pins: dict[str, tuple[int, ...]] = {}
-        self._released: set[str] = set()
         log.info("world for %s (seed %d): %d beams, %d pegs in %.3f s", task.name, seed,
                  len(task.assembly.components), len(task.assembly.pegs), _time.perf_counter() - started)
 
@@ -161,8 +158,7 @@ class SimWorld:
         """Advance one control period."""
         self.physics.step(self._substeps)
         self._steps += self._substeps
-        if self._released:
-            self._restore_collisions()
+        self.gripper.restore_collisions()
 
     @property
     def time(self) -> float:
@@ -218,61 +214,23 @@ class SimWorld:
         return self.panda.ee_pose()
 
     def held(self) -> str | None:
-        return self._grasp[0] if self._grasp else None
+        return self.gripper.held
 
     def finger_distance(self, name: str) -> float:
         """Larger of the two fingers' distances to a body (0 when both touch it), metres."""
         self.body(name)
-        worst = 0.0
-        for finger in FINGERS:
-            points = self.physics.closest(ROBOT, name, 0.05, link_a=finger)
-            d = min((p.distance for p in points), default=math.inf)
-            worst = max(worst, max(d, 0.0))
-        return worst
+        return self.gripper.finger_distance(name)
 
     def grasp(self, name: str, tolerance: float = GRASP_TOLERANCE) -> bool:
-        """Attach ``name`` to the hand if both fingers touch it (within ``tolerance``)."""
-        if self._grasp is not None:
-            raise SimulationError(f"cannot grasp {name}: already holding {self._grasp[0]}")
+        """Attach a beam or peg to the hand if both fingers touch it (within ``tolerance``)."""
         body = self.body(name)
         if body.kind not in ("beam", "peg") or self._is_fixed(name):
             return False
-        if self.finger_distance(name) > tolerance:
-            return False
-        bullet = self.physics.bullet
-        ee = bullet.getLinkState(self.panda.uid, EE_LINK, computeForwardKinematics=True)
-        com = bullet.getBasePositionAndOrientation(body.uid)
-        inv_p, inv_q = bullet.invertTransform(ee[4], ee[5])
-        rel_p, rel_q = bullet.multiplyTransforms(inv_p, inv_q, com[0], com[1])
-        cid = bullet.createConstraint(self.panda.uid, EE_LINK, body.uid, -1, bullet.JOINT_FIXED, [0, 0, 0], rel_p,
-                                      [0, 0, 0], parentFrameOrientation=rel_q)
-        bullet.changeConstraint(cid, maxForce=GRASP_FORCE)
-        self._set_robot_collision(name, False)
-        self._released.discard(name)
-        self.panda.command_fingers(self.panda.finger_width())
-        self._grasp = (name, cid)
-        return True
+        return self.gripper.grasp(name, tolerance)
 
     def release(self) -> str | None:
         """Detach the held object (it rests where it is); returns its name."""
-        if self._grasp is None:
-            return None
-        name, cid = self._grasp
-        self.physics.bullet.removeConstraint(cid)
-        self._grasp = None
-        self._released.add(name)
-        return name
-
-    def _set_robot_collision(self, name: str, enabled: bool) -> None:
-        self.body(name)
-        for link in range(-1, self.physics.bullet.getNumJoints(self.panda.uid)):
-            self.physics.set_collision(ROBOT, name, enabled, link_a=link)
-
-    def _restore_collisions(self) -> None:
-        for name in sorted(self._released):
-            if not self.physics.closest(ROBOT, name, 0.002):
-                self._set_robot_collision(name, True)
-                self._released.discard(name)
+        return self.gripper.release()
 
     # -- assembly constraints -------------------------------------------------
     def _is_fixed(self, name: str) -> bool:
@@ -417,14 +375,9 @@ class SimWorld:
         return SURFACE_STIFFNESS * state.depth if state.blocked else 0.0
 
     def capture(self, width: int = 320, height: int = 240) -> np.ndarray:
-        """RGB image (height × width × 3, uint8) from the fixed camera (tiny renderer)."""
-        s, bullet = self.settings, self.physics.bullet
-        view = bullet.computeViewMatrixFromYawPitchRoll(list(s.camera_target), s.camera_distance, s.camera_yaw,
-                                                        s.camera_pitch, 0.0, 2)
-        projection = bullet.computeProjectionMatrixFOV(50.0, width / height, 0.05, 5.0)
-        image = bullet.getCameraImage(width, height, view, projection, renderer=bullet.ER_TINY_RENDERER)
-        rgba = np.reshape(np.asarray(image[2], dtype=np.uint8), (height, width, 4))
-        return rgba[:, :, :3].copy()
+        """RGB image (height × width × 3, uint8) from the settings' fixed camera (tiny renderer)."""
+        s = self.settings
+        return self.physics.overview(s.camera_target, s.camera_distance, s.camera_yaw, s.camera_pitch, width, height)
 
     # -- lifetime -------------------------------------------------------------
     def close(self) -> None:

@@ -12,8 +12,6 @@ from __future__ import annotations
 
 import importlib
 import json
-import shutil
-import subprocess
 import sys
 import time
 from dataclasses import replace
@@ -42,6 +40,7 @@ from joinery.skills.api import SkillCall
 from joinery.skills.builtin.motion import MoveF as BeamMoveF
 from joinery.skills.registry import SkillRegistry
 from joinery.skills.sim.settings import SimSettings
+from tests.plugins import imported, install
 
 FIXTURE = Path(__file__).resolve().parent.parent / "fixtures" / "joinery-blocks"
 STACK = FIXTURE / "tasks" / "stack.yaml"
@@ -57,26 +56,13 @@ FINE_PLAN = ["move_f(rob, above_left)", "move_f(rob, left_1)", "pick_up_f(rob, a
 @pytest.fixture(scope="session")
 def blocks_site(tmp_path_factory) -> Path:
     """A directory holding the installed fixture distribution (its dist-info included)."""
-    source = tmp_path_factory.mktemp("blocks-source") / "joinery-blocks"
-    shutil.copytree(FIXTURE, source, ignore=shutil.ignore_patterns("build", "*.egg-info", "__pycache__"))
-    target = tmp_path_factory.mktemp("blocks-site")
-    done = subprocess.run([sys.executable, "-m", "pip", "install", "--quiet", "--disable-pip-version-check",
-                           "--no-index", "--no-deps", "--no-build-isolation", "--target", str(target), str(source)],
-                          capture_output=True, text=True, timeout=300)
-    if done.returncode != 0:
-        pytest.fail(f"pip could not install {source}:\n{done.stdout}\n{done.stderr}")
-    return target
+    return install(FIXTURE, tmp_path_factory)
 
 
 @pytest.fixture
 def blocks(blocks_site, monkeypatch):
     """The fixture distribution on ``sys.path`` for one test; its modules are forgotten afterwards."""
-    monkeypatch.syspath_prepend(str(blocks_site))
-    for module in ("cell", "planning", "plugin", "skills", "world"):
-        importlib.import_module(f"joinery_blocks.{module}")
-    yield sys.modules["joinery_blocks"]
-    for name in [m for m in sys.modules if m == "joinery_blocks" or m.startswith("joinery_blocks.")]:
-        del sys.modules[name]
+    yield from imported(blocks_site, "joinery_blocks", ("cell", "planning", "plugin", "skills", "world"), monkeypatch)
 
 
 def with_entry_points(monkeypatch, *extra: EntryPoint) -> None:

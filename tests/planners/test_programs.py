@@ -8,18 +8,17 @@ from pathlib import Path
 
 import pytest
 
+from joinery.domains import INCREMENTAL, PROGRAMS, ROBOT_COARSE
 from joinery.domains.beams import facts as beam_facts
 from joinery.domains.beams.fluents import things_in_assembly
-from joinery.domains.beams.task import ABSTRACT, COARSE, DIAGNOSIS, DOMAINS, FINE_MOTION, FINE_TASK, BeamTask
+from joinery.domains.beams.task import ABSTRACT, COARSE, DIAGNOSIS, FINE_MOTION, FINE_TASK, BeamTask
 from joinery.domains.beams.transitions import Sequencing
 from joinery.planners.problem import Problem
 from joinery.planners.result import Action, PlanStatus
 from joinery.planners.solver import optimise, plan
 from joinery.planners.validate import replay
 
-INCREMENTAL = DOMAINS / "core/incremental.lp"
-SEQUENCING = DOMAINS / "beams/sequencing.lp"
-ROBOT_COARSE = DOMAINS / "robot/coarse.lp"
+SEQUENCING = PROGRAMS / "beams/sequencing.lp"
 PROBE = Path(__file__).with_name("placeable_probe.lp")
 
 
@@ -149,7 +148,7 @@ HOLDING_T = frozenset({("loc", "r", "p1"), ("loc", "t", "p1"), ("in_hand", "r", 
 
 
 def robot_problem(lower: int, upper: int, goal=(("in_hand", "r", "u"), ("loc", "t", "p1"))) -> Problem:
-    return Problem("robot", (INCREMENTAL, ROBOT_COARSE), ROBOT, HOLDING_T, goal, lower, upper)
+    return Problem("robot", ROBOT_COARSE, ROBOT, HOLDING_T, goal, lower, upper)
 
 
 def test_robot_coarse_put_down_move_pick_up():
@@ -161,7 +160,7 @@ def test_robot_coarse_put_down_move_pick_up():
 
 
 def test_robot_coarse_holds_one_thing_at_a_time():
-    problem = Problem("robot", (INCREMENTAL, ROBOT_COARSE), ROBOT,
+    problem = Problem("robot", ROBOT_COARSE, ROBOT,
                       frozenset({("loc", "r", "p1"), ("loc", "t", "p1"), ("in_hand", "r", "t"), ("loc", "u", "p1")}),
                       (("in_hand", "r", "u"),), 1, 4)
     outcome = plan(problem)

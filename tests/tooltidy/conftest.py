@@ -8,13 +8,11 @@ forgotten after the test.
 
 from __future__ import annotations
 
-import importlib
-import shutil
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
+
+from tests.plugins import imported, install
 
 SOURCE = Path(__file__).resolve().parents[2] / "plugins" / "joinery-tooltidy"
 TASKS = SOURCE / "tasks"
@@ -22,23 +20,11 @@ TASKS = SOURCE / "tasks"
 
 @pytest.fixture(scope="session")
 def tooltidy_site(tmp_path_factory) -> Path:
-    source = tmp_path_factory.mktemp("tooltidy-source") / "joinery-tooltidy"
-    shutil.copytree(SOURCE, source, ignore=shutil.ignore_patterns("build", "*.egg-info", "__pycache__"))
-    target = tmp_path_factory.mktemp("tooltidy-site")
-    done = subprocess.run([sys.executable, "-m", "pip", "install", "--quiet", "--disable-pip-version-check",
-                           "--no-index", "--no-deps", "--no-build-isolation", "--target", str(target), str(source)],
-                          capture_output=True, text=True, timeout=300)
-    if done.returncode != 0:
-        pytest.fail(f"pip could not install {source}:\n{done.stdout}\n{done.stderr}")
-    return target
+    return install(SOURCE, tmp_path_factory)
 
 
 @pytest.fixture
 def tooltidy(tooltidy_site, monkeypatch):
     """The installed package (``joinery_tooltidy``) on ``sys.path`` for one test."""
-    monkeypatch.syspath_prepend(str(tooltidy_site))
-    for module in ("plugin", "planning", "scene", "model", "world"):
-        importlib.import_module(f"joinery_tooltidy.{module}")
-    yield sys.modules["joinery_tooltidy"]
-    for name in [m for m in sys.modules if m == "joinery_tooltidy" or m.startswith("joinery_tooltidy.")]:
-        del sys.modules[name]
+    yield from imported(tooltidy_site, "joinery_tooltidy", ("plugin", "planning", "scene", "model", "world"),
+                        monkeypatch)

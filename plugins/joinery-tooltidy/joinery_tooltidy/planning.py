@@ -17,7 +17,7 @@ from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
 
-import joinery.domains
+from joinery.domains import INCREMENTAL, ROBOT_COARSE, ROBOT_FINE
 from joinery.domains.robot.fluents import loc_f, location_of
 from joinery.planners.problem import Problem
 from joinery.planners.result import Action, Fluent, State, Term
@@ -27,11 +27,9 @@ from .model import BOARD, HOME, PERSON, PLACES, ROBOT, WORKBENCH, TidyModel
 from .transitions import AbstractSystem, CoarseSystem, FineSystem
 
 HERE = Path(__file__).resolve().parent
-SHARED = Path(joinery.domains.__file__).resolve().parent
-INCREMENTAL = SHARED / "core/incremental.lp"
 ABSTRACT = (INCREMENTAL, HERE / "abstract.lp")
-COARSE = (INCREMENTAL, SHARED / "robot/coarse.lp", HERE / "coarse.lp")
-FINE = (INCREMENTAL, SHARED / "robot/fine.lp", HERE / "fine.lp")
+COARSE = (*ROBOT_COARSE, HERE / "coarse.lp")
+FINE = (*ROBOT_FINE, HERE / "fine.lp")
 FINE_STEPS = 6
 """Longest fine refinement of one coarse action (perceive: look, move, look, move, look)."""
 COARSE_PER_TOOL = 5

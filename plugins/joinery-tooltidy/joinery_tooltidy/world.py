@@ -36,7 +36,8 @@ from joinery.perception.camera import D415, Camera, Intrinsics
 from joinery.perception.grasping.bodies import ObjectBody, create_object
 from joinery.perception.objects import make_instance
 from joinery.se3 import Pose
-from joinery.skills.sim.panda import EE_LINK, FINGERS, HAND_LINK, Panda
+from joinery.skills.sim.gripper import GRASP_TOLERANCE, Gripper
+from joinery.skills.sim.panda import HAND_LINK, Panda
 from joinery.skills.sim.physics import Physics
 from joinery.skills.sim.settings import SimSettings
 
@@ -63,9 +64,6 @@ STOW_POSITION = 0.010
 """A stowed tool's horizontal distance from its pocket pose, and its height above the pocket floor, at most (m)."""
 STOW_ANGLE = math.radians(10.0)
 """A stowed tool's yaw error, and the tilt of its z axis, at most (rad)."""
-GRASP_TOLERANCE = 0.0005
-"""Largest finger-to-tool distance (m) at which a Panda grasp still attaches."""
-GRASP_FORCE = 500.0
 CAMERA_ON_HAND = Pose.translation_only(0.065, 0.0, 0.03)
 """The wrist camera in the Panda hand's link frame (link 8): beside the fingers, looking along the hand's z."""
 
@@ -117,11 +115,10 @@ class TidyWorld:
         self._vertices: dict[str, np.ndarray] = {}
         self._steps = 0
         self._substeps, self._period = sim.substeps, sim.control_period
-        self._grasp: tuple[str, int] | None = None
-        self._released: set[str] = set()
         try:
             self.physics.load_urdf(TABLE, "plane.urdf", fixed=True)
             self.panda = Panda(self.physics, finger_gap=sim.finger_gap, name=ROBOT)
+            self.gripper = Gripper(self.physics, self.panda, ROBOT)
             self._build_board()
             self.person = PersonHand(self.physics, Pose.translation_only(*self.scene.handover), PERSON)
             for tool, place in zip(self.scene.tools, self.scene.poses, strict=True):
@@ -196,8 +193,7 @@ class TidyWorld:
         self._steps += self._substeps
         self.person.update({n: (self._vertices[n], b.frame_in_com) for n, b in self._bodies.items()
                             if n != self.held()})
-        if self._released:
-            self._restore_collisions()
+        self.gripper.restore_collisions()
 
     @property
     def time(self) -> float:
@@ -280,66 +276,27 @@ class TidyWorld:
 
     def held(self) -> str | None:
         """The tool in the Panda's hand, None when empty."""
-        return self._grasp[0] if self._grasp else None
+        return self.gripper.held
 
     def finger_distance(self, name: str) -> float:
         """Larger of the two fingers' distances to a tool (0 when both touch it), metres."""
         self._body(name)
-        worst = 0.0
-        for finger in FINGERS:
-            points = self.physics.closest(ROBOT, name, 0.05, link_a=finger)
-            worst = max(worst, max(min((p.distance for p in points), default=math.inf), 0.0))
-        return worst
+        return self.gripper.finger_distance(name)
 
     def grasp(self, name: str, tolerance: float = GRASP_TOLERANCE) -> bool:
         """Attach the tool to the Panda hand if both fingers touch it (within ``tolerance``)."""
-        if self._grasp is not None:
-            raise SimulationError(f"cannot grasp {name}: already holding {self._grasp[0]}")
-        body = self._body(name)
-        if self.finger_distance(name) > tolerance:
-            return False
-        bullet = self.physics.bullet
-        relative = self.panda.ee_pose().inverse() @ self.physics.pose(name)
-        position, orientation = relative.to_pybullet()
-        cid = bullet.createConstraint(self.panda.uid, EE_LINK, body.uid, -1, bullet.JOINT_FIXED, [0, 0, 0], position,
-                                      [0, 0, 0], parentFrameOrientation=orientation)
-        bullet.changeConstraint(cid, maxForce=GRASP_FORCE)
-        self._set_robot_collision(name, False)
-        self._released.discard(name)
-        self.panda.command_fingers(self.panda.finger_width())
-        self._grasp = (name, cid)
-        return True
+        self._body(name)
+        return self.gripper.grasp(name, tolerance)
 
     def release(self) -> str | None:
         """Detach the held tool (it rests where it is); returns its name."""
-        if self._grasp is None:
-            return None
-        name, cid = self._grasp
-        self.physics.bullet.removeConstraint(cid)
-        self._grasp = None
-        self._released.add(name)
-        return name
-
-    def _set_robot_collision(self, name: str, enabled: bool) -> None:
-        for link in range(-1, self.physics.bullet.getNumJoints(self.panda.uid)):
-            self.physics.set_collision(ROBOT, name, enabled, link_a=link)
-
-    def _restore_collisions(self) -> None:
-        for name in sorted(self._released):
-            if not self.physics.closest(ROBOT, name, 0.002):
-                self._set_robot_collision(name, True)
-                self._released.discard(name)
+        return self.gripper.release()
 
     # -- pictures -------------------------------------------------------------
     def capture(self, width: int = 320, height: int = 240) -> np.ndarray:
         """RGB image (height × width × 3, uint8) of the whole cell from the fixed camera (tiny renderer)."""
-        s, bullet = self.sim, self.physics.bullet
-        view = bullet.computeViewMatrixFromYawPitchRoll(list(s.camera_target), s.camera_distance, s.camera_yaw,
-                                                        s.camera_pitch, 0.0, 2)
-        projection = bullet.computeProjectionMatrixFOV(50.0, width / height, 0.05, 5.0)
-        image = bullet.getCameraImage(width, height, view, projection, renderer=bullet.ER_TINY_RENDERER)
-        rgba = np.reshape(np.asarray(image[2], dtype=np.uint8), (height, width, 4))
-        return rgba[:, :, :3].copy()
+        s = self.sim
+        return self.physics.overview(s.camera_target, s.camera_distance, s.camera_yaw, s.camera_pitch, width, height)
 
     # -- lifetime -------------------------------------------------------------
     def close(self) -> None:
