@@ -20,7 +20,7 @@ from joinery.perception.grasping.decomposition import MAX_RATIO, body_file, deco
 from joinery.perception.grasping.grasp import Grasp
 from joinery.perception.grasping.hand_spec import load_hand_spec
 from joinery.perception.grasping.hand_urdf import hand_urdf
-from joinery.perception.grasping.lift import HAND, OBJECT, LiftResult, LiftWorld, lift_test
+from joinery.perception.grasping.lift import HAND, OBJECT, LiftResult, LiftSettings, LiftWorld, lift_test
 from joinery.perception.grasping.mass import mass_properties
 from joinery.perception.mesh import Mesh
 from joinery.perception.objects import OBJECT_CLASSES, make_instance
@@ -179,7 +179,9 @@ def test_panda_hand_urdf_keeps_the_hand_links(panda):
 def test_top_down_panda_grasp_lifts_and_holds_the_screwdriver(held, screwdriver):
     assert held.stable and held.reason == "held"
     assert 0.08 <= held.lifted <= 0.12
-    assert held.sim_seconds > 10.0
+    protocol = LiftSettings()
+    phases = protocol.settle + protocol.approach_time + protocol.closing_time + protocol.lift_time + protocol.hold
+    assert held.sim_seconds == pytest.approx(phases, abs=0.05)  # every phase ran, the hold to its end
     assert set(held.contacts) == {"panda_leftfinger", "panda_rightfinger"}
     mesh = screwdriver.mesh
     vertex_part = np.zeros(len(mesh.vertices), dtype=int)
