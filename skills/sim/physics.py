@@ -33,6 +33,8 @@ from pybullet_utils.bullet_client import BulletClient
 from joinery.errors import SimulationError
 from joinery.se3 import Pose
 
+from .settings import SimSettings
+
 log = logging.getLogger(__name__)
 
 GRAVITY = (0.0, 0.0, -9.81)
@@ -239,12 +241,13 @@ class Physics:
         self.bullet.setCollisionFilterPair(self.uid(a), self.uid(b), link_a, link_b, int(enabled))
 
     # -- time and lifetime ----------------------------------------------------
-    def overview(self, target: Sequence[float], distance: float, yaw: float, pitch: float,
-                 width: int = 320, height: int = 240) -> np.ndarray:
-        """RGB picture (height x width x 3, uint8) from a camera orbiting ``target`` (m) at
-        ``distance`` (m), ``yaw`` and ``pitch`` (degrees), 50 degrees field of view (tiny renderer)."""
-        bullet = self.bullet
-        view = bullet.computeViewMatrixFromYawPitchRoll(list(target), distance, yaw, pitch, 0.0, 2)
+    def overview(self, settings: SimSettings, width: int = 320, height: int = 240) -> np.ndarray:
+        """RGB picture (height x width x 3, uint8) from the settings' camera, orbiting
+        ``camera_target`` (m) at ``camera_distance`` (m), ``camera_yaw`` and ``camera_pitch``
+        (degrees), 50 degrees field of view (tiny renderer)."""
+        bullet, s = self.bullet, settings
+        view = bullet.computeViewMatrixFromYawPitchRoll(list(s.camera_target), s.camera_distance, s.camera_yaw,
+                                                        s.camera_pitch, 0.0, 2)
         projection = bullet.computeProjectionMatrixFOV(50.0, width / height, 0.05, 5.0)
         image = bullet.getCameraImage(width, height, view, projection, renderer=bullet.ER_TINY_RENDERER)
         rgba = np.reshape(np.asarray(image[2], dtype=np.uint8), (height, width, 4))

@@ -37,6 +37,7 @@ from joinery.errors import SimulationError
 from joinery.se3 import Pose
 from joinery.skills.sim.settings import SimSettings
 
+from .cell import PandaCell
 from .gripper import GRASP_TOLERANCE, Gripper
 from .panda import Panda
 from .physics import Contact, Physics
@@ -75,13 +76,13 @@ class PegState:
         return self.depth > 0 and not self.in_hole and self.lateral_error <= HOLE_CAPTURE
 
 
-class SimWorld:
+class SimWorld(PandaCell):
     """The simulated cell for one task and one seed."""
 
     def __init__(self, task: BeamTask, settings: SimSettings = SimSettings(), seed: int = 0):
         started = _time.perf_counter()
         self.task = task
-        self.settings = settings
+        self.sim = settings
         self.seed = seed
         self.rng = np.random.default_rng(seed)
         self.physics = Physics(gui=settings.gui, time_step=settings.time_step,
@@ -113,9 +114,9 @@ class SimWorld:
         self.bodies[body.name] = body
 
     def _jitter(self, pose: Pose) -> Pose:
-        if self.settings.input_jitter <= 0:
+        if self.sim.input_jitter <= 0:
             return pose
-        dx, dy = self.rng.uniform(-self.settings.input_jitter, self.settings.input_jitter, 2)
+        dx, dy = self.rng.uniform(-self.sim.input_jitter, self.sim.input_jitter, 2)
         return pose.shifted(np.array([dx, dy, 0.0]))
 
     def _build_beams(self) -> None:
@@ -163,7 +164,7 @@ class SimWorld:
     @property
     def time(self) -> float:
         """Simulated seconds since the world was built."""
-        return self._steps * self.settings.time_step
+        return self._steps * self.sim.time_step
 
     @property
     def steps(self) -> int:
@@ -209,13 +210,6 @@ class SimWorld:
         self.physics.set_pose(name, pose @ body.frame_in_com.inverse())
 
     # -- robot ----------------------------------------------------------------
-    def gripper_pose(self) -> Pose:
-        """World pose of the Panda's grasp target (z out of the hand, fingers along y)."""
-        return self.panda.ee_pose()
-
-    def held(self) -> str | None:
-        return self.gripper.held
-
     def finger_distance(self, name: str) -> float:
         """Larger of the two fingers' distances to a body (0 when both touch it), metres."""
         self.body(name)
@@ -227,10 +221,6 @@ class SimWorld:
         if body.kind not in ("beam", "peg") or self._is_fixed(name):
             return False
         return self.gripper.grasp(name, tolerance)
-
-    def release(self) -> str | None:
-        """Detach the held object (it rests where it is); returns its name."""
-        return self.gripper.release()
 
     # -- assembly constraints -------------------------------------------------
     def _is_fixed(self, name: str) -> bool:
@@ -373,22 +363,3 @@ class SimWorld:
         """Upward force (N) of the virtual surface on a peg pressed beside its hole."""
         state = self.peg_state(peg)
         return SURFACE_STIFFNESS * state.depth if state.blocked else 0.0
-
-    def capture(self, width: int = 320, height: int = 240) -> np.ndarray:
-        """RGB image (height × width × 3, uint8) from the settings' fixed camera (tiny renderer)."""
-        s = self.settings
-        return self.physics.overview(s.camera_target, s.camera_distance, s.camera_yaw, s.camera_pitch, width, height)
-
-    # -- lifetime -------------------------------------------------------------
-    def close(self) -> None:
-        """Close the world (and the Panda's kinematic copy); idempotent."""
-        panda = getattr(self, "panda", None)
-        if panda is not None:
-            panda.close()
-        self.physics.close()
-
-    def __enter__(self) -> SimWorld:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()

@@ -36,6 +36,7 @@ from joinery.perception.camera import D415, Camera, Intrinsics
 from joinery.perception.grasping.bodies import ObjectBody, create_object
 from joinery.perception.objects import make_instance
 from joinery.se3 import Pose
+from joinery.skills.sim.cell import PandaCell
 from joinery.skills.sim.gripper import GRASP_TOLERANCE, Gripper
 from joinery.skills.sim.panda import HAND_LINK, Panda
 from joinery.skills.sim.physics import Physics
@@ -99,7 +100,7 @@ class StowError:
                 and self.tilt <= STOW_ANGLE and self.speed <= REST_SPEED and self.spin <= REST_SPIN)
 
 
-class TidyWorld:
+class TidyWorld(PandaCell):
     """The simulated cell for ``settings`` and ``seed`` (the scene is ``scene.layout(settings, seed)``)."""
 
     def __init__(self, settings: TidySettings, sim: SimSettings = SimSettings(), seed: int = 0,
@@ -262,10 +263,6 @@ class TidyWorld:
         return self.person.holding()
 
     # -- the Panda ------------------------------------------------------------
-    def gripper_pose(self) -> Pose:
-        """World pose of the Panda's grasp target (z out of the hand, fingers along y)."""
-        return self.panda.ee_pose()
-
     def wrist_camera_pose(self) -> Pose:
         """World pose of the wrist camera (OpenCV axes: z forward along the hand's z, y along the fingers)."""
         return self.physics.link_pose(ROBOT, HAND_LINK) @ CAMERA_ON_HAND
@@ -273,10 +270,6 @@ class TidyWorld:
     def wrist_camera(self, intrinsics: Intrinsics = D415) -> Camera:
         """The wrist camera now, as ``perception.camera.Camera``."""
         return Camera(intrinsics, self.wrist_camera_pose().matrix())
-
-    def held(self) -> str | None:
-        """The tool in the Panda's hand, None when empty."""
-        return self.gripper.held
 
     def finger_distance(self, name: str) -> float:
         """Larger of the two fingers' distances to a tool (0 when both touch it), metres."""
@@ -287,27 +280,3 @@ class TidyWorld:
         """Attach the tool to the Panda hand if both fingers touch it (within ``tolerance``)."""
         self._body(name)
         return self.gripper.grasp(name, tolerance)
-
-    def release(self) -> str | None:
-        """Detach the held tool (it rests where it is); returns its name."""
-        return self.gripper.release()
-
-    # -- pictures -------------------------------------------------------------
-    def capture(self, width: int = 320, height: int = 240) -> np.ndarray:
-        """RGB image (height × width × 3, uint8) of the whole cell from the fixed camera (tiny renderer)."""
-        s = self.sim
-        return self.physics.overview(s.camera_target, s.camera_distance, s.camera_yaw, s.camera_pitch, width, height)
-
-    # -- lifetime -------------------------------------------------------------
-    def close(self) -> None:
-        """Close the world (and the Panda's kinematic copy); idempotent."""
-        panda = getattr(self, "panda", None)
-        if panda is not None:
-            panda.close()
-        self.physics.close()
-
-    def __enter__(self) -> TidyWorld:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()

@@ -1,0 +1,57 @@
+"""What every simulated cell with a Panda shares: its physics, the Panda, the Panda's
+grasp, the overview picture for the run's GIF, and closing.
+
+A cell (the beam cell ``SimWorld``, Tool Tidy's) builds ``physics``, ``panda`` and
+``gripper`` and keeps its ``sim`` settings; what it holds and where is its own.
+"""
+
+from __future__ import annotations
+
+from typing import Self
+
+import numpy as np
+
+from joinery.se3 import Pose
+
+from .gripper import Gripper
+from .panda import Panda
+from .physics import Physics
+from .settings import SimSettings
+
+
+class PandaCell:
+    """The Panda's side of a cell (attributes set by the cell while it builds)."""
+
+    physics: Physics
+    panda: Panda
+    gripper: Gripper
+    sim: SimSettings
+
+    def gripper_pose(self) -> Pose:
+        """World pose of the Panda's grasp target (z out of the hand, fingers along y)."""
+        return self.panda.ee_pose()
+
+    def held(self) -> str | None:
+        """What the Panda holds, None when its hand is empty."""
+        return self.gripper.held
+
+    def release(self) -> str | None:
+        """Let go of what the hand holds (it rests where it is); returns its name."""
+        return self.gripper.release()
+
+    def capture(self, width: int = 320, height: int = 240) -> np.ndarray:
+        """RGB image (height × width × 3, uint8) of the cell from the settings' fixed camera."""
+        return self.physics.overview(self.sim, width, height)
+
+    def close(self) -> None:
+        """Close the cell (and the Panda's kinematic copy); idempotent."""
+        panda = getattr(self, "panda", None)
+        if panda is not None:
+            panda.close()
+        self.physics.close()
+
+    def __enter__(self) -> Self:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
