@@ -52,3 +52,31 @@ class Skill(Protocol):
     def run(self, context: Any, call: SkillCall) -> SkillRun:
         """Yield once per control period; return the outcome."""
         ...
+
+
+class Stepped(Protocol):
+    """A world a skill can be driven in: it steps one control period at a time."""
+
+    @property
+    def time(self) -> float:
+        """Simulated seconds since the world was built."""
+        ...
+
+    def step(self) -> None:
+        """Advance one control period."""
+
+
+def drive(skill: Skill, context: Any, call: SkillCall, world: Stepped, max_time: float) -> SkillOutcome:
+    """Run a skill to its end outside the executive (tests, scripts), stepping ``world`` after
+    every yield; a skill still running after ``max_time`` simulated seconds is closed and fails."""
+    limit = world.time + max_time
+    run = skill.run(context, call)
+    try:
+        while True:
+            next(run)
+            world.step()
+            if world.time > limit:
+                run.close()
+                return SkillOutcome(False, f"{call} still running after {max_time:.1f} s of simulated time")
+    except StopIteration as stop:
+        return stop.value

@@ -21,7 +21,7 @@ from joinery.errors import SkillError
 from joinery.se3 import Pose, pose_error
 from joinery.skills.sim.settings import SimSettings
 
-from .api import Skill, SkillCall, SkillOutcome
+from .api import Skill, SkillCall, SkillOutcome, drive
 from .sim.world import SimWorld
 
 if TYPE_CHECKING:
@@ -95,17 +95,7 @@ class SkillContext:
         A skill still running after ``max_time`` simulated seconds (default: twice
         the skill timeout) fails.
         """
-        limit = self.world.time + (2 * self.settings.timeout if max_time is None else max_time)
-        run = skill.run(self, call)
-        try:
-            while True:
-                next(run)
-                self.world.step()
-                if self.world.time > limit:
-                    run.close()
-                    return SkillOutcome(False, f"{call} still running after {limit:.1f} s of simulated time")
-        except StopIteration as stop:
-            return stop.value
+        return drive(skill, self, call, self.world, 2 * self.settings.timeout if max_time is None else max_time)
 
     @property
     def dt(self) -> float:
