@@ -21,8 +21,9 @@ file, for a file), which ``joinery`` reports with exit status 2:
   be made (``train-keypoints``: a directory for model files); ``grasp`` also needs the body
   cache directory (``$JOINERY_CACHE``).
 
-The files of a scan or a grasp are written into a fresh directory inside ``--out`` and moved
-into place at the end, so a command that fails part-way leaves an earlier record as it was.
+The files of a scan or a grasp are written into a fresh directory beside ``--out`` and moved
+into place at the end (``executive.output``), so a command that fails part-way leaves an
+earlier record as it was.
 """
 
 from __future__ import annotations
@@ -37,6 +38,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from joinery.errors import ConfigError, InputError, PerceptionError
+from joinery.executive.output import directory_problems, fresh_directory, move_into_place, record_problems
 
 if TYPE_CHECKING:
     from joinery.perception.grasping.hand import Hand
@@ -57,8 +59,6 @@ SCAN_FILES = ("keypoints.json", "cloud.ply", "uncertainty.png", "keypoints.png")
 GRASP_FILES = ("grasp.json", "heatmap.png")
 """The files of a record, the one that marks a directory as holding one first."""
 
-PARTIAL = ".partial"
-"""Ends the name of the directory (inside ``--out``) that a record is written into before its files move up."""
 
 
 # ------------------------------------------------------------------ commands
@@ -74,7 +74,7 @@ def scan_command(args: argparse.Namespace) -> int:
                   why="triangulating keypoints needs two views")
     _whole_number("--seed", args.seed, problems, high=MAX_SEED)
     out = Path(args.out) if args.out is not None else Path(f"runs/scan-{args.object_class}-{args.instance}")
-    _record_directory(out, SCAN_FILES, "scan", problems)
+    _record_directory(out, SCAN_FILES[0], "scan", problems)
     model = _keypoint_model(args.model, args.object_class, instance, problems)
     _refuse(problems)
     assert instance is not None
@@ -99,7 +99,7 @@ def grasp_command(args: argparse.Namespace) -> int:
     hand = _hand(args.hand, problems)
     out = Path(args.out) if args.out is not None else \
         Path(f"runs/grasp-{args.object_class}-{args.task}-{args.instance}")
-    _record_directory(out, GRASP_FILES, "grasp", problems)
+    _record_directory(out, GRASP_FILES[0], "grasp", problems)
     _directory(_environment("JOINERY_CACHE", "body cache directory", cache_path()), cache_path(), problems)
     model = _keypoint_model(args.model, args.object_class, instance, problems)
     _refuse(problems)
@@ -283,63 +283,33 @@ def _environment(variable: str, what: str, path: Path) -> str:
 
 def _directory(label: str, path: Path, problems: list[str]) -> bool:
     """Whether ``path`` is a writable directory or can be made one (else a problem named ``label``)."""
-    if path.exists():
-        if not path.is_dir():
-            problems.append(f"{label}: is a file, not a directory")
-            return False
-        if not os.access(path, os.W_OK | os.X_OK):
-            problems.append(f"{label}: is not writable")
-            return False
-        return True
-    parent = next(p for p in path.absolute().parents if p.exists())
-    if not parent.is_dir():
-        problems.append(f"{label}: cannot be made: {parent} is a file")
-        return False
-    if not os.access(parent, os.W_OK | os.X_OK):
-        problems.append(f"{label}: cannot be made: {parent} is not writable")
-        return False
-    return True
+    found = directory_problems(label, path)
+    problems += found
+    return not found
 
 
-def _record_directory(out: Path, names: tuple[str, ...], command: str, problems: list[str]) -> None:
+def _record_directory(out: Path, marker: str, command: str, problems: list[str]) -> None:
     """``--out``: a directory for the command's files that is empty, holds an earlier record of
-    the command (its first file), or can be made."""
-    label = f"--out {out}"
-    if out.is_dir():
-        try:
-            holds = [entry.name for entry in out.iterdir() if not entry.name.endswith(PARTIAL)]
-        except OSError as error:
-            problems.append(f"{label}: cannot be read: {error.strerror or error}")
-            return
-        if holds and names[0] not in holds:
-            problems.append(f"{label}: a directory that is not empty and holds no {command} record ({names[0]}): "
-                            f"refusing to write into it")
-            return
-    _directory(label, out, problems)
+    the command (its ``marker`` file), or can be made."""
+    problems += record_problems(f"--out {out}", out, marker, f"{command} record")
 
 
 # ------------------------------------------------------------------ records
 
 
 def _write_record(out: Path, names: tuple[str, ...], write: Callable[[Path], dict[str, Path]]) -> dict[str, Path]:
-    """Let ``write`` fill a fresh directory inside ``out``, then move its files up into ``out``
+    """Let ``write`` fill a fresh directory, then move its files (``names``) into ``out``
     (an earlier record's file that this one lacks goes); the files' places in ``out``."""
-    fresh = out / f".{os.getpid()}{PARTIAL}"
+    fresh: Path | None = None
     try:
-        out.mkdir(parents=True, exist_ok=True)
-        if fresh.exists():
-            shutil.rmtree(fresh)
-        fresh.mkdir()
+        fresh = fresh_directory(out, "partial")
         paths = write(fresh)
-        for name in names:
-            if (fresh / name).exists():
-                (fresh / name).replace(out / name)
-            elif (out / name).exists():
-                (out / name).unlink()
+        move_into_place(fresh, out, names)
     except OSError as error:
         raise PerceptionError(f"{out}: cannot write the files ({error})") from error
     finally:
-        shutil.rmtree(fresh, ignore_errors=True)
+        if fresh is not None:
+            shutil.rmtree(fresh, ignore_errors=True)
     return {key: out / path.name for key, path in paths.items()}
 
 

@@ -22,8 +22,6 @@ import dataclasses
 import enum
 import json
 import logging
-import os
-import shutil
 import time
 from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass, field
@@ -32,6 +30,8 @@ from types import TracebackType
 from typing import Any, TextIO
 
 from joinery.errors import ConfigError
+
+from .output import fresh_directory, move_into_place, record_problems
 
 log = logging.getLogger(__name__)
 
@@ -143,13 +143,10 @@ def _dump(data: object, **kwargs: Any) -> str:
 
 def check_output(out_dir: Path, source: str = "command line") -> None:
     """Refuse a record directory that would overwrite something that is no run record
-    (``ConfigError`` naming it): a file, or a directory with files but no ``events.jsonl``."""
-    out_dir = Path(out_dir)
-    if out_dir.exists() and not out_dir.is_dir():
-        raise ConfigError(source, [f"output {out_dir}: is a file, not a directory for the run record"])
-    if out_dir.is_dir() and any(out_dir.iterdir()) and not (out_dir / EVENTS).is_file():
-        raise ConfigError(source, [f"output {out_dir}: a directory that is not empty and holds no run record "
-                                   f"({EVENTS}): refusing to replace it"])
+    (``ConfigError`` naming it; see ``executive.output``)."""
+    problems = record_problems(f"output {out_dir}", Path(out_dir), EVENTS, "run record")
+    if problems:
+        raise ConfigError(source, problems)
 
 
 class RunRecord:
@@ -164,11 +161,7 @@ class RunRecord:
     def __init__(self, out_dir: Path, sim_clock: Callable[[], float] | None = None) -> None:
         self.out_dir = Path(out_dir)
         check_output(self.out_dir)
-        self.out_dir.parent.mkdir(parents=True, exist_ok=True)
-        self.work_dir = self.out_dir.parent / f".{self.out_dir.name}.running-{os.getpid()}"
-        if self.work_dir.exists():
-            shutil.rmtree(self.work_dir)
-        self.work_dir.mkdir()
+        self.work_dir = fresh_directory(self.out_dir, "running")
         self.sim_clock = sim_clock
         self._started = time.monotonic()
         self._events: TextIO | None = open(self.work_dir / EVENTS, "w", encoding="utf-8")  # noqa: SIM115 (closed in close())
@@ -235,10 +228,8 @@ class RunRecord:
             return
         self._events.close()
         self._events = None
-        if self.out_dir.exists():
-            check_output(self.out_dir)  # still a record (or empty): replace it
-            shutil.rmtree(self.out_dir)
-        self.work_dir.rename(self.out_dir)
+        check_output(self.out_dir)  # still a record (or empty): replace it
+        move_into_place(self.work_dir, self.out_dir)
         log.info("%s: %d events", self.events_path, self.count)
 
     def __enter__(self) -> RunRecord:
