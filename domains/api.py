@@ -111,8 +111,9 @@ class DomainTask(Protocol):
         """Why the world is off plan after an action (empty: it is on plan)."""
         ...
 
-    def needless(self, action: Action, observed: State) -> str | None:
-        """Why a planned action may be skipped in the observed state (None: run it)."""
+    def needless(self, action: Action, world: World) -> str | None:
+        """Why a planned action may be skipped as the world is now (None: run it); called before
+        every action, so it observes the world only for the actions it may skip."""
         ...
 
     def progress(self, state: State) -> Progress:

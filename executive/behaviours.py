@@ -167,7 +167,7 @@ class Execute(_Behaviour):
             if self.index >= len(self.plan.fine):
                 return Status.SUCCESS
             action = self.plan.fine[self.index]
-            reason = rt.task.needless(action, rt.task.observe(rt.world).fine)
+            reason = rt.task.needless(action, rt.world)
             if reason is not None:
                 rt.event("action_end", action=str(action), step=action.step, status="skipped", message=reason)
                 self._advance(action)

@@ -125,8 +125,8 @@ class BeamCellTask:
     def mismatches(self, expected: State, observed: State) -> list[str]:
         return mismatches(expected, observed)
 
-    def needless(self, action: Action, observed: State) -> str | None:
-        if action.name == "push" and misaligned(action.args[1]) not in observed:
+    def needless(self, action: Action, world: World) -> str | None:
+        if action.name == "push" and misaligned(action.args[1]) not in self.observe(world).fine:
             return "the beam is aligned: no push needed"
         return None
 
