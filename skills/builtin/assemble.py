@@ -30,7 +30,7 @@ from ..context import SkillContext
 from ..sim.motion import TimedPath, arc, line
 from ..sim.world import ROBOT
 from ._args import unpack
-from ._drive import correct_held, follow_path, grip_transform, insert_limits, settle
+from .arm import correct_held, follow_path, grip_transform, insert_limits, settle
 
 KINDS = ("square", "cap", "through", "rotate")
 

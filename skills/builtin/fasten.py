@@ -22,7 +22,7 @@ from ..api import SkillCall, SkillOutcome, SkillRun
 from ..context import SkillContext
 from ..sim.scene import PROFILE
 from ._args import unpack
-from ._drive import insert_limits, line_move, open_fingers, ready_width, settle, wait
+from .arm import insert_limits, line_move, open_fingers, ready_width, settle, wait
 
 START_ABOVE = 0.003
 """The search starts with the peg this far above the surface (m)."""

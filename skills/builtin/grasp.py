@@ -16,7 +16,7 @@ import numpy as np
 from ..api import SkillCall, SkillOutcome, SkillRun
 from ..context import SkillContext
 from ._args import unpack
-from ._drive import close_fingers, commanded_pose, insert_limits, line_move, open_fingers, ready_width, wait
+from .arm import close_fingers, commanded_pose, insert_limits, line_move, open_fingers, ready_width, wait
 
 DESCENT_RANGE = 0.05
 """A pick descends at most this far (m) to the thing's grasp height."""

@@ -19,7 +19,7 @@ from joinery.se3 import pose_error
 from ..api import SkillCall, SkillOutcome, SkillRun
 from ..context import SkillContext
 from ._args import unpack
-from ._drive import move_to, servo
+from .arm import move_to, servo
 
 LOCAL_RANGE = 0.03
 """move_local only starts this close (m) to its location."""

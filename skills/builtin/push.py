@@ -18,7 +18,7 @@ from joinery.se3 import pose_error
 from ..api import SkillCall, SkillOutcome, SkillRun
 from ..context import SkillContext
 from ._args import unpack
-from ._drive import (
+from .arm import (
     close_fingers,
     commanded_pose,
     correct_held,

@@ -31,7 +31,7 @@ def test_move_f_to_an_unknown_location_is_misuse(context):
 
 
 def test_move_local_servos_onto_a_location_from_near_it(context):
-    from joinery.skills.builtin._drive import line_move
+    from joinery.skills.builtin.arm import line_move
     execute_all(context, [("move_f", "above_input_area")])
     near = context.location_pose("above_input_area").shifted(np.array([0.01, -0.008, 0.005]))
     run = line_move(context, near, LineLimits())

@@ -1,22 +1,24 @@
-"""Motion helpers of the built-in skills: generators that yield once per control period.
+"""Arm motion helpers for skills in any Panda cell: generators that yield once per control period.
 
 Each helper commands the Panda, yields (the executive then steps the world) and
-returns what happened. Gripper poses are world-frame grasp-target poses.
+returns what happened. Gripper poses are world-frame grasp-target poses. They take
+any ``ArmContext`` (the beam cell's ``SkillContext``, a task domain's own context):
+a world with a Panda, the control period and the arm's ``SkillSettings``.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Generator
 from dataclasses import dataclass
-from typing import TypeVar
+from typing import Protocol, TypeVar
 
 import numpy as np
 
 from joinery.se3 import Pose, pose_error
 
-from ..context import SkillContext
+from ..context import SkillSettings
 from ..sim.motion import JointLimits, JointTrajectory, LineLimits, TimedPath, interpolate, line
-from ..sim.panda import HOME
+from ..sim.panda import HOME, Panda
 from ..sim.scene import PROFILE
 
 T = TypeVar("T")
@@ -28,6 +30,31 @@ PATH_JOINT_STEP = 0.1
 """A Cartesian path stops when IK jumps further than this (rad) in one control period."""
 
 
+class ArmWorld(Protocol):
+    """A cell with a Panda: what the helpers read and command."""
+
+    panda: Panda
+
+    def gripper_pose(self) -> Pose: ...
+
+    def pose(self, name: str) -> Pose: ...
+
+    def grasp(self, name: str, tolerance: float = ...) -> bool: ...
+
+
+class ArmContext(Protocol):
+    """What the helpers run with: the world, its control period (s) and the arm settings."""
+
+    @property
+    def world(self) -> ArmWorld: ...
+
+    @property
+    def dt(self) -> float: ...
+
+    @property
+    def settings(self) -> SkillSettings: ...
+
+
 @dataclass(frozen=True)
 class PathResult:
     """How a Cartesian path ended: ``reached`` its end, or stopped (``message`` says why)."""
@@ -37,17 +64,17 @@ class PathResult:
     force: float = 0.0
 
 
-def ready_width(context: SkillContext) -> float:
+def ready_width(context: ArmContext) -> float:
     """Finger gap kept whenever nothing is held: a beam fits between the fingers with margin."""
     return PROFILE + 2 * context.settings.finger_margin
 
 
-def wait(context: SkillContext, seconds: float) -> Gen[None]:
+def wait(context: ArmContext, seconds: float) -> Gen[None]:
     for _ in range(max(1, round(seconds / context.dt))):
         yield
 
 
-def settle(context: SkillContext, max_time: float = 0.5, tolerance: float = 1e-3) -> Gen[bool]:
+def settle(context: ArmContext, max_time: float = 0.5, tolerance: float = 1e-3) -> Gen[bool]:
     """Wait until the arm is at its joint targets and at rest."""
     panda = context.world.panda
     for _ in range(max(1, round(max_time / context.dt))):
@@ -57,12 +84,12 @@ def settle(context: SkillContext, max_time: float = 0.5, tolerance: float = 1e-3
     return False
 
 
-def joint_limits(context: SkillContext) -> JointLimits:
+def joint_limits(context: ArmContext) -> JointLimits:
     panda = context.world.panda
     return JointLimits.scaled(panda.max_velocity, panda.lower, panda.upper, speed=context.settings.joint_speed)
 
 
-def joint_move(context: SkillContext, goal: Pose) -> Gen[None]:
+def joint_move(context: ArmContext, goal: Pose) -> Gen[None]:
     """Jerk-limited joint motion to the IK solution of ``goal`` (raises when out of reach)."""
     panda = context.world.panda
     start = np.clip(panda.q(), panda.lower, panda.upper)
@@ -77,12 +104,12 @@ def joint_move(context: SkillContext, goal: Pose) -> Gen[None]:
     yield from settle(context)
 
 
-def commanded_pose(context: SkillContext) -> Pose:
+def commanded_pose(context: ArmContext) -> Pose:
     """Where the arm's joint targets put the gripper."""
     return context.world.panda.fk(context.world.panda.target)
 
 
-def follow_path(context: SkillContext, path: TimedPath, *,
+def follow_path(context: ArmContext, path: TimedPath, *,
                 comply: Callable[[], np.ndarray] | None = None,
                 stop: Callable[[], str | None] | None = None) -> Gen[PathResult]:
     """Drive the gripper along ``path``, IK every control period.
@@ -116,7 +143,7 @@ def follow_path(context: SkillContext, path: TimedPath, *,
             return PathResult(True)
 
 
-def line_move(context: SkillContext, goal: Pose, limits: LineLimits, **options) -> Gen[PathResult]:
+def line_move(context: ArmContext, goal: Pose, limits: LineLimits, **options) -> Gen[PathResult]:
     """Straight Cartesian line from the commanded gripper pose to ``goal``."""
     result = yield from follow_path(context, line(commanded_pose(context), goal, limits), **options)
     if result.reached:
@@ -124,15 +151,15 @@ def line_move(context: SkillContext, goal: Pose, limits: LineLimits, **options) 
     return result
 
 
-def free_limits(context: SkillContext) -> LineLimits:
+def free_limits(context: ArmContext) -> LineLimits:
     return LineLimits(velocity=context.settings.free_speed)
 
 
-def insert_limits(context: SkillContext) -> LineLimits:
+def insert_limits(context: ArmContext) -> LineLimits:
     return LineLimits(velocity=context.settings.insert_speed, acceleration=0.5, jerk=5.0)
 
 
-def move_to(context: SkillContext, goal: Pose) -> Gen[PathResult]:
+def move_to(context: ArmContext, goal: Pose) -> Gen[PathResult]:
     """Go to ``goal`` exactly: joint motions high up, vertical lines near the table.
 
     Far from the table a jerk-limited joint motion; a start or goal lower than
@@ -165,7 +192,7 @@ def move_to(context: SkillContext, goal: Pose) -> Gen[PathResult]:
     return PathResult(True)
 
 
-def servo(context: SkillContext, goal: Pose, speed: float, tolerance: float, max_time: float) -> Gen[bool]:
+def servo(context: ArmContext, goal: Pose, speed: float, tolerance: float, max_time: float) -> Gen[bool]:
     """Closed-loop approach of the gripper to ``goal`` from the measured pose."""
     panda = context.world.panda
     world = context.world
@@ -183,7 +210,7 @@ def servo(context: SkillContext, goal: Pose, speed: float, tolerance: float, max
     return False
 
 
-def open_fingers(context: SkillContext, width: float, max_time: float = 1.0) -> Gen[float]:
+def open_fingers(context: ArmContext, width: float, max_time: float = 1.0) -> Gen[float]:
     panda = context.world.panda
     panda.command_fingers(width)
     for _ in range(max(1, round(max_time / context.dt))):
@@ -193,7 +220,7 @@ def open_fingers(context: SkillContext, width: float, max_time: float = 1.0) -> 
     return panda.finger_width()
 
 
-def close_fingers(context: SkillContext, max_time: float = 1.5, grasp: str | None = None) -> Gen[float]:
+def close_fingers(context: ArmContext, max_time: float = 1.5, grasp: str | None = None) -> Gen[float]:
     """Close the coupled fingers until they stall on something or shut; returns the gap (m).
 
     With ``grasp``, attach that thing as soon as both fingers touch it (the fingers then hold).
@@ -213,12 +240,12 @@ def close_fingers(context: SkillContext, max_time: float = 1.5, grasp: str | Non
     return panda.finger_width()
 
 
-def grip_transform(context: SkillContext, thing: str) -> Pose:
+def grip_transform(context: ArmContext, thing: str) -> Pose:
     """The gripper's pose in the thing's frame, as measured now."""
     return context.world.pose(thing).inverse() @ context.world.gripper_pose()
 
 
-def correct_held(context: SkillContext, thing: str, target: Pose, limits: LineLimits,
+def correct_held(context: ArmContext, thing: str, target: Pose, limits: LineLimits,
                  rounds: int = 3) -> Gen[tuple[float, float]]:
     """Small corrective lines moving the held thing onto ``target``; returns the final error."""
     world = context.world
