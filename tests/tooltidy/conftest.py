@@ -16,6 +16,8 @@ from tests.plugins import imported, install
 
 SOURCE = Path(__file__).resolve().parents[2] / "plugins" / "joinery-tooltidy"
 TASKS = SOURCE / "tasks"
+MODULES = tuple(sorted(p.stem for p in (SOURCE / "joinery_tooltidy").glob("*.py") if p.stem != "__init__"))
+"""Every module of the package, imported for each test (``tooltidy.world``, ``tooltidy.skills``, ...)."""
 
 
 @pytest.fixture(scope="session")
@@ -25,6 +27,5 @@ def tooltidy_site(tmp_path_factory) -> Path:
 
 @pytest.fixture
 def tooltidy(tooltidy_site, monkeypatch):
-    """The installed package (``joinery_tooltidy``) on ``sys.path`` for one test."""
-    yield from imported(tooltidy_site, "joinery_tooltidy", ("plugin", "planning", "scene", "model", "world"),
-                        monkeypatch)
+    """The installed package (``joinery_tooltidy``), every module imported, on ``sys.path`` for one test."""
+    yield from imported(tooltidy_site, "joinery_tooltidy", MODULES, monkeypatch)

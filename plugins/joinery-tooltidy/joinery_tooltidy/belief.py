@@ -1,0 +1,126 @@
+"""What the agent knows of the cell from its own observations: the belief the skills update.
+
+The planner never sees the simulation's ground truth: it plans on ``Belief.observation()``
+(the tools as perceived, ``model.Observation``) and the executive's observer reads the
+fine state from the belief and from what the robot senses of itself (its gripper pose,
+whether the fingers hold something). The skills update the belief: ``look_f`` collects
+views and, after the last view of the workbench, puts the perceived tools in
+(``perceiving``); ``identify_f`` replaces one tool's class after a second look; a pick-up
+records the grasp in hand; ``stow_f`` and ``hand_over_f`` record a tool as done once
+their own check of it (a look into the pocket, the person's grip) passed.
+
+A tool's name is its perceived class and a number (``hammer_1``); a tool whose
+whereabouts are lost (a drop seen by the fingers) is forgotten with the workbench's
+views, so the next plan perceives the workbench again.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from joinery.perception.render import View
+from joinery.perception.scan import PerceivedObject
+from joinery.se3 import Pose
+
+from .model import Observation, ObservedTool
+from .scene import Placement
+
+log = logging.getLogger(__name__)
+
+STOWED, HANDED = "stowed", "handed"
+
+
+@dataclass(frozen=True)
+class PerceivedTool:
+    """One tool as perceived on the workbench.
+
+    ``probability``: the identifier's for ``object_class``; ``uncertain``: below the
+    identification threshold, a second look is planned; ``placement``: the estimated
+    planar pose of its object frame (registered against its pocket's outline);
+    ``pocket``: the pocket whose outline fits it best (None: none of its class);
+    ``fit``: the registration's residual (m); ``perceived``: the three-level
+    representation (surface cloud, keypoints, frames; world frame, as seen);
+    ``points``: the segment's measured points (N, 3).
+    """
+
+    name: str
+    object_class: str
+    probability: float
+    uncertain: bool
+    placement: Placement
+    pocket: str | None
+    fit: float
+    perceived: PerceivedObject
+    points: np.ndarray
+
+
+@dataclass(frozen=True)
+class HeldGrasp:
+    """The grasp in hand: which tool, what for (``stow``/``handover``), the grasp task the
+    planner used (``stability``, ``handover`` or ``baseline``), and the gripper's pose in
+    the tool's estimated object frame (from the perceived placement at the pick-up)."""
+
+    tool: str
+    purpose: str
+    task: str
+    gripper_in_tool: Pose
+
+
+@dataclass
+class Belief:
+    """The agent's memory of the cell (mutable; one per run, shared by skills and the observer)."""
+
+    views: list[View] = field(default_factory=list)
+    """Workbench views captured since its last perception (``look_f``), by view location."""
+    view_names: list[str] = field(default_factory=list)
+    tools: dict[str, PerceivedTool] = field(default_factory=dict)
+    """Perceived tools not yet done, by name."""
+    done: dict[str, str] = field(default_factory=dict)
+    """Tools stowed or handed over (``STOWED``/``HANDED``), by name."""
+    classes: dict[str, str] = field(default_factory=dict)
+    """The perceived class of every tool ever named (done ones too)."""
+    held: HeldGrasp | None = None
+    explored: bool = False
+    """The workbench was perceived and nothing has been lost since."""
+
+    def observation(self) -> Observation | None:
+        """The tools as the planner sees them (None: the workbench is unexplored)."""
+        if not self.explored:
+            return None
+        return Observation(tuple(ObservedTool(t.name, t.object_class, t.placement, t.uncertain)
+                                 for t in sorted(self.tools.values(), key=lambda t: t.name)))
+
+    def seen_views(self) -> frozenset[str]:
+        return frozenset(self.view_names)
+
+    def perceived(self, tools: list[PerceivedTool]) -> None:
+        """The workbench's perception is in: its tools replace those not done."""
+        self.tools = {t.name: t for t in tools}
+        self.classes.update({t.name: t.object_class for t in tools})
+        self.explored = True
+        log.info("belief: perceived %s", ", ".join(f"{t.name} ({t.probability:.2f})" for t in tools) or "no tool")
+
+    def forget_workbench(self, why: str) -> None:
+        """The workbench is no longer known (a tool was lost): perceive it again."""
+        log.info("belief: workbench forgotten (%s)", why)
+        self.views.clear()
+        self.view_names.clear()
+        self.tools.clear()
+        self.explored = False
+
+    def finish(self, tool: str, how: str) -> None:
+        """``tool`` is stowed or handed over."""
+        self.done[tool] = how
+        self.tools.pop(tool, None)
+        if self.held is not None and self.held.tool == tool:
+            self.held = None
+
+    def next_name(self, object_class: str, taken: set[str]) -> str:
+        """A fresh name for a tool of ``object_class`` (``hammer_2`` when ``hammer_1`` is done or taken)."""
+        k = 1
+        while f"{object_class}_{k}" in self.done or f"{object_class}_{k}" in taken:
+            k += 1
+        return f"{object_class}_{k}"
