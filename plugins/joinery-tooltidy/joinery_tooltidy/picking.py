@@ -1,0 +1,151 @@
+"""The look-ahead pick-up: ``pick_up_for_f(R, T, U)`` grasps tool T as purpose U (``stow`` or
+``handover``) needs it (thesis Algorithm 1 in the loop).
+
+The grasp is planned on the belief only: tool T as perceived (``PerceivedTool.perceived``)
+and the grasp task of the purpose (``TidyContext.grasp_task``: ``stability`` for a stow,
+``handover`` for a handover, ``baseline`` in baseline runs), with the Panda hand
+(``grasps.panda_grasps``). Candidates are tried best first; one the arm cannot reach is
+skipped (``grasps.reachable``), at most ``TRIES`` are executed:
+
+1. open the fingers to the grasp's approach gap, joint motion to the pregrasp
+   (``TidySkillSettings.approach`` back along the gripper's axis), a line in;
+2. close the fingers (the world attaches the tool once both touch it);
+3. fingers that missed open again and the gripper backs out to the pregrasp: the next candidate;
+4. a grasped tool is lifted ``TidySkillSettings.lift`` straight up, then the hand is
+   checked: it holds T and its fingers are not shut.
+
+On success the belief records the grasp in hand (``HeldGrasp``: the gripper in the tool's
+perceived frame, ``world.planar(placement)``). The outcome's data: the grasp task, score,
+rank among the plan's candidates, tries, planning seconds and the finger contacts (per
+finger, (n, 3) lists in the tool's perceived frame, m) for the task-suitability figure.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from joinery.errors import PerceptionError, SimulationError, SkillError
+from joinery.se3 import Pose
+from joinery.skills.api import SkillCall, SkillOutcome, SkillRun
+from joinery.skills.builtin.arm import (
+    Gen,
+    close_fingers,
+    commanded_pose,
+    free_limits,
+    insert_limits,
+    joint_move,
+    line_move,
+    open_fingers,
+)
+from joinery.skills.sim.panda import FINGERS
+
+from .belief import HeldGrasp
+from .context import TidyContext
+from .grasps import PandaGrasp, panda_grasps, reachable
+from .moving import DOMAINS
+from .world import ROBOT, planar
+
+log = logging.getLogger(__name__)
+
+TRIES = 3
+"""Reachable candidates executed at most before the pick-up fails."""
+SHUT = 0.001
+"""A finger gap below this (m) holds nothing."""
+CONTACT = 0.002
+"""Finger surface this close (m) to the tool counts as touching it."""
+
+
+def finger_contacts(context: TidyContext, tool: str, frame: Pose) -> list[np.ndarray]:
+    """Where each finger touches ``tool`` now: per finger, points (n, 3) in ``frame`` (m)."""
+    physics = context.world.physics
+    out = []
+    for finger in FINGERS:
+        points = [p.position_on_b for p in physics.closest(ROBOT, tool, CONTACT, link_a=finger)]
+        out.append(frame.inverse().transform(np.array(points).reshape(-1, 3)))
+    return out
+
+
+def _attempt(context: TidyContext, tool: str, grasp: PandaGrasp) -> Gen[str | None]:
+    """Execute one candidate up to the closed fingers; None when T is grasped, else why not
+    (the gripper then is back at the pregrasp, fingers open)."""
+    world = context.world
+    yield from open_fingers(context, grasp.opening)
+    try:
+        yield from joint_move(context, grasp.approach)
+    except SimulationError as exc:
+        return f"pregrasp out of reach ({exc})"
+    inward = yield from line_move(context, grasp.pose, insert_limits(context))
+    if inward.reached:
+        gap = yield from close_fingers(context, grasp=tool)
+        if world.held() == tool:
+            return None
+        why = f"the fingers closed to {gap * 1000:.1f} mm, {world.finger_distance(tool) * 1000:.1f} mm from {tool}"
+    else:
+        why = f"the line in stopped: {inward.message}"
+    yield from open_fingers(context, grasp.opening)
+    yield from line_move(context, grasp.approach, free_limits(context))
+    return why
+
+
+@dataclass(frozen=True)
+class PickUpForF:
+    """``pick_up_for_f(R, T, U)``: grasp tool T with the grasp purpose U asks for, and lift it."""
+
+    name: str = "pick_up_for_f"
+    domains: tuple[str, ...] = DOMAINS
+
+    def run(self, context: TidyContext, call: SkillCall) -> SkillRun:
+        if len(call.args) != 3:
+            raise SkillError(f"{call}: expected arguments (robot, tool, purpose), got {len(call.args)}")
+        _robot, tool, purpose = call.args
+        world, belief = context.world, context.belief
+        if tool not in belief.tools:
+            return SkillOutcome(False, f"{call}: {tool} is not a perceived tool (perceived: "
+                                       f"{', '.join(belief.tools) or 'none'})")
+        if world.held() is not None:
+            return SkillOutcome(False, f"{call}: the hand already holds something")
+        perceived = belief.tools[tool]
+        task = context.grasp_task(purpose)
+        try:
+            choice = panda_grasps(perceived.perceived, task, int(context.rng.integers(2**31)), context.tidy.approach)
+        except PerceptionError as exc:
+            return SkillOutcome(False, f"{call}: no grasp planned ({exc})")
+        frame = planar(perceived.placement)
+        data: dict[str, Any] = {"task": task, "candidates": len(choice.grasps), "planning_seconds": choice.seconds}
+        failures: list[str] = []
+        unreachable = 0
+        start = world.time
+        for candidate in choice.grasps:
+            if len(failures) >= TRIES:
+                break
+            grasp = reachable(world.panda, candidate)
+            if grasp is None:
+                unreachable += 1
+                continue
+            why = yield from _attempt(context, tool, grasp)
+            if why is not None:
+                log.info("%s: candidate %d (score %.3f) failed: %s", call, grasp.rank, grasp.score, why)
+                failures.append(why)
+                continue
+            gripper = world.gripper_pose()
+            contacts = finger_contacts(context, tool, frame)
+            up = commanded_pose(context).shifted(np.array([0.0, 0.0, context.tidy.lift]))
+            lift = yield from line_move(context, up, free_limits(context))
+            gap = world.panda.finger_width()
+            data |= {"score": grasp.score, "rank": grasp.rank, "tries": len(failures) + 1, "finger_gap": gap,
+                     "contacts": [c.round(5).tolist() for c in contacts], "seconds": world.time - start}
+            if world.held() != tool or gap < SHUT:
+                return SkillOutcome(False, f"{call}: {tool} was lost while lifting (gap {gap * 1000:.1f} mm)", data)
+            if not lift.reached:
+                return SkillOutcome(False, f"{call}: holding {tool}, the lift stopped: {lift.message}", data)
+            belief.held = HeldGrasp(tool, purpose, task, frame.inverse() @ gripper)
+            return SkillOutcome(True, f"holding {tool} for {purpose} ({task} grasp {grasp.rank}, score "
+                                      f"{grasp.score:.3f}, try {len(failures) + 1}, fingers at {gap * 1000:.1f} mm)",
+                                data)
+        tried = f": {'; '.join(failures)}" if failures else ""
+        return SkillOutcome(False, f"{call}: no grasp of {len(choice.grasps)} {task} candidates worked "
+                                   f"({unreachable} out of reach, {len(failures)} tried{tried})", data)
