@@ -134,11 +134,13 @@ class Domain(Protocol):
 
     ``keys`` are the top-level task-file keys the domain reads (beside the generic
     ones: ``domain``, ``planner``, ``tree``, ``seed``, ``simulation``, ``faults``,
-    ``max_replans``, ``output``).
+    ``max_replans``, ``output``). ``tree`` is the behaviour tree its task files run
+    unless they name one (None: the executive's ``trees/assembly.yaml``).
     """
 
     name: str
     keys: tuple[str, ...]
+    tree: Path | None
 
     def read(self, section: Mapping[str, Any], base: Path, source: str) -> TaskSettings:
         """Check the domain's keys of the task file ``source`` (relative paths from ``base``).

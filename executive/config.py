@@ -9,7 +9,7 @@ The generic keys are the executive's; every other key belongs to the task's doma
       layers: 3                    # 3 (abstract, coarse, fine) or 2 (REBA baseline)
       prune: true                  # location-pruning heuristic
       time_limit: 60.0             # seconds per planning call; null: no limit
-    tree: <trees package>/assembly.yaml   # behaviour-tree description
+    tree: <the domain's tree, else trees/assembly.yaml>   # behaviour-tree description
     seed: 0                        # seed (>= 0) of the world's and the faults' random numbers
     simulation:                    # joinery.skills.sim.settings.SimSettings
       gui: false
@@ -167,7 +167,8 @@ def task_for(domain: str, section: Mapping[str, Any], base: Path, source: str = 
     """A task of ``domain`` from its own keys alone (e.g. ``joinery run ASSEMBLY.xml --beams B.xml``)."""
     definition = _domain(domain, domains or DomainRegistry.discover(), source)
     settings = definition.read(section, base, source)
-    return TaskConfig(path=None, domain=domain, task=settings, output=default_output(settings.name))
+    return TaskConfig(path=None, domain=domain, task=settings, output=default_output(settings.name),
+                      tree=definition.tree or _default_tree())
 
 
 def default_output(name: str) -> Path:
@@ -203,7 +204,7 @@ def load_task(path: Path, overrides: Overrides | None = None, domains: DomainReg
         settings = definition.read({k: v for k, v in data.items() if k in definition.keys}, path.parent, source)
     except ConfigError as exc:
         problems += exc.problems
-    tree = _default_tree()
+    tree = definition.tree or _default_tree()
     if generic is not None and generic.tree is not None:
         tree = _resolve(generic.tree, path.parent)
         if not tree.is_file():

@@ -6,8 +6,10 @@ boolean, default true; ``children``: a non-empty list of nodes), ``parallel``
 (``name``, ``policy``: success_on_all | success_on_one, ``children``). Decorators:
 ``retry`` (``name``, ``attempts``: an integer >= 0, failures retried; ``child``),
 ``timeout`` (``name``, ``seconds`` > 0; ``child``), ``inverter`` (``name``,
-``child``). Behaviours: ``observe``, ``plan``, ``execute`` (``name``). ``attempts``
-and ``seconds`` may name a number of the task file (``attempts: max_replans``).
+``child``), ``until_goal`` (``name``, ``rounds``: an integer >= 1; ``child``: run again
+while it succeeds short of the task's goal, see ``behaviours.UntilGoal``). Behaviours:
+``observe``, ``plan``, ``execute`` (``name``). ``attempts``, ``seconds`` and ``rounds``
+may name a number of the task file (``attempts: max_replans``).
 
 A tree file is checked as strictly as a task file: every problem of every node (an
 unknown key, a wrong type, a node that is no one-key mapping) is reported at once in
@@ -72,6 +74,13 @@ class _Retry:
 
 
 @dataclass(frozen=True)
+class _UntilGoal:
+    child: object
+    name: str | None = None
+    rounds: Annotated[int, Ge(1)] = 3
+
+
+@dataclass(frozen=True)
 class _Timeout:
     child: object
     seconds: Annotated[float, Gt(0)]
@@ -100,6 +109,10 @@ def _timeout(s: _Timeout, children: list[Behaviour]) -> Behaviour:
     return py_trees.decorators.Timeout(name=s.name or "Timeout", child=children[0], duration=s.seconds)
 
 
+def _until_goal(s: _UntilGoal, children: list[Behaviour]) -> Behaviour:
+    return behaviours.UntilGoal(name=s.name or "UntilGoal", child=children[0], rounds=s.rounds)
+
+
 def _inverter(s: _Decorator, children: list[Behaviour]) -> Behaviour:
     return py_trees.decorators.Inverter(name=s.name or "Inverter", child=children[0])
 
@@ -111,10 +124,11 @@ def _leaf(cls: type[Behaviour], default: str) -> Callable[[_Leaf, list[Behaviour
 _NODES: dict[str, tuple[type, Callable[[Any, list[Behaviour]], Behaviour]]] = {
     "sequence": (_Composite, _sequence), "selector": (_Composite, _selector), "parallel": (_Parallel, _parallel),
     "retry": (_Retry, _retry), "timeout": (_Timeout, _timeout), "inverter": (_Decorator, _inverter),
+    "until_goal": (_UntilGoal, _until_goal),
     "observe": (_Leaf, _leaf(behaviours.Observe, "Observe")), "plan": (_Leaf, _leaf(behaviours.Plan, "Plan")),
     "execute": (_Leaf, _leaf(behaviours.Execute, "Execute"))}
 """Node type → (its settings, its factory taking the settings and the built children)."""
-_NAMED = ("attempts", "seconds")
+_NAMED = ("attempts", "seconds", "rounds")
 """Settings that may name a number of the task file."""
 
 

@@ -60,6 +60,7 @@ class BeamDomain:
 
     name = "beams"
     keys: tuple[str, ...] = ("assembly", "beams")
+    tree: Path | None = None
 
     def read(self, section: Mapping[str, Any], base: Path, source: str) -> BeamSettings:
         problems: list[str] = []

@@ -5,18 +5,20 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from types import SimpleNamespace
 
 import py_trees
 import pytest
 
 from joinery import trees
+from joinery.domains.api import Progress
 from joinery.errors import ConfigError
 from joinery.executive.tree import build_tree
 
 DEFAULT_TREE = Path(trees.__file__).parent / "assembly.yaml"
 ONE_KEY = ("expected a mapping with exactly one key, the node type (one of sequence, selector, parallel, "
-           "retry, timeout, inverter, observe, plan, execute)")
-KNOWN = "known: execute, inverter, observe, parallel, plan, retry, selector, sequence, timeout"
+           "retry, timeout, inverter, until_goal, observe, plan, execute)")
+KNOWN = "known: execute, inverter, observe, parallel, plan, retry, selector, sequence, timeout, until_goal"
 
 
 @dataclass(frozen=True)
@@ -103,6 +105,8 @@ def test_a_setting_may_name_a_number_of_the_task_file(tmp_path):
      "key root.timeout.seconds: expected a number, found a boolean (True)"),
     ("sequence: {memory: 'yes', children: [{plan: }]}",
      "key root.sequence.memory: expected a boolean, found a string ('yes')"),
+    ("until_goal: {rounds: 0, child: {plan: }}",
+     "key root.until_goal.rounds: expected an integer at least 1, found 0"),
     ("plan: {name: 3}", "key root.plan.name: expected a string, found an integer (3)"),
     ("plan: {nme: Plan}", "unknown key root.plan.nme (did you mean root.plan.name?)"),
     ("parallel: {policy: all, children: [{plan: }]}",
@@ -155,3 +159,50 @@ def test_missing_tree_file(tmp_path):
     with pytest.raises(ConfigError) as error:
         build_tree(_Task(tree=tmp_path / "none.yaml"))
     assert error.value.problems == ["cannot read file: No such file or directory"]
+
+
+@dataclass
+class _Learning:
+    """A task whose goal is reached after ``needed`` observations that follow a success (scripted)."""
+
+    needed: int
+    observed: int = 0
+
+    def observe(self, world: object) -> SimpleNamespace:
+        self.observed += 1
+        return SimpleNamespace(fine=frozenset())
+
+    def progress(self, state: object) -> Progress:
+        return Progress(1.0 if self.observed >= self.needed else 0.0, self.observed >= self.needed)
+
+
+def _rounds(tmp_path: Path, task: _Learning, rounds: int) -> tuple[py_trees.trees.BehaviourTree, SimpleNamespace]:
+    tree = _tree(tmp_path, f"until_goal: {{name: Rounds, rounds: {rounds}, child: {{sequence: {{children: "
+                           f"[{{observe: }}]}}}}}}")
+    events: list[tuple[str, dict]] = []
+    runtime = SimpleNamespace(task=task, world=None, event=lambda kind, **f: events.append((kind, f)),
+                              progress=lambda text: None, events=events,
+                              failed=lambda why: events.append(("failed", {"why": why})))
+    tree.setup(runtime=runtime)
+    return tree, runtime
+
+
+def test_until_goal_runs_its_child_again_until_the_goal_is_reached(tmp_path):
+    task = _Learning(needed=4)  # the child observes once per round, UntilGoal once after each success
+    tree, runtime = _rounds(tmp_path, task, rounds=3)
+    statuses = []
+    for _ in range(4):
+        tree.tick()
+        statuses.append(tree.root.status)
+    assert statuses[:2] == [py_trees.common.Status.RUNNING, py_trees.common.Status.SUCCESS]
+    assert [kind for kind, _ in runtime.events] == ["round"]
+    assert runtime.events[0][1]["number"] == 2
+
+
+def test_until_goal_fails_after_its_rounds(tmp_path):
+    tree, runtime = _rounds(tmp_path, _Learning(needed=100), rounds=2)
+    for _ in range(2):
+        tree.tick()
+    assert tree.root.status is py_trees.common.Status.FAILURE
+    assert [kind for kind, _ in runtime.events] == ["round", "failed"]
+    assert "after 2 rounds" in runtime.events[-1][1]["why"]
