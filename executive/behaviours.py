@@ -247,7 +247,7 @@ class Execute(_Behaviour):
         observed = rt.task.observe(rt.world).fine
         problems = rt.task.mismatches(self.expected, observed)
         rt.event("action_end", action=str(action), step=action.step, status="success" if outcome.success else "failure",
-                 message=outcome.message)
+                 message=outcome.message, **({"data": outcome.data} if outcome.data else {}))
         rt.event("observation", action=str(action), mismatches=problems, **rt.task.describe(observed))
         rt.note_completion(rt.task.progress(observed).completion)
         return problems
