@@ -65,14 +65,18 @@ def test_bad_input_names_the_key(tooltidy, changes, key, words):
     assert any(f"{key}" in p and words in p for p in problems), problems
 
 
-def test_load_refuses_until_the_cell_exists(tooltidy):
-    from joinery.errors import DomainError
+def test_a_loaded_task_knows_the_board_but_no_tool_before_its_run_looks(tooltidy):
     settings = _read(tooltidy, _section("tidy_4"))
-    with pytest.raises(DomainError, match="not built yet"):
-        tooltidy.plugin.TidyDomain().load(settings)
+    task = tooltidy.plugin.TidyDomain().load(settings)
+    assert len(task.pockets) == 4 and task.skills >= {"look_f", "pick_up_for_f", "stow_f", "hand_over_f"}
+    assert task.planning.name.endswith(":unexplored") and task.planning.abstract_goal() == (("perceived", "workbench"),)
+    assert task.progress(frozenset()).counts == {"tools_stowed": 0, "tools_total": 4, "handovers_done": 0,
+                                                 "handovers_total": 0}
 
 
 def test_discovered_through_the_entry_point(tooltidy):
     from importlib.metadata import entry_points
     found = {ep.name: ep.value for ep in entry_points(group="joinery.domains")}
     assert found.get("tooltidy") == "joinery_tooltidy.plugin"
+    skills = {ep.name: ep.value for ep in entry_points(group="joinery.skills")}
+    assert skills.get("tooltidy") == "joinery_tooltidy.skills"

@@ -80,8 +80,8 @@ class Belief:
     """Perceived tools not yet done, by name."""
     done: dict[str, str] = field(default_factory=dict)
     """Tools stowed or handed over (``STOWED``/``HANDED``), by name."""
-    classes: dict[str, str] = field(default_factory=dict)
-    """The perceived class of every tool ever named (done ones too)."""
+    finished: dict[str, PerceivedTool] = field(default_factory=dict)
+    """The last perception of each done tool."""
     held: HeldGrasp | None = None
     explored: bool = False
     """The workbench was perceived and nothing has been lost since."""
@@ -90,8 +90,11 @@ class Belief:
         """The tools as the planner sees them (None: the workbench is unexplored)."""
         if not self.explored:
             return None
-        return Observation(tuple(ObservedTool(t.name, t.object_class, t.placement, t.uncertain)
-                                 for t in sorted(self.tools.values(), key=lambda t: t.name)))
+        tools = [ObservedTool(t.name, t.object_class, t.placement, t.uncertain, t.pocket)
+                 for t in self.tools.values()]
+        tools += [ObservedTool(t.name, t.object_class, t.placement, pocket=t.pocket, done=self.done[t.name])
+                  for t in self.finished.values()]
+        return Observation(tuple(sorted(tools, key=lambda t: t.name)))
 
     def seen_views(self) -> frozenset[str]:
         return frozenset(self.view_names)
@@ -99,7 +102,6 @@ class Belief:
     def perceived(self, tools: list[PerceivedTool]) -> None:
         """The workbench's perception is in: its tools replace those not done."""
         self.tools = {t.name: t for t in tools}
-        self.classes.update({t.name: t.object_class for t in tools})
         self.explored = True
         log.info("belief: perceived %s", ", ".join(f"{t.name} ({t.probability:.2f})" for t in tools) or "no tool")
 
@@ -114,7 +116,8 @@ class Belief:
     def finish(self, tool: str, how: str) -> None:
         """``tool`` is stowed or handed over."""
         self.done[tool] = how
-        self.tools.pop(tool, None)
+        if tool in self.tools:
+            self.finished[tool] = self.tools.pop(tool)
         if self.held is not None and self.held.tool == tool:
             self.held = None
 

@@ -41,12 +41,16 @@ HOME_POSE = (0.30, 0.0, 0.50)
 
 @dataclass(frozen=True)
 class ObservedTool:
-    """A tool as perceived: its name, perceived class, planar pose, and whether a second look is needed."""
+    """A tool as perceived: its name, perceived class, planar pose, whether a second look is
+    needed, the pocket its outline fits best (None: not known), and ``done`` (``stowed`` or
+    ``handed``: where it went; None: it lies on the workbench or is in the hand)."""
 
     name: str
     object_class: str
     pose: Placement
     uncertain: bool = False
+    pocket: str | None = None
+    done: str | None = None
 
 
 @dataclass(frozen=True)
@@ -85,17 +89,31 @@ class TidyModel:
     def tool_names(self) -> frozenset[str]:
         return frozenset(t.name for t in self.tools)
 
+    @property
+    def on_bench(self) -> tuple[ObservedTool, ...]:
+        """The observed tools not yet stowed or handed over."""
+        return tuple(t for t in self.tools if t.done is None)
+
     # -- matching the task's classes to the observed tools ---------------------------
     @cached_property
     def own_pocket(self) -> dict[str, str]:
-        """Each observed tool and the pocket cut for its class (in name order; a tool with none is left out)."""
+        """Each observed tool and the pocket cut for its class (a tool handed over or with none is left out).
+
+        A stowed tool keeps the pocket it is in; then each tool gets the free pocket its outline
+        fits (``ObservedTool.pocket``), the rest the free pockets of their class in name order.
+        """
         out: dict[str, str] = {}
         free: dict[str, list[str]] = {}
         for p in self.pockets:
             free.setdefault(p.object_class, []).append(p.name)
-        for tool in sorted(self.tools, key=lambda t: t.name):
-            if free.get(tool.object_class):
-                out[tool.name] = free[tool.object_class].pop(0)
+        ranked = sorted((t for t in self.tools if t.done != "handed"),
+                        key=lambda t: (t.done is None, t.pocket is None, t.name))
+        for tool in ranked:
+            pool = free.get(tool.object_class, [])
+            pick = tool.pocket if tool.pocket in pool else (pool[0] if pool else None)
+            if pick is not None:
+                out[tool.name] = pick
+                pool.remove(pick)
         return out
 
     @cached_property
@@ -103,23 +121,24 @@ class TidyModel:
         """(stowed tools, handed-over tools, unseen requests ``unseen_<class>_<k>``) from the task's classes."""
         if not self.explored:
             return (), (), ()
-        by_class: dict[str, list[str]] = {}
+        by_class: dict[str, list[ObservedTool]] = {}
         for tool in sorted(self.tools, key=lambda t: t.name):
-            by_class.setdefault(tool.object_class, []).append(tool.name)
+            by_class.setdefault(tool.object_class, []).append(tool)
         stow: list[str] = []
         handover: list[str] = []
         unseen: list[str] = []
         missing: Counter[str] = Counter()
-        for wanted, out, needs_pocket in ((self.settings.stow, stow, True), (self.settings.handover, handover, False)):
+        for wanted, out, how in ((self.settings.stow, stow, "stowed"), (self.settings.handover, handover, "handed")):
             for c in wanted:
                 pool = by_class.get(c, [])
-                pick = next((t for t in pool if not needs_pocket or t in self.own_pocket), None)
+                fit = [t for t in pool if t.done in (None, how) and (how == "handed" or t.name in self.own_pocket)]
+                pick = min(fit, key=lambda t: (t.done is None, t.name)).name if fit else None  # done ones first
                 if pick is None:
                     missing[c] += 1
                     unseen.append(f"unseen_{c}_{missing[c]}")
                     out.append(unseen[-1])
                 else:
-                    pool.remove(pick)
+                    pool[:] = [t for t in pool if t.name != pick]
                     out.append(pick)
         return tuple(stow), tuple(handover), tuple(unseen)
 
@@ -167,7 +186,7 @@ class TidyModel:
                 for k, v in enumerate(self.views)]
         out += [Location(self.above(BOARD), BOARD, Pose.translation_only(bx, by, VIEW_HEIGHT)),
                 Location("handover", PERSON, Pose.translation_only(*s.handover_zone))]
-        for tool in self.tools:
+        for tool in self.on_bench:
             p = tool.pose
             out += [Location(self.above(tool.name), WORKBENCH, Pose.translation_only(p.x, p.y, HOVER)),
                     Location(self.at(tool.name), WORKBENCH, Pose.translation_only(p.x, p.y, 0.0))]
@@ -180,7 +199,7 @@ class TidyModel:
 
     def near(self, tool: str) -> frozenset[str]:
         """The locations of ``tool`` and of its own pocket (hover, table, above, approach, target)."""
-        out = {self.above(tool), self.at(tool)}
+        out = {self.above(tool), self.at(tool)} if tool in {t.name for t in self.on_bench} else set()
         if tool in self.own_pocket:
             q = self.own_pocket[tool]
             out |= {self.above(q), self.approach(q), self.target(q)}
@@ -195,7 +214,7 @@ class TidyModel:
         transit = self.transit
         pairs = [(a, b) for i, a in enumerate(transit) for b in transit[i + 1:]]
         pairs += list(zip(self.views[:-1], self.views[1:], strict=True))
-        for tool in self.tools:
+        for tool in self.on_bench:
             if only is None or tool.name in only:
                 pairs += [(self.views[0], self.above(tool.name)), (self.above(tool.name), self.at(tool.name))]
         for pocket in self.pockets:

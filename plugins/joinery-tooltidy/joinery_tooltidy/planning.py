@@ -68,7 +68,8 @@ class TidyPlanning:
         m = self.model
         facts: list[Term] = [*self._roles, ("handover_at", "handover")]
         for t in m.tools:
-            facts += [("tool", t.name), ("part_of", t.name, t.name), ("above", m.above(t.name), m.at(t.name))]
+            facts += [("tool", t.name), ("part_of", t.name, t.name)]
+        facts += [("above", m.above(t.name), m.at(t.name)) for t in m.on_bench]
         facts += [("own_pocket", t, q) for t, q in sorted(m.own_pocket.items())]
         facts += [("pocket_at", p.name, m.target(p.name)) for p in m.pockets]
         facts += [("view", v, WORKBENCH) for v in m.views]
@@ -122,8 +123,13 @@ class TidyPlanning:
         state: set[Fluent] = {loc_f(ROBOT, HOME)}
         if m.explored:
             state |= {seen(v) for v in m.views}
-            state |= {loc_f(t.name, m.at(t.name)) for t in m.tools}
-            state |= {uncertain(t.name) for t in m.tools if t.uncertain}
+            state |= {loc_f(t.name, m.at(t.name)) for t in m.on_bench}
+            state |= {uncertain(t.name) for t in m.on_bench if t.uncertain}
+            for t in m.tools:
+                if t.done == "stowed" and t.name in m.own_pocket:
+                    state |= {stowed(t.name), loc_f(t.name, m.target(m.own_pocket[t.name]))}
+                elif t.done == "handed":
+                    state |= {handed(t.name), loc_f(t.name, "handover")}
         return frozenset(state)
 
     def fine_problem(self, state: State, before: State, action: Action, after: State, prune: bool) -> Problem:

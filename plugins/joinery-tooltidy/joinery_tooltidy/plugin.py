@@ -1,23 +1,44 @@
 """The ``tooltidy`` task domain, registered through the ``joinery.domains`` entry point.
 
-This slice reads and checks task files (``settings``) and holds the planning model
-(``planning.TidyPlanning`` for a workbench as observed); ``load`` refuses with a
-``DomainError`` because the simulated cell, the skills and the observer do not exist yet.
+``TidyDomain`` reads and checks task files (``settings``); ``TidyCellTask`` is one task in
+the simulated cell: the planner's problems for the cell as believed (``planning``), the cell
+(``world``), the skills' context with the run's belief (``context``), the observer
+(``observing``), progress counts and faults. Its tasks run the domain's tree (``tree.yaml``):
+the first round perceives the workbench, the next plans with what was perceived.
 """
 
 from __future__ import annotations
 
+from collections import Counter
 from collections.abc import Callable, Mapping
 from pathlib import Path
-from typing import Any, NoReturn
+from typing import Any, cast
 
-from joinery.domains.api import Domain, TaskSettings
-from joinery.errors import ConfigError, DomainError, GeometryError
+import numpy as np
+
+from joinery.domains.api import Domain, Progress, TaskSettings, World
+from joinery.errors import ConfigError, GeometryError
 from joinery.hookspecs import hookimpl
+from joinery.planners.pipeline import Start
+from joinery.planners.result import Action, State
 from joinery.settings import parse
+from joinery.skills.api import SkillCall
+from joinery.skills.sim.settings import SimSettings
 
-from .scene import board, tools
+from . import faults
+from .belief import Belief
+from .context import TidyContext, TidySkillSettings
+from .fluents import seen
+from .model import TidyModel
+from .observing import mismatches, observe
+from .planning import TidyPlanning
+from .scene import Pocket, board, tools
 from .settings import TidySettings, _Section, problems, resolved
+from .world import TidyWorld
+
+SKILLS = frozenset({"move_f", "look_f", "identify_f", "pick_up_for_f", "stow_f", "hand_over_f"})
+"""The fine actions of the domain (each needs a skill)."""
+TREE = Path(__file__).resolve().parent / "tree.yaml"
 
 
 class TidyDomain:
@@ -25,7 +46,8 @@ class TidyDomain:
 
     name = "tooltidy"
     keys: tuple[str, ...] = ("tools", "stow", "handover", "workbench", "board", "handover_zone", "clearance",
-                             "instance_set")
+                             "instance_set", "grasping")
+    tree: Path | None = TREE
 
     def read(self, section: Mapping[str, Any], base: Path, source: str) -> TidySettings:
         """Check the domain's keys; every problem, each naming its key, in one ``ConfigError``.
@@ -46,9 +68,81 @@ class TidyDomain:
             raise ConfigError(source, found)
         return settings
 
-    def load(self, settings: TaskSettings) -> NoReturn:
-        raise DomainError("tooltidy: only the task files and the planning model exist so far; the simulated cell, "
-                          "the skills and the observer (perception in the loop) are not built yet")
+    def load(self, settings: TaskSettings) -> TidyCellTask:
+        assert isinstance(settings, TidySettings)
+        return TidyCellTask(settings)
+
+
+class TidyCellTask:
+    """One Tool Tidy task in the simulated cell; the belief is the run's (made with its skill context)."""
+
+    def __init__(self, settings: TidySettings):
+        self.settings = settings
+        self.pockets: tuple[Pocket, ...] = board(settings, tools(settings))
+        self.context: TidyContext | None = None
+
+    @property
+    def name(self) -> str:
+        return self.settings.name
+
+    @property
+    def planning(self) -> TidyPlanning:
+        """The layer problems for the cell as now believed (unexplored before the run's first look)."""
+        observation = self.context.belief.observation() if self.context is not None else None
+        return TidyPlanning(TidyModel(self.settings, self.pockets, observation))
+
+    @property
+    def skills(self) -> frozenset[str]:
+        return SKILLS
+
+    def build_world(self, settings: SimSettings, seed: int) -> TidyWorld:
+        return TidyWorld(self.settings, settings, seed)
+
+    def skill_context(self, world: World, rng: np.random.Generator) -> TidyContext:
+        """A fresh belief for the run in ``world``: the agent knows the board, no tool."""
+        tidy = TidySkillSettings(baseline=self.settings.grasping == "baseline")
+        self.context = TidyContext(cast(TidyWorld, world), Belief(), self.pockets, rng, tidy=tidy)
+        return self.context
+
+    def _context(self, world: World) -> TidyContext:
+        if self.context is None or self.context.world is not world:
+            raise RuntimeError("observe before skill_context: the belief belongs to the run's context")
+        return self.context
+
+    def observe(self, world: World) -> Start:
+        return observe(self._context(world))
+
+    def mismatches(self, expected: State, observed: State) -> list[str]:
+        return mismatches(expected, observed)
+
+    def needless(self, action: Action, world: World) -> str | None:
+        if action.name == "look_f" and seen(action.args[1]) in self.observe(world).fine:
+            return "the workbench was already seen from there"
+        return None
+
+    def progress(self, state: State) -> Progress:
+        """Requests met per class: a stowed (handed) tool counts for a request of its class."""
+        done = {"stowed": Counter[str](), "handed": Counter[str]()}
+        for f in state:
+            if f[0] in done:
+                done[f[0]][str(f[1]).rsplit("_", 1)[0]] += 1
+        stowed = sum((done["stowed"] & Counter(self.settings.stow)).values())
+        handed = sum((done["handed"] & Counter(self.settings.handover)).values())
+        total_stow, total_hand = len(self.settings.stow), len(self.settings.handover)
+        total = total_stow + total_hand
+        return Progress((stowed + handed) / total if total else 1.0, stowed == total_stow and handed == total_hand,
+                        {"tools_stowed": stowed, "tools_total": total_stow, "handovers_done": handed,
+                         "handovers_total": total_hand})
+
+    def describe(self, state: State) -> dict[str, Any]:
+        belief = self.context.belief if self.context is not None else Belief()
+        return {"tools": {t.name: {"class": t.object_class, "probability": round(t.probability, 3),
+                                   "uncertain": t.uncertain, "pocket": t.pocket}
+                          for t in belief.tools.values()},
+                "done": dict(belief.done), "held": belief.held.tool if belief.held else None}
+
+    def inject_fault(self, call: SkillCall, world: World, rng: np.random.Generator) -> str | None:
+        return faults.perturb(call, cast(TidyWorld, world), rng)
 
 
 @hookimpl

@@ -11,6 +11,7 @@ base at the origin, z up, the table top at z = 0)::
     handover_zone: [0.60, 0.0, 0.35]             # where the person's hand takes a tool
     clearance: 0.003                             # pocket clearance around a tool's outline
     instance_set: 0                              # which held-out instances (0: the first ones)
+    grasping: task                               # task: grasps for the looked-ahead purpose; baseline: none
 """
 
 from __future__ import annotations
@@ -61,6 +62,7 @@ class _Section:
     handover_zone: tuple[float, float, float] = (0.60, 0.0, 0.35)
     clearance: Annotated[float, Interval(ge=0.001, le=0.02)] = 0.003
     instance_set: Annotated[int, Ge(0)] = 0
+    grasping: Literal["task", "baseline"] = "task"
 
 
 @dataclass(frozen=True)
@@ -81,6 +83,8 @@ class TidySettings:
     instance_set: int = 0
     stow_all: bool = False
     label: str = "tooltidy"
+    grasping: str = "task"
+    """``task``: each pick-up plans for its looked-ahead purpose; ``baseline``: without a task model."""
 
     @property
     def name(self) -> str:
@@ -92,7 +96,7 @@ class TidySettings:
                 "workbench": {"centre": list(self.workbench.centre), "size": list(self.workbench.size)},
                 "board": {"centre": list(self.board.centre), "size": list(self.board.size)},
                 "handover_zone": list(self.handover_zone), "clearance": self.clearance,
-                "instance_set": self.instance_set}
+                "instance_set": self.instance_set, "grasping": self.grasping}
 
 
 def _classes(key: str, written: tuple[str, ...]) -> list[str]:
@@ -163,4 +167,4 @@ def resolved(section: _Section, label: str) -> TidySettings:
         stow = tuple(section.stow)
     return TidySettings(tuple(section.tools), stow, tuple(section.handover), section.workbench, section.board,
                         tuple(float(v) for v in section.handover_zone),  # type: ignore[arg-type]
-                        section.clearance, section.instance_set, section.stow == "all", label)
+                        section.clearance, section.instance_set, section.stow == "all", label, section.grasping)
