@@ -4,12 +4,18 @@ Hand frame (world-aligned at the handover point, metres): the pads close along y
 palm stands behind them at +x (away from the robot, whose base is at the origin), z up.
 The palm is the static base of a small multibody (mass 0: it moves only when
 :meth:`PersonHand.move_to` teleports it); the two pads are prismatic links driven by
-position motors, each from ``GAP / 2`` off the centre (open) towards the centre.
+position motors, each from ``GAP / 2`` off the centre (open) towards the centre. Until
+it reaches for a tool the hand waits ``WAITING`` away from the handover point, clear of
+what the robot brings there.
 
 A grasp is made like the Panda's in the beam cell: once both pads touch one tool, a
 fixed constraint joins the tool to the palm and the pads stop where they are. What the
 hand then holds is reported as the part of the tool's mesh between the pads
-(:class:`Hold`, object frame), for the handle check of a later slice.
+(:class:`Hold`, object frame), for the handle check of a handover.
+
+Where the person takes a presented tool: :func:`free_stretch` (the longest stretch of its
+handle the robot's fingers leave free) and :func:`grip_pose` (the pads around its middle,
+the palm on the far side from the robot's hand).
 """
 
 from __future__ import annotations
@@ -32,10 +38,18 @@ PAD_FORCE = 15.0
 """Force (N) of each pad's motor."""
 PAD_SPEED = 0.15
 """Closing speed (m/s) of each pad."""
+WAITING = Pose.translation_only(0.30, 0.0, 0.20)
+"""Where the hand waits (m, in the handover point's frame): beyond it and above, out of the robot's way."""
 HOLD_FORCE = 300.0
 """Largest force (N) of the constraint that holds a tool."""
 TOUCH = 0.0005
 """Largest pad-to-tool distance (m) that counts as touching."""
+REACH = (-PALM[0] - PAD[0], 0.0, 0.0)
+"""Where (hand frame, m) the pads' centre is: the middle of what the hand closes on."""
+STRETCH_GAP = 2 * PAD[2]
+"""A gap (m) along the handle wider than the pads splits its free points into two stretches."""
+ROOM = PAD[2]
+"""Least length (m) of a free stretch of handle the hand takes a tool by: half its pads' length."""
 
 
 @dataclass(frozen=True)
@@ -52,7 +66,8 @@ class Hold:
 
 
 class PersonHand:
-    """The hand as body ``name`` of ``physics`` at world pose ``pose``, open."""
+    """The hand as body ``name`` of ``physics`` for the handover point ``pose`` (world), open, waiting
+    (at ``pose @ WAITING``)."""
 
     def __init__(self, physics: Physics, pose: Pose, name: str = "person"):
         self.physics, self.name = physics, name
@@ -63,7 +78,7 @@ class PersonHand:
         pad_look = bullet.createVisualShape(bullet.GEOM_BOX, halfExtents=PAD, rgbaColor=[0.8, 0.5, 0.4, 1])
         offset = GAP / 2 + PAD[1]
         self.uid = physics.create_body(
-            name, 0.0, palm, palm_look, pose,
+            name, 0.0, palm, palm_look, pose @ WAITING,
             linkMasses=[PAD_MASS, PAD_MASS], linkCollisionShapeIndices=[pad, pad],
             linkVisualShapeIndices=[pad_look, pad_look],
             linkPositions=[[-PALM[0] - PAD[0], offset, 0.0], [-PALM[0] - PAD[0], -offset, 0.0]],
@@ -152,3 +167,42 @@ class PersonHand:
         inside = ((local[:, 0] >= x0) & (local[:, 0] <= -PALM[0]) & (np.abs(local[:, 1]) <= half + TOUCH)
                   & (np.abs(local[:, 2]) <= PAD[2]))
         return vertices[inside]
+
+
+@dataclass(frozen=True)
+class Stretch:
+    """A stretch of a tool's handle the hand may take: the handle's axis (object frame, unit)
+    and the stretch's points (object frame, (N, 3) m)."""
+
+    axis: np.ndarray
+    points: np.ndarray
+
+    @property
+    def length(self) -> float:
+        """Length (m) of the stretch along the axis."""
+        return float(np.ptp(self.points @ self.axis))
+
+
+def free_stretch(handle: np.ndarray, free: np.ndarray) -> Stretch:
+    """The longest stretch of ``free`` points of a handle (``handle``: all its points; object
+    frame, (N, 3) and (M, 3) m, M > 0) along the handle's principal axis; gaps wider than
+    ``STRETCH_GAP`` split stretches."""
+    axis = np.linalg.svd(handle - handle.mean(axis=0), full_matrices=False)[2][0]
+    along = free @ axis
+    order = np.argsort(along)
+    splits = np.flatnonzero(np.diff(along[order]) > STRETCH_GAP) + 1
+    stretch = max(np.split(order, splits), key=lambda s: float(np.ptp(along[s])))
+    return Stretch(axis, free[stretch])
+
+
+def grip_pose(tool: Pose, stretch: Stretch, behind: np.ndarray) -> Pose:
+    """The hand's world pose that puts its pads around the middle of ``stretch`` of a tool at
+    world pose ``tool``: the hand's z along the handle, the pads closing across it, the palm
+    on the side of world direction ``behind`` (away from the robot's hand)."""
+    along = stretch.points @ stretch.axis
+    off = np.abs(along - (along.min() + along.max()) / 2)
+    part = stretch.points[off <= max(PAD[2], float(off.min()))]  # what the pads span, at least the nearest ring
+    z = tool.rotation_matrix @ stretch.axis
+    x = behind - (behind @ z) * z
+    hand = Pose.from_axes(x, z, tool.transform(part.mean(axis=0)))
+    return hand.shifted(-(hand.rotation_matrix @ np.asarray(REACH)))

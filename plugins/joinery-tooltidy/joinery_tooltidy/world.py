@@ -189,11 +189,11 @@ class TidyWorld(PandaCell):
 
     # -- time (the executive's World) -----------------------------------------
     def step(self) -> None:
-        """Advance one control period (the person's hand grasps what both pads touch)."""
+        """Advance one control period (the person's hand grasps what both pads touch, also a tool
+        the Panda still holds: that is how a handover passes it on)."""
         self.physics.step(self._substeps)
         self._steps += self._substeps
-        self.person.update({n: (self._vertices[n], b.frame_in_com) for n, b in self._bodies.items()
-                            if n != self.held()})
+        self.person.update({n: (self._vertices[n], b.frame_in_com) for n, b in self._bodies.items()})
         self.gripper.restore_collisions()
 
     @property

@@ -1,0 +1,246 @@
+"""Letting go of a held tool: ``stow_f(R, T, Q)`` into its pocket, ``hand_over_f(R, T)`` to the person.
+
+Both skills yield once per control period and judge their outcome by their own check,
+never by the plan: a stow by a look into the pocket after the hand has retreated
+(``looking.look_into_pocket``), a handover by the person's grip (the simulated person
+takes a tool by a free part of its handle and holds it). On success the belief records
+the tool as done (``belief.STOWED``/``belief.HANDED``).
+
+Frames and units: world frame, metres, radians; a tool's pose is its object frame's.
+The person's side of a handover reads the ground truth (the true instance's handle
+region, where the robot's fingers touch it): the person is part of the simulated world.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import TypeVar
+
+import numpy as np
+
+from joinery.perception.grasping.regions import region_mask
+from joinery.perception.objects import make_instance
+from joinery.se3 import Pose
+from joinery.skills.api import SkillCall, SkillOutcome, SkillRun
+from joinery.skills.builtin.arm import Gen, commanded_pose, free_limits, line_move, open_fingers, wait
+from joinery.skills.sim.panda import FINGERS
+
+from . import belief as _belief
+from . import person as _person
+from .context import TidyContext
+from .model import APPROACH
+from .world import BOARD, ROBOT, STOW_ANGLE, STOW_POSITION
+
+log = logging.getLogger(__name__)
+
+T = TypeVar("T")
+
+DOMAINS = ("tooltidy",)
+LEVEL = math.radians(5.0)
+"""Largest tilt (rad) of the held tool, as believed, at which ``stow_f`` lets it drop into its pocket."""
+AT_POCKET = 0.005
+"""Largest distance (m) of the believed tool frame from its release pose for ``stow_f`` to start."""
+OPENING = 0.012
+"""How much wider (m) than the held tool the fingers open to let go of it."""
+HANDLE_TASK = "tool_use"
+"""The grasp-region task whose region is a tool's handle (``perception/grasping/tasks.yaml``)."""
+FINGER_CLEARANCE = 0.03
+"""Handle points nearer than this (m) to where the robot's fingers touch the tool are not free for the person."""
+FINGER_HALF_WIDTH = 0.010
+"""Half the width (m) of a Panda finger pad, along the gripper's x."""
+TOUCHING = 0.002
+"""A finger this close (m) to the tool touches it."""
+PERSON_TIMEOUT = 1.0
+"""Longest (simulated s) the person's hand may take to close on a presented tool."""
+HANDLE_SHARE = 0.8
+"""Least fraction of the person's held points on the handle for a handover to count."""
+
+
+def _tool_args(call: SkillCall, count: int) -> tuple[str, ...] | SkillOutcome:
+    if len(call.args) != count:
+        return SkillOutcome(False, f"{call}: expected {count} arguments, got {len(call.args)}")
+    return call.args
+
+
+def _tilt(pose: Pose) -> float:
+    """Angle (rad) between a frame's z axis and the world's."""
+    return math.acos(float(np.clip(pose.axis(2)[2], -1.0, 1.0)))
+
+
+def _watched(steps: Gen[T], watch: Callable[[], None]) -> Gen[T]:
+    """Run ``steps``, calling ``watch`` after every control period."""
+    try:
+        while True:
+            next(steps)
+            yield
+            watch()
+    except StopIteration as stop:
+        return stop.value
+
+
+def _not_holding(context: TidyContext, tool: str, doing: str) -> SkillOutcome | None:
+    held = context.belief.held
+    if held is None or held.tool != tool or context.world.held() is None:
+        holding = held.tool if held is not None else "nothing"
+        return SkillOutcome(False, f"cannot {doing} {tool}: holding {holding}"
+                                   f"{'' if context.world.held() else ' (the fingers are empty)'}")
+    return None
+
+
+def _retreat(context: TidyContext, distance: float) -> Gen[None]:
+    """Back the open hand out along its own axis by ``distance`` (m)."""
+    here = commanded_pose(context)
+    yield from line_move(context, here.shifted(-distance * here.axis(2)), free_limits(context))
+
+
+@dataclass(frozen=True)
+class StowF:
+    """``stow_f(R, T, Q)``: at ``in_Q`` with T in hand, let T drop into pocket Q and check by looking.
+
+    Refused (nothing released) when T is not in hand, its believed frame is not at the
+    release pose or it is tilted beyond ``LEVEL``. Otherwise the fingers open, T settles
+    (``TidySkillSettings.settle_time``), the hand backs out along its axis to the approach
+    height and the wrist camera looks into the pocket: stowed when T is seen within
+    ``STOW_POSITION`` and ``STOW_ANGLE`` of its pocket pose. Outcome data: ``touched_board``
+    (the Panda touched the board while stowing), ``tilt`` (T's true tilt in hand at
+    release, rad), and the look's ``horizontal`` (m) and ``yaw`` (rad) errors.
+    """
+
+    name: str = "stow_f"
+    domains: tuple[str, ...] = DOMAINS
+
+    def run(self, context: TidyContext, call: SkillCall) -> SkillRun:
+        from . import looking  # noqa: PLC0415  (written beside this module by another slice)
+
+        args = _tool_args(call, 3)
+        if isinstance(args, SkillOutcome):
+            return args
+        _robot, tool, pocket_name = args
+        refused = _not_holding(context, tool, "stow")
+        if refused is not None:
+            return refused
+        started, world, held = time.perf_counter(), context.world, context.belief.held
+        assert held is not None
+        pocket = context.pocket(pocket_name)
+        believed = world.gripper_pose() @ held.gripper_in_tool.inverse()
+        release = context.tool_target(pocket, 0.0)
+        off = float(np.linalg.norm(believed.position - release.position))
+        if off > AT_POCKET:
+            return SkillOutcome(False, f"cannot stow {tool}: it is believed {off * 1000:.1f} mm from its release "
+                                       f"pose over {pocket_name}")
+        if _tilt(believed) > LEVEL:
+            return SkillOutcome(False, f"cannot stow {tool}: it is tilted {math.degrees(_tilt(believed)):.1f} deg "
+                                       f"in hand (at most {math.degrees(LEVEL):.0f})")
+        touched = [bool(world.physics.contacts(ROBOT, BOARD))]
+
+        def watch() -> None:
+            touched[0] = touched[0] or bool(world.physics.contacts(ROBOT, BOARD))
+
+        true = world.held()
+        assert true is not None
+        tilt = _tilt(world.pose(true))
+        world.release()
+        context.belief.held = None
+        width = world.panda.finger_width()
+        yield from _watched(open_fingers(context, width + OPENING), watch)
+        yield from _watched(wait(context, context.tidy.settle_time), watch)
+        approach = context.tool_target(pocket, APPROACH) @ held.gripper_in_tool
+        rise = float(approach.position[2] - commanded_pose(context).position[2])
+        yield from _watched(_retreat(context, rise / max(-commanded_pose(context).axis(2)[2], 1e-3)), watch)
+        look = looking.look_into_pocket(context, pocket)
+        data = {"touched_board": touched[0], "tilt": tilt, "horizontal": look.horizontal, "yaw": look.yaw}
+        seen = look.placement is not None
+        ok = seen and look.horizontal <= STOW_POSITION and look.yaw <= STOW_ANGLE
+        log.info("stow_f %s into %s: %s, %.1f mm / %.1f deg off, tilt %.1f deg, board %s, %.2f s wall", tool,
+                 pocket_name, "stowed" if ok else "not stowed", look.horizontal * 1000, math.degrees(look.yaw),
+                 math.degrees(tilt), "touched" if touched[0] else "clear", time.perf_counter() - started)
+        if not ok:
+            seen_as = (f"seen {look.horizontal * 1000:.1f} mm and {math.degrees(look.yaw):.1f} deg from its pose"
+                       if seen else "not seen")
+            return SkillOutcome(False, f"{tool} is not stowed in {pocket_name}: {seen_as}", data)
+        context.belief.finish(tool, _belief.STOWED)
+        return SkillOutcome(True, f"{tool} stowed in {pocket_name} ({look.horizontal * 1000:.1f} mm, "
+                                  f"{math.degrees(look.yaw):.1f} deg)", data)
+
+
+def _free_handle(context: TidyContext, tool: str, handle: np.ndarray) -> np.ndarray:
+    """The handle points (object frame, (N, 3) m) farther than ``FINGER_CLEARANCE`` from the robot's
+    finger pads, each pad the segment across its finger's width (the gripper's x) through
+    where it touches the tool."""
+    world = context.world
+    gripper = world.gripper_pose()
+    touches = np.array([c.position_on_b for finger in FINGERS
+                        for c in world.physics.closest(ROBOT, tool, TOUCHING, link_a=finger)]).reshape(-1, 3)
+    local = (gripper.inverse() @ world.pose(tool)).transform(handle)
+    offsets = local[:, None, :] - gripper.inverse().transform(touches)[None, :, :]
+    offsets[..., 0] = np.maximum(np.abs(offsets[..., 0]) - FINGER_HALF_WIDTH, 0.0)
+    return handle[np.linalg.norm(offsets, axis=2).min(axis=1, initial=np.inf) > FINGER_CLEARANCE]
+
+
+@dataclass(frozen=True)
+class HandOverF:
+    """``hand_over_f(R, T)``: at ``handover`` with T in hand, give T to the person.
+
+    The person takes T by a free part of its handle (the ``HANDLE_TASK`` region of the true
+    instance, less what lies within ``FINGER_CLEARANCE`` of the robot's finger pads): fails
+    when no free stretch is ``person.ROOM`` long. The person's hand goes around the longest
+    (``person.free_stretch``, ``person.grip_pose``) and closes; once it holds T the robot lets go and backs out.
+    Handed over when the person holds T with at least ``HANDLE_SHARE`` of the held points
+    on the handle. Outcome data: ``handle_fraction`` (of the person's held points).
+    """
+
+    name: str = "hand_over_f"
+    domains: tuple[str, ...] = DOMAINS
+
+    def run(self, context: TidyContext, call: SkillCall) -> SkillRun:
+        args = _tool_args(call, 2)
+        if isinstance(args, SkillOutcome):
+            return args
+        _robot, tool = args
+        refused = _not_holding(context, tool, "hand over")
+        if refused is not None:
+            return refused
+        started, world = time.perf_counter(), context.world
+        true = world.held()
+        assert true is not None
+        scene_tool = world.tools[true]
+        instance = make_instance(scene_tool.object_class, scene_tool.instance)
+        vertices = instance.mesh.vertices
+        handle = vertices[region_mask(instance, HANDLE_TASK, vertices)]
+        free = _free_handle(context, true, handle)
+        stretch = _person.free_stretch(handle, free) if len(free) else None
+        if stretch is None or stretch.length < _person.ROOM:
+            return SkillOutcome(False, f"cannot hand over {tool}: the handle is covered by the robot's fingers",
+                                {"handle_fraction": 0.0})
+        hand = world.person
+        hand.move_to(_person.grip_pose(world.pose(true), stretch, world.gripper_pose().axis(2)))
+        hand.close()
+        for _ in range(max(1, round(PERSON_TIMEOUT / context.dt))):
+            yield
+            holding = world.person_holds()
+            if holding is not None and holding.tool == true:
+                break
+        else:
+            hand.open()
+            return SkillOutcome(False, f"the person did not take {tool} within {PERSON_TIMEOUT:.1f} s",
+                                {"handle_fraction": 0.0})
+        world.release()
+        context.belief.held = None
+        yield from open_fingers(context, world.panda.finger_width() + OPENING)
+        yield from _retreat(context, context.tidy.approach)
+        hold = world.person_holds()
+        if hold is None or hold.tool != true:
+            return SkillOutcome(False, f"the person dropped {tool}", {"handle_fraction": 0.0})
+        fraction = float(region_mask(instance, HANDLE_TASK, hold.points).mean()) if len(hold.points) else 0.0
+        data = {"handle_fraction": fraction}
+        log.info("hand_over_f %s: the person holds it, %.0f %% of %d held points on the handle, %.2f s wall", tool,
+                 100 * fraction, len(hold.points), time.perf_counter() - started)
+        if fraction < HANDLE_SHARE:
+            return SkillOutcome(False, f"the person holds {tool} off its handle ({100 * fraction:.0f} % on it)",
+                                data)
+        context.belief.finish(tool, _belief.HANDED)
+        return SkillOutcome(True, f"{tool} handed over by its handle ({100 * fraction:.0f} % of the grip)", data)

@@ -1,0 +1,157 @@
+"""stow_f and hand_over_f in the simulated cell (headless pybullet): a tool grasped from the
+workbench (the true pose gives the grasp in hand, no pick-up skill) is stowed in its pocket or
+handed to the person, who takes it by the handle."""
+
+from __future__ import annotations
+
+import math
+import sys
+import types
+from dataclasses import dataclass
+
+import numpy as np
+import pytest
+
+from joinery.perception.objects import make_instance
+from joinery.se3 import Pose
+from joinery.skills.api import SkillCall, drive
+from joinery.skills.builtin import arm
+from joinery.skills.sim.panda import ARM
+
+from .test_settings import _read, _section
+
+DOWN = np.array([0.0, 0.0, -1.0])
+GRASPS = {  # the gripper in the tool's object frame: from above, at mid-height
+    "hammer_1": Pose.from_axes(np.array([1.0, 0.0, 0.0]), DOWN, np.array([-0.06, 0.0, 0.012])),  # the handle
+    "screwdriver_1": Pose.from_axes(np.array([1.0, 0.0, 0.0]), DOWN, np.array([-0.08, 0.0, 0.016])),  # the handle
+    "cup_1": Pose.from_axes(np.array([0.0, 1.0, 0.0]), DOWN, np.array([-0.0515, 0.0, 0.08])),  # the rim wall
+}
+
+
+@dataclass(frozen=True)
+class _Look:
+    """Stand-in for looking.PocketLook until looking.py exists."""
+
+    placement: object
+    horizontal: float
+    yaw: float
+
+
+@pytest.fixture
+def context(tooltidy, monkeypatch):
+    looking = types.ModuleType("joinery_tooltidy.looking")
+
+    def look_into_pocket(context, pocket):  # the true pose, until looking.look_into_pocket exists
+        error = context.world.stow_error(pocket.tool)
+        return _Look(context.world.pose(pocket.tool), error.horizontal, error.yaw)
+
+    looking.look_into_pocket = look_into_pocket
+    monkeypatch.setitem(sys.modules, "joinery_tooltidy.looking", looking)
+    world = tooltidy.world.TidyWorld(_read(tooltidy, _section("mixed_5")), seed=0)
+    yield tooltidy.context.TidyContext(world, tooltidy.belief.Belief(), world.scene.pockets, np.random.default_rng(0))
+    world.close()
+
+
+def _run(context, steps):
+    """Drive an arm helper to its end, stepping the world."""
+    try:
+        while True:
+            next(steps)
+            context.world.step()
+    except StopIteration as stop:
+        return stop.value
+
+
+def _grasp(tooltidy, context, name: str, grasp: Pose, purpose: str) -> None:
+    """Gripper teleported 6 cm above the grasp, lowered, fingers closed (attached once both touch),
+    lifted 15 cm; the grasp in hand from the true pose."""
+    world = context.world
+    target = world.pose(name) @ grasp
+    q = world.panda.ik_checked(target.shifted(np.array([0.0, 0.0, 0.06])))
+    world.physics.reset_joints("panda", ARM, q)
+    world.panda.command(q)
+    _run(context, arm.open_fingers(context, 0.08))
+    assert _run(context, arm.line_move(context, target, arm.insert_limits(context))).reached
+    _run(context, arm.close_fingers(context, grasp=name))
+    assert world.held() == name
+    in_tool = world.pose(name).inverse() @ world.gripper_pose()
+    context.belief.held = tooltidy.belief.HeldGrasp(name, purpose, context.grasp_task(purpose), in_tool)
+    up = arm.commanded_pose(context).shifted(np.array([0.0, 0.0, 0.15]))
+    assert _run(context, arm.line_move(context, up, arm.free_limits(context))).reached
+
+
+def _to(context, location: str) -> None:
+    assert _run(context, arm.move_to(context, context.location_pose(location))).reached
+
+
+def _stow(tooltidy, context, name: str):
+    """Move to in_Q, then stow: the outcome and the stow's simulated seconds."""
+    pocket = context.world.pockets[name].name
+    _to(context, f"in_{pocket}")
+    started = context.world.time
+    outcome = drive(tooltidy.placing.StowF(), context, SkillCall("stow_f", ("rob", name, pocket)), context.world,
+                    10.0)
+    return outcome, context.world.time - started
+
+
+@pytest.mark.parametrize("name", ["hammer_1", "screwdriver_1", "cup_1"])
+def test_a_held_tool_is_stowed_in_its_pocket(tooltidy, context, name):
+    world = context.world
+    _grasp(tooltidy, context, name, GRASPS[name], "stow")
+    outcome, seconds = _stow(tooltidy, context, name)
+    assert outcome.success, outcome.message
+    error = world.stow_error(name)
+    assert error.horizontal <= 0.010 and error.yaw <= math.radians(10) and world.stowed(name)
+    assert world.held() is None and context.belief.held is None
+    assert context.belief.done == {name: tooltidy.belief.STOWED}
+    assert outcome.data["touched_board"] is False and outcome.data["tilt"] < math.radians(2)
+    assert outcome.data["horizontal"] <= 0.010
+    assert seconds < 2.0  # open, settle 0.5 s, back out
+
+
+def test_a_tool_released_20_mm_off_its_pocket_is_not_stowed(tooltidy, context):
+    name = "hammer_1"
+    _grasp(tooltidy, context, name, GRASPS[name], "stow")
+    held = context.belief.held
+    # the grasp in hand believed 20 mm off along the tool: the hand brings it 20 mm beside its pocket
+    context.belief.held = tooltidy.belief.HeldGrasp(name, held.purpose, held.task,
+                                                   Pose.translation_only(0.02, 0.0, 0.0) @ held.gripper_in_tool)
+    outcome, _ = _stow(tooltidy, context, name)
+    assert not outcome.success
+    assert outcome.message.startswith(f"{name} is not stowed in pocket_{name}")
+    assert outcome.data["horizontal"] > 0.010 and not context.world.stowed(name)
+    assert context.belief.done == {} and context.belief.held is None  # let go, not done
+
+
+def test_stow_refuses_without_the_tool_in_hand(tooltidy, context):
+    outcome = drive(tooltidy.placing.StowF(), context, SkillCall("stow_f", ("rob", "cup_1", "pocket_cup_1")),
+                    context.world, 1.0)
+    assert not outcome.success and outcome.message == "cannot stow cup_1: holding nothing (the fingers are empty)"
+
+
+def test_a_hammer_held_by_its_head_is_handed_over_by_its_handle(tooltidy, context):
+    world, name = context.world, "hammer_1"
+    head = make_instance("hammer", world.tools[name].instance).keypoint("head_centre")
+    _grasp(tooltidy, context, name, Pose.from_axes(np.array([0.0, 1.0, 0.0]), DOWN, np.array([head[0], 0.0, 0.013])),
+           "handover")
+    _to(context, "handover")
+    outcome = drive(tooltidy.placing.HandOverF(), context, SkillCall("hand_over_f", ("rob", name)), world, 10.0)
+    assert outcome.success, outcome.message
+    assert outcome.data["handle_fraction"] >= 0.8
+    hold = world.person_holds()
+    assert hold is not None and hold.tool == name and world.held() is None
+    assert context.belief.done == {name: tooltidy.belief.HANDED} and context.belief.held is None
+    before = world.pose(name).position
+    for _ in range(round(1.0 / world.dt)):
+        world.step()
+    assert np.linalg.norm(world.pose(name).position - before) < 0.005  # the person holds it up
+
+
+def test_a_screwdriver_held_by_its_handle_is_not_handed_over(tooltidy, context):
+    world, name = context.world, "screwdriver_1"
+    _grasp(tooltidy, context, name, GRASPS[name], "handover")
+    _to(context, "handover")
+    outcome = drive(tooltidy.placing.HandOverF(), context, SkillCall("hand_over_f", ("rob", name)), world, 10.0)
+    assert not outcome.success
+    assert outcome.message == f"cannot hand over {name}: the handle is covered by the robot's fingers"
+    assert world.held() == name and world.person_holds() is None and context.belief.held.tool == name
