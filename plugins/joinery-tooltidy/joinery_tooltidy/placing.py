@@ -123,7 +123,8 @@ class StowF:
         refused = _not_holding(context, tool, "stow")
         if refused is not None:
             return refused
-        started, world, held = time.perf_counter(), context.world, context.belief.held
+        world, held = context.world, context.belief.held
+        started, simulated = time.perf_counter(), world.time
         assert held is not None
         pocket = context.pocket(pocket_name)
         believed = world.gripper_pose() @ held.gripper_in_tool.inverse()
@@ -155,9 +156,10 @@ class StowF:
         data = {"touched_board": touched[0], "tilt": tilt, "horizontal": look.horizontal, "yaw": look.yaw}
         seen = look.placement is not None
         ok = seen and look.horizontal <= STOW_POSITION and look.yaw <= STOW_ANGLE
-        log.info("stow_f %s into %s: %s, %.1f mm / %.1f deg off, tilt %.1f deg, board %s, %.2f s wall", tool,
-                 pocket_name, "stowed" if ok else "not stowed", look.horizontal * 1000, math.degrees(look.yaw),
-                 math.degrees(tilt), "touched" if touched[0] else "clear", time.perf_counter() - started)
+        log.info("stow_f %s into %s: %s, %.1f mm / %.1f deg off, tilt %.1f deg, board %s; %.2f s simulated, "
+                 "%.2f s wall", tool, pocket_name, "stowed" if ok else "not stowed", look.horizontal * 1000,
+                 math.degrees(look.yaw), math.degrees(tilt), "touched" if touched[0] else "clear",
+                 world.time - simulated, time.perf_counter() - started)
         if not ok:
             seen_as = (f"seen {look.horizontal * 1000:.1f} mm and {math.degrees(look.yaw):.1f} deg from its pose"
                        if seen else "not seen")
@@ -204,7 +206,8 @@ class HandOverF:
         refused = _not_holding(context, tool, "hand over")
         if refused is not None:
             return refused
-        started, world = time.perf_counter(), context.world
+        world = context.world
+        started, simulated = time.perf_counter(), world.time
         true = world.held()
         assert true is not None
         scene_tool = world.tools[true]
@@ -237,8 +240,9 @@ class HandOverF:
             return SkillOutcome(False, f"the person dropped {tool}", {"handle_fraction": 0.0})
         fraction = float(region_mask(instance, HANDLE_TASK, hold.points).mean()) if len(hold.points) else 0.0
         data = {"handle_fraction": fraction}
-        log.info("hand_over_f %s: the person holds it, %.0f %% of %d held points on the handle, %.2f s wall", tool,
-                 100 * fraction, len(hold.points), time.perf_counter() - started)
+        log.info("hand_over_f %s: the person holds it, %.0f %% of %d held points on the handle; %.2f s simulated, "
+                 "%.2f s wall", tool, 100 * fraction, len(hold.points), world.time - simulated,
+                 time.perf_counter() - started)
         if fraction < HANDLE_SHARE:
             return SkillOutcome(False, f"the person holds {tool} off its handle ({100 * fraction:.0f} % on it)",
                                 data)
