@@ -1,0 +1,434 @@
+"""Perception in the loop: the wrist camera's views of the cell → the tools as perceived.
+
+Pure functions of the views (depth, colour, camera; never the renderer's labels nor the
+simulation's poses). World frame, metres, radians. ``Perceiver.workbench`` runs, top to bottom:
+
+1. **Measure** every view (``perception.measurement.measure`` over every returning pixel)
+   and back-project it into world points with their σ.
+2. **Crop** to the workbench (``settings.workbench`` grown by ``WORKBENCH_MARGIN``).
+3. **Segment** the table top (``perception.segmentation.segment_table_top``: RANSAC plane,
+   DBSCAN clusters): one segment per tool.
+4. **Identify** each segment (``perception.identification.Identifier``); below the
+   threshold the tool is ``uncertain``.
+5. **Fuse** its surface: a pSDF volume (``perception.psdf``) integrating each view's
+   measured depth on the pixels of the segment only, then extracted as a ``SurfaceCloud``.
+6. **Keypoints**: its class's network detects them in every view that sees at least
+   ``MIN_PIXELS`` of the segment (the view's mask set to the segment's pixels, so the
+   detector crops there); they are triangulated over the views and give the keypoint
+   frames (``perception.frames.link_frames``): a ``perception.scan.PerceivedObject``.
+7. **Pose**: the segment's top-down footprint (its convex hull) is registered by 2D ICP
+   against the outline of every pocket of its class brought into the pocket's rest frame
+   (the tool's outline grown by the clearance), from the footprint's principal axis in both
+   directions (and across it when the footprint is nearly round); the lowest residual
+   gives the placement of the object frame, the pocket and the fit. No pocket of its
+   class: the placement is the footprint's principal axis and centre (yaw up to a half turn).
+
+``second_look`` identifies a tool again from new views (the segment over its footprint);
+``in_pocket`` finds the tool lying in a pocket from a view above it (points above the
+known board's surface near the pocket outline) and registers it against the outline.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, replace
+
+import numpy as np
+import open3d as o3d
+from scipy.spatial import ConvexHull, cKDTree
+
+from joinery.errors import PerceptionError
+from joinery.perception.frames import KeypointFrame, link_frames
+from joinery.perception.identification import Identifier
+from joinery.perception.keypoints.model import TrainedModel
+from joinery.perception.measurement import Measurement, measure
+from joinery.perception.objects import make_instance
+from joinery.perception.psdf import PsdfVolume
+from joinery.perception.render import View
+from joinery.perception.scan import PerceivedObject, locate_keypoints
+from joinery.perception.segmentation import Segment, Segmentation, TablePlane, segment_table_top
+
+from . import board as _board
+from .belief import PerceivedTool
+from .scene import Placement, Pocket
+from .settings import TidySettings
+
+log = logging.getLogger(__name__)
+
+WORKBENCH_MARGIN = 0.05
+"""Points this far (m) outside the workbench area still count (a tool at its edge, the table round it)."""
+MIN_PIXELS = 60
+"""A view shows a tool when at least this many of its pixels are the tool's segment."""
+BOUNDARY_STEP = 0.001
+"""Spacing (m) of the samples along a footprint's or an outline's boundary in the registration."""
+ICP_ITERATIONS = 40
+ROUND = 2.0
+"""A footprint whose principal extents differ by less than this ratio is tried across its axis too."""
+NEAR = 0.03
+"""A second look takes the points within this distance (m) of the tool's footprint."""
+POCKET_MARGIN = 0.025
+"""A look into a pocket takes the points within this distance (m) outside its outline (a tool half out of it)."""
+ABOVE = 0.0025
+"""Least height (m) above the known board's surface of a tool's point in a pocket (the segmentation's
+``min_height``); a point with σ must stand 3 σ up too."""
+MAX_SIGMA = 0.002
+"""Points measured worse than this (m; mixed pixels across the walls' edges) are left out of a pocket look."""
+EDGE = 0.002
+"""The board's wall tops are taken this much (m) wider than they are (their inner faces are no tool)."""
+CLUSTER_EPS = 0.005
+"""DBSCAN radius (m) of the pocket look: as the segmentation's."""
+POCKET_CLUSTER = 150
+"""Fewest points of a cluster in a pocket look (a tool seen from above a pocket has thousands)."""
+OUT_PERCENTILE = 99.5
+"""Percentile of the distances of a pocket look's points outside the outline taken as the tool's overhang."""
+MIN_POINTS = 30
+"""Fewest points a footprint needs to be registered."""
+
+
+@dataclass(frozen=True)
+class PocketLook:
+    """What a look into a pocket found: the tool's estimated placement (None: the pocket looks
+    empty), its horizontal (m) and yaw (rad) error from the pocket's rest pose, the points used and
+    how far (m) they stand out of the pocket's outline (``OUT_PERCENTILE``).
+
+    ``horizontal`` is the registration's, or, when larger, ``outside`` plus the clearance: a tool
+    standing out of its pocket by d is at least d plus the clearance off its rest (the registration
+    alone underestimates that when the tool's far side is hidden from the camera).
+    """
+
+    placement: Placement | None
+    horizontal: float
+    yaw: float
+    points: int
+    outside: float = 0.0
+
+
+@dataclass(frozen=True)
+class Fit:
+    """A footprint's registration: the placement of the object frame, the pocket (None: none of
+    its class) and the mean distance (m) of the footprint's boundary from the outline's."""
+
+    placement: Placement
+    pocket: str | None
+    residual: float
+
+
+@dataclass(frozen=True)
+class Cloud:
+    """Measured world points (N, 3), their σ (N,), the view (N,) and flat pixel index (N,) of each."""
+
+    points: np.ndarray
+    sigma: np.ndarray
+    view: np.ndarray
+    pixel: np.ndarray
+
+    def subset(self, keep: np.ndarray) -> Cloud:
+        return Cloud(self.points[keep], self.sigma[keep], self.view[keep], self.pixel[keep])
+
+
+@dataclass(frozen=True)
+class Segmented:
+    """The workbench's views measured (steps 1 to 3): each view's measurement, the cloud over the
+    workbench and its segmentation (segment indices index the cloud)."""
+
+    measured: tuple[Measurement, ...]
+    cloud: Cloud
+    segmentation: Segmentation
+
+
+def _measure(views: Sequence[View], what: str) -> tuple[list[Measurement], Cloud]:
+    if not views:
+        raise PerceptionError(f"{what}: no view to perceive from")
+    measured, points, sigma, number, pixel = [], [], [], [], []
+    for i, view in enumerate(views):
+        if not (view.depth > 0).any():
+            raise PerceptionError(f"{what}: view {i} from the camera at {np.round(view.camera.centre, 3).tolist()} "
+                                  "has no depth return")
+        m = measure(replace(view, mask=view.depth > 0))
+        keep = np.flatnonzero(m.depth.reshape(-1) > 0)
+        measured.append(m)
+        points.append(m.camera.back_project(m.depth).reshape(-1, 3)[keep])
+        sigma.append(m.sigma.reshape(-1)[keep])
+        number.append(np.full(len(keep), i))
+        pixel.append(keep)
+    return measured, Cloud(np.concatenate(points), np.concatenate(sigma).astype(float), np.concatenate(number),
+                            np.concatenate(pixel))
+
+
+# -- plane geometry ----------------------------------------------------------------------
+def _rotation(yaw: float) -> np.ndarray:
+    c, s = math.cos(yaw), math.sin(yaw)
+    return np.array([[c, -s], [s, c]])
+
+
+def _hull(xy: np.ndarray) -> np.ndarray:
+    """Counter-clockwise convex hull (M, 2) of points (N, 2)."""
+    return xy[ConvexHull(xy).vertices]
+
+
+def _boundary(polygon: np.ndarray, step: float = BOUNDARY_STEP) -> np.ndarray:
+    """Points every ``step`` along the closed polygon's edges."""
+    out = []
+    for a, b in zip(polygon, np.roll(polygon, -1, axis=0), strict=True):
+        n = max(1, int(math.ceil(np.linalg.norm(b - a) / step)))
+        out.append(a + (b - a) * (np.arange(n) / n)[:, None])
+    return np.concatenate(out)
+
+
+def _outside(polygon: np.ndarray, xy: np.ndarray) -> np.ndarray:
+    """Distance (N,) of points outside the convex counter-clockwise polygon along its edge normals
+    (negative inside: the depth below the nearest edge)."""
+    edges = np.roll(polygon, -1, axis=0) - polygon
+    normals = np.stack([edges[:, 1], -edges[:, 0]], axis=1)
+    normals /= np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-12)
+    return np.max(xy @ normals.T - np.einsum("ij,ij->i", normals, polygon)[None, :], axis=1)
+
+
+def _principal(xy: np.ndarray) -> tuple[float, float]:
+    """Angle (rad) of the principal axis of points (N, 2) and the ratio of their extents along and across it."""
+    centred = xy - xy.mean(axis=0)
+    values, vectors = np.linalg.eigh(centred.T @ centred / len(xy))
+    axis = vectors[:, 1]
+    return math.atan2(float(axis[1]), float(axis[0])), math.sqrt(values[1] / max(values[0], 1e-12))
+
+
+def _in_frame(outline: np.ndarray, place: Placement) -> np.ndarray:
+    """A world polygon brought into the frame of ``place``."""
+    return (outline - np.array([place.x, place.y])) @ _rotation(place.yaw)
+
+
+def _icp(data: np.ndarray, model: np.ndarray, tree: cKDTree, yaw: float, shift: np.ndarray,
+         ) -> tuple[float, np.ndarray, float]:
+    """2D ICP of the data boundary (N, 2, world) onto the model boundary (object frame) from
+    object = R(yaw)ᵀ (world - shift); the object frame's yaw, position and mean residual (m)."""
+    rotation = _rotation(yaw)
+    for _ in range(ICP_ITERATIONS):
+        local = (data - shift) @ rotation
+        distance, nearest = tree.query(local)
+        keep = distance <= max(3 * float(np.median(distance)), 0.002)
+        source, target = data[keep], model[nearest[keep]]
+        cs, ct = source.mean(axis=0), target.mean(axis=0)
+        u, _, vt = np.linalg.svd((target - ct).T @ (source - cs))
+        new = vt.T @ np.diag([1.0, np.linalg.det(vt.T @ u.T)]) @ u.T  # world = new · object + shift
+        new_shift = cs - ct @ new.T
+        done = np.abs(new - rotation).max() < 1e-7 and np.abs(new_shift - shift).max() < 1e-7
+        rotation, shift = new, new_shift
+        if done:
+            break
+    distance, _ = tree.query((data - shift) @ rotation)
+    return math.atan2(float(rotation[1, 0]), float(rotation[0, 0])), shift, float(np.mean(distance))
+
+
+def register(footprint: np.ndarray, outline: np.ndarray, yaws: Sequence[float] = ()) -> tuple[Placement, float]:
+    """The placement of the frame an outline (object frame, (M, 2)) is drawn in that best fits the
+    top-down footprint points (N, 2, world), and the fit's mean residual (m). ICP starts from the
+    principal axes matched both ways (and across when round) and from ``yaws``."""
+    data, model = _boundary(_hull(footprint)), _boundary(outline)
+    tree = cKDTree(model)
+    data_axis, data_ratio = _principal(data)
+    model_axis, model_ratio = _principal(model)
+    turns = (0.0, math.pi, math.pi / 2, -math.pi / 2) if min(data_ratio, model_ratio) < ROUND else (0.0, math.pi)
+    starts = [data_axis - model_axis + t for t in turns] + list(yaws)
+    best: tuple[Placement, float] | None = None
+    for start in starts:
+        shift = data.mean(axis=0) - model.mean(axis=0) @ _rotation(start).T
+        yaw, position, residual = _icp(data, model, tree, start, shift)
+        if best is None or residual < best[1]:
+            best = Placement(float(position[0]), float(position[1]), math.remainder(yaw, 2 * math.pi)), residual
+    assert best is not None
+    return best
+
+
+def _yaw_error(a: float, b: float) -> float:
+    return abs(math.remainder(a - b, 2 * math.pi))
+
+
+# -- the pipeline ----------------------------------------------------------------------------
+class Perceiver:
+    """The perception pipeline of one task's cell (module docstring): its settings and pockets, the
+    identifier, the keypoint network of every class (``keypoints(class)``) and the identification
+    threshold."""
+
+    def __init__(self, settings: TidySettings, pockets: tuple[Pocket, ...], identifier: Identifier,
+                 keypoints: Callable[[str], TrainedModel], threshold: float = 0.8):
+        self.settings, self.pockets, self.identifier = settings, pockets, identifier
+        self.keypoints, self.threshold = keypoints, threshold
+        self._tray = _board.tray(settings.board, pockets)
+
+    # -- the workbench -----------------------------------------------------------------------
+    def segment(self, views: Sequence[View]) -> Segmented:
+        """Measure the views, keep the points over the workbench and segment them (steps 1 to 3);
+        PerceptionError when there is no view, no depth, no point over the workbench or no table."""
+        measured, cloud = _measure(views, "workbench perception")
+        (cx, cy), (w, d) = self.settings.workbench.centre, self.settings.workbench.size
+        xy = cloud.points[:, :2]
+        over = (np.abs(xy[:, 0] - cx) <= w / 2 + WORKBENCH_MARGIN) & (np.abs(xy[:, 1] - cy) <= d / 2 + WORKBENCH_MARGIN)
+        if not over.any():
+            raise PerceptionError(f"workbench perception: none of the {len(cloud.points)} measured points of "
+                                  f"{len(views)} view(s) lies over the workbench at ({cx}, {cy})")
+        cloud = cloud.subset(over)
+        return Segmented(tuple(measured), cloud, segment_table_top(cloud.points, sigma=cloud.sigma))
+
+    def workbench(self, views: Sequence[View], names: Callable[[str, set[str]], str]) -> list[PerceivedTool]:
+        """The tools on the workbench seen in ``views``, named by ``names(class, taken)``
+        (``Belief.next_name``); PerceptionError as ``segment`` raises it."""
+        start = time.perf_counter()
+        segmented = self.segment(views)
+        tools: list[PerceivedTool] = []
+        taken: set[str] = set()
+        for segment in segmented.segmentation.segments:
+            tool = self._tool(segment, segmented.segmentation.plane, segmented.cloud, views, segmented.measured,
+                              names, taken)
+            taken.add(tool.name)
+            tools.append(tool)
+        log.info("workbench: %d view(s), %d points over it, %d tool(s) (%s), %.2f s", len(views),
+                 len(segmented.cloud.points), len(tools),
+                 ", ".join(f"{t.name} {t.probability:.2f}" for t in tools), time.perf_counter() - start)
+        return tools
+
+    def _tool(self, segment: Segment, plane: TablePlane, cloud: Cloud, views: Sequence[View],
+              measured: Sequence[Measurement], names: Callable[[str, set[str]], str], taken: set[str]
+              ) -> PerceivedTool:
+        """One segment as a perceived tool (steps 4 to 7 of the module docstring)."""
+        found = self.identifier.identify(segment, plane.normal.tolist(), plane.offset)
+        masks = _masks(cloud.subset(segment.indices), views)
+        perceived = self._perceive(found.object_class, segment, views, measured, masks)
+        fit = self.fit(found.object_class, segment.points[:, :2])
+        return PerceivedTool(names(found.object_class, taken), found.object_class, found.probability,
+                             found.probability < self.threshold, fit.placement, fit.pocket, fit.residual, perceived,
+                             segment.points)
+
+    def _perceive(self, object_class: str, segment: Segment, views: Sequence[View],
+                  measured: Sequence[Measurement], masks: list[np.ndarray]) -> PerceivedObject:
+        """The three-level representation of a segment: pSDF surface, keypoints, frames."""
+        seen = [i for i, mask in enumerate(masks) if mask.sum() >= MIN_PIXELS]
+        if not seen:
+            raise PerceptionError(f"a {object_class} segment of {len(segment)} points covers fewer than "
+                                  f"{MIN_PIXELS} pixels of every view")
+        volume = PsdfVolume()
+        for i in seen:
+            volume.integrate(np.where(masks[i], measured[i].depth, 0.0), measured[i].sigma, measured[i].camera)
+        surface = volume.extract()
+        instance = make_instance(object_class, 0)
+        names = instance.keypoint_names
+        keypoints = np.zeros((0, 3))
+        used: tuple[tuple[int, ...], ...] = ()
+        detections: tuple[np.ndarray, ...] = ()
+        frames: tuple[KeypointFrame, ...] = ()
+        if len(seen) >= 2:
+            keypoints, kept, detections = locate_keypoints(self.keypoints(object_class),
+                                                           [replace(views[i], mask=masks[i]) for i in seen])
+            used = tuple(tuple(seen[j] for j in inliers) for inliers in kept)
+            try:
+                frames = link_frames(keypoints, instance.links, surface.points)
+            except PerceptionError as error:
+                log.warning("%s at %s: no keypoint frames (%s)", object_class,
+                            np.round(segment.centroid, 3).tolist(), error)
+        else:
+            log.warning("%s at %s: seen in %d view(s), no keypoints triangulated", object_class,
+                        np.round(segment.centroid, 3).tolist(), len(seen))
+        return PerceivedObject(object_class, surface, names, keypoints, instance.links, instance.link_parts, frames,
+                               used, detections)
+
+    def fit(self, object_class: str, footprint: np.ndarray) -> Fit:
+        """The placement of a tool of ``object_class`` whose top-down footprint is ``footprint``
+        (N, 2, world): registered against each pocket of its class, the best one kept."""
+        if len(footprint) < MIN_POINTS:
+            raise PerceptionError(f"a {object_class} footprint of {len(footprint)} points is too small to place "
+                                  f"(at least {MIN_POINTS})")
+        best: Fit | None = None
+        for pocket in self.pockets:
+            if pocket.object_class == object_class:
+                placement, residual = register(footprint, _in_frame(pocket.outline, pocket.rest))
+                if best is None or residual < best.residual:
+                    best = Fit(placement, pocket.name, residual)
+        if best is not None:
+            return best
+        axis, _ = _principal(footprint)
+        along = footprint @ _rotation(axis)
+        centre = (along.min(axis=0) + along.max(axis=0)) / 2 @ _rotation(axis).T
+        return Fit(Placement(float(centre[0]), float(centre[1]), axis), None, math.inf)
+
+    # -- a second look -----------------------------------------------------------------------
+    def second_look(self, views: Sequence[View], tool: PerceivedTool) -> PerceivedTool:
+        """``tool`` identified again from ``views`` (the segment over its footprint): the same
+        tool with the new probability, or, when the class changed, perceived anew as that class."""
+        measured, cloud = _measure(views, f"second look at {tool.name}")
+        footprint = _hull(tool.points[:, :2])
+        cloud = cloud.subset(_outside(footprint, cloud.points[:, :2]) <= NEAR)
+        if len(cloud.points) < MIN_POINTS:
+            raise PerceptionError(f"second look at {tool.name}: the views show only {len(cloud.points)} points "
+                                  f"near its footprint at ({tool.placement.x:.3f}, {tool.placement.y:.3f})")
+        segmentation = segment_table_top(cloud.points, sigma=cloud.sigma)
+        inside = [int(np.sum(_outside(footprint, s.points[:, :2]) <= 0)) for s in segmentation.segments]
+        if not inside or max(inside) == 0:
+            raise PerceptionError(f"second look at {tool.name}: nothing stands where it was seen at "
+                                  f"({tool.placement.x:.3f}, {tool.placement.y:.3f})")
+        segment = segmentation.segments[int(np.argmax(inside))]
+        found = self.identifier.identify(segment, segmentation.plane.normal.tolist(), segmentation.plane.offset)
+        log.info("second look at %s (%s %.2f): %s %.2f from %d point(s)", tool.name, tool.object_class,
+                 tool.probability, found.object_class, found.probability, len(segment))
+        if found.object_class == tool.object_class:
+            return replace(tool, probability=found.probability, uncertain=found.probability < self.threshold)
+        return self._tool(segment, segmentation.plane, cloud, views, measured, lambda _c, _t: tool.name, set())
+
+    # -- a look into a pocket ----------------------------------------------------------------
+    def in_pocket(self, views: Sequence[View], pocket: Pocket) -> PocketLook:
+        """The tool lying in ``pocket`` seen from above it: the points standing ``ABOVE`` the known
+        board's surface within ``POCKET_MARGIN`` of its outline, their clusters reaching into the
+        outline, registered against the outline (placement None: the pocket looks empty)."""
+        _, cloud = _measure(views, f"look into {pocket.name}")
+        xy = cloud.points[:, :2]
+        near = (_outside(pocket.outline, xy) <= POCKET_MARGIN) & (cloud.sigma <= MAX_SIGMA)
+        points, sigma = cloud.points[near], cloud.sigma[near]
+        points = points[points[:, 2] > self._board_top(points[:, :2]) + np.maximum(ABOVE, 3 * sigma)]
+        cluster = _inside_clusters(points, pocket.outline)
+        if len(cluster) == 0:
+            log.info("look into %s: empty (%d point(s) above the board)", pocket.name, len(points))
+            return PocketLook(None, math.inf, math.inf, len(cluster))
+        local, residual = register(cluster[:, :2], _in_frame(pocket.outline, pocket.rest), (pocket.rest.yaw,))
+        rest = pocket.rest
+        outside = max(0.0, float(np.percentile(_outside(pocket.outline, cluster[:, :2]), OUT_PERCENTILE)))
+        fitted = math.hypot(local.x - rest.x, local.y - rest.y)
+        horizontal, yaw = max(fitted, outside + self.settings.clearance if outside > 0 else 0.0), \
+            _yaw_error(local.yaw, rest.yaw)
+        log.info("look into %s: %d point(s), %.1f mm (registered %.1f mm, %.1f mm out of it) and %.1f° from rest "
+                 "(fit %.1f mm)", pocket.name, len(cluster), horizontal * 1000, fitted * 1000, outside * 1000,
+                 math.degrees(yaw), residual * 1000)
+        return PocketLook(local, horizontal, yaw, len(cluster), outside)
+
+    def _board_top(self, xy: np.ndarray) -> np.ndarray:
+        """Height (N,) of the known board's top surface under points (N, 2); 0 off the board."""
+        top = np.zeros(len(xy))
+        for b in self._tray:
+            local = (xy - np.array(b.centre[:2])) @ _rotation(b.yaw)
+            over = (np.abs(local[:, 0]) <= b.half[0] + EDGE) & (np.abs(local[:, 1]) <= b.half[1] + EDGE)
+            top = np.where(over, np.maximum(top, b.centre[2] + b.half[2]), top)
+        return top
+
+
+def _masks(cloud: Cloud, views: Sequence[View]) -> list[np.ndarray]:
+    """Per view, the pixels (H, W) whose points are in ``cloud``."""
+    out = []
+    for i, view in enumerate(views):
+        mask = np.zeros(view.depth.size, dtype=bool)
+        mask[cloud.pixel[cloud.view == i]] = True
+        out.append(mask.reshape(view.depth.shape))
+    return out
+
+
+def _inside_clusters(points: np.ndarray, outline: np.ndarray) -> np.ndarray:
+    """The points of every DBSCAN cluster of at least ``POCKET_CLUSTER`` points with a point inside
+    ``outline`` (a cup's handle may be a cluster of its own; specks at the walls' edges are not)."""
+    if len(points) < POCKET_CLUSTER:
+        return points[:0]
+    labels = np.asarray(o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points)).cluster_dbscan(CLUSTER_EPS, 4))
+    keep = np.zeros(len(points), dtype=bool)
+    for label in range(int(labels.max()) + 1):
+        members = labels == label
+        if members.sum() >= POCKET_CLUSTER and bool(np.any(_outside(outline, points[members, :2]) <= 0)):
+            keep |= members
+    return points[keep]
