@@ -30,6 +30,7 @@ from joinery.skills.builtin.arm import Gen, commanded_pose, free_limits, line_mo
 from joinery.skills.sim.panda import FINGERS
 
 from . import belief as _belief
+from . import looking
 from . import person as _person
 from .context import TidyContext
 from .model import APPROACH
@@ -114,8 +115,6 @@ class StowF:
     domains: tuple[str, ...] = DOMAINS
 
     def run(self, context: TidyContext, call: SkillCall) -> SkillRun:
-        from . import looking  # noqa: PLC0415  (written beside this module by another slice)
-
         args = _tool_args(call, 3)
         if isinstance(args, SkillOutcome):
             return args
