@@ -40,6 +40,10 @@ MAX_TILT = math.radians(60.0)
 """Largest angle between the gripper's approach (its z) and straight down."""
 SAME_POSITION, SAME_ANGLE = 0.005, math.radians(10.0)
 """Candidates closer than this (m, rad) to a better one are the same grasp."""
+SHOULDER = np.array([0.0, 0.0, 0.333])
+"""The Panda's shoulder (joint 2) in the world frame (m)."""
+REACH = 0.86
+"""The Panda's reach from its shoulder (m, 855 mm by its data sheet)."""
 HALF_TURN = Pose.from_rotation(np.diag([-1.0, -1.0, 1.0]))
 
 
@@ -122,15 +126,21 @@ def panda_grasps(perceived: PerceivedObject, task: str, seed: int = 0, back: flo
     return GraspChoice(task, tuple(kept), len(plan.candidates), plan.seconds)
 
 
-def reachable(panda: Panda, grasp: PandaGrasp) -> PandaGrasp | None:
-    """The grasp (or the same grasp turned half a turn) whose pregrasp and grasp poses the arm
-    reaches (``panda.ik_checked``, the grasp from the pregrasp's joints without a large jump),
-    the turn nearer the arm's joints first; None when neither is reachable."""
+def reachable(panda: Panda, grasp: PandaGrasp, lift: float = 0.0) -> PandaGrasp | None:
+    """The grasp (or the same grasp turned half a turn) whose pregrasp, grasp and lifted poses
+    (``lift`` m straight up) the arm reaches (``panda.ik_checked``; the grasp from the pregrasp's
+    joints without a large jump), the turn nearer the arm's joints first; None when neither is.
+    Poses farther than ``REACH`` from the shoulder are out of reach without solving."""
+    if max(float(np.linalg.norm(p.position - SHOULDER)) for p in (grasp.pose, grasp.approach)) > REACH:
+        return None
+    lifted = np.array([0.0, 0.0, lift])
     out: list[tuple[float, PandaGrasp]] = []
     for option in (grasp, grasp.turned()):
         try:
             at_approach = panda.ik_checked(option.approach)
             at_grasp = panda.ik_checked(option.pose, seed=at_approach)
+            if lift > 0:
+                panda.ik_checked(option.pose.shifted(lifted), seed=at_grasp)
         except SimulationError:
             continue
         if float(np.max(np.abs(at_grasp - at_approach))) < 1.0:

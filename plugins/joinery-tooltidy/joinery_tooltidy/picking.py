@@ -5,13 +5,14 @@ The grasp is planned on the belief only: tool T as perceived (``PerceivedTool.pe
 and the grasp task of the purpose (``TidyContext.grasp_task``: ``stability`` for a stow,
 ``handover`` for a handover, ``baseline`` in baseline runs), with the Panda hand
 (``grasps.panda_grasps``). Candidates are tried best first; one the arm cannot reach is
-skipped (``grasps.reachable``), at most ``TRIES`` are executed:
+skipped (``grasps.reachable``: pregrasp, grasp and lifted poses), at most ``TRIES`` are executed:
 
 1. open the fingers to the grasp's approach gap, joint motion to the pregrasp
    (``TidySkillSettings.approach`` back along the gripper's axis), a line in;
 2. close the fingers (the world attaches the tool once both touch it);
 3. fingers that missed open again and the gripper backs out to the pregrasp: the next candidate;
-4. a grasped tool is lifted ``TidySkillSettings.lift`` straight up, then the hand is
+4. a grasped tool is lifted ``TidySkillSettings.lift`` straight up (the last of it by a joint
+   motion where the line meets the arm's limits), then the hand is
    checked: it holds T and its fingers are not shut.
 
 On success the belief records the grasp in hand (``HeldGrasp``: the gripper in the tool's
@@ -91,6 +92,21 @@ def _attempt(context: TidyContext, tool: str, grasp: PandaGrasp) -> Gen[str | No
     return why
 
 
+def _lift(context: TidyContext, height: float) -> Gen[str | None]:
+    """Raise the gripper ``height`` m straight up; where the line meets the arm's limits, the rest
+    by a joint motion (the tool is clear of the table by then). None when up, else why not."""
+    up = commanded_pose(context).shifted(np.array([0.0, 0.0, height]))
+    line = yield from line_move(context, up, free_limits(context))
+    if line.reached:
+        return None
+    log.info("lift: %s; the rest by a joint motion", line.message)
+    try:
+        yield from joint_move(context, up)
+    except SimulationError as exc:
+        return f"{line.message}; {exc}"
+    return None
+
+
 @dataclass(frozen=True)
 class PickUpForF:
     """``pick_up_for_f(R, T, U)``: grasp tool T with the grasp purpose U asks for, and lift it."""
@@ -122,7 +138,7 @@ class PickUpForF:
         for candidate in choice.grasps:
             if len(failures) >= TRIES:
                 break
-            grasp = reachable(world.panda, candidate)
+            grasp = reachable(world.panda, candidate, context.tidy.lift)
             if grasp is None:
                 unreachable += 1
                 continue
@@ -133,15 +149,14 @@ class PickUpForF:
                 continue
             gripper = world.gripper_pose()
             contacts = finger_contacts(context, tool, frame)
-            up = commanded_pose(context).shifted(np.array([0.0, 0.0, context.tidy.lift]))
-            lift = yield from line_move(context, up, free_limits(context))
+            lifted = yield from _lift(context, context.tidy.lift)
             gap = world.panda.finger_width()
             data |= {"score": grasp.score, "rank": grasp.rank, "tries": len(failures) + 1, "finger_gap": gap,
                      "contacts": [c.round(5).tolist() for c in contacts], "seconds": world.time - start}
             if world.held() != tool or gap < SHUT:
                 return SkillOutcome(False, f"{call}: {tool} was lost while lifting (gap {gap * 1000:.1f} mm)", data)
-            if not lift.reached:
-                return SkillOutcome(False, f"{call}: holding {tool}, the lift stopped: {lift.message}", data)
+            if lifted is not None:
+                return SkillOutcome(False, f"{call}: holding {tool}, the lift stopped: {lifted}", data)
             belief.held = HeldGrasp(tool, purpose, task, frame.inverse() @ gripper)
             return SkillOutcome(True, f"holding {tool} for {purpose} ({task} grasp {grasp.rank}, score "
                                       f"{grasp.score:.3f}, try {len(failures) + 1}, fingers at {gap * 1000:.1f} mm)",

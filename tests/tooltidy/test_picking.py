@@ -1,0 +1,80 @@
+"""The look-ahead pick-up ``pick_up_for_f`` in the cell (headless pybullet), on tools perceived for
+real (``test_grasps.perceived_tool``): lifted and held for either purpose, the grasp in hand in the
+belief; an out-of-reach tool and a tool no longer where it was perceived fail cleanly."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from joinery.errors import SkillError
+from joinery.se3 import pose_error
+from joinery.skills.api import SkillCall, drive
+
+from .test_grasps import models_directory, tidy_context
+from .test_settings import _read, _section
+
+
+@pytest.fixture
+def cell(tooltidy):
+    world = tooltidy.world.TidyWorld(_read(tooltidy, _section("handover_2")), seed=0)
+    yield world
+    world.close()
+
+
+def _pick(tooltidy, context, name: str, purpose: str):
+    moved = drive(tooltidy.moving.MoveF(), context, SkillCall("move_f", ("rob", f"at_{name}")), context.world, 20.0)
+    assert moved.success, moved.message
+    return drive(tooltidy.picking.PickUpForF(), context, SkillCall("pick_up_for_f", ("rob", name, purpose)),
+                 context.world, 60.0)
+
+
+@pytest.mark.parametrize("purpose", ["stow", "handover"])
+@pytest.mark.parametrize("name", ["screwdriver_1", "hammer_1", "cup_1"])
+def test_a_tool_is_picked_up_for_either_purpose(tooltidy, cell, tmp_path_factory, name, purpose):
+    context = tidy_context(tooltidy, cell, models_directory(tmp_path_factory), [name])
+    before = cell.pose(name)
+    outcome = _pick(tooltidy, context, name, purpose)
+    assert outcome.success, outcome.message
+    assert cell.held() == name and cell.panda.finger_width() > tooltidy.picking.SHUT
+    assert cell.pose(name).position[2] - before.position[2] > 0.8 * context.tidy.lift
+    held = context.belief.held
+    task = context.grasp_task(purpose)
+    assert held is not None and (held.tool, held.purpose, held.task) == (name, purpose, task)
+    # the belief's grasp in hand matches the simulation's (the tool was perceived where it lay)
+    d, a = pose_error(held.gripper_in_tool, cell.pose(name).inverse() @ cell.gripper_pose())
+    assert d < 0.01 and a < np.radians(5), (d, np.degrees(a))
+    data = outcome.data
+    assert data["task"] == task and data["rank"] >= 0 and data["score"] > 0 and 1 <= data["tries"] <= 3
+    assert len(data["contacts"]) == 2 and all(len(points) for points in data["contacts"])
+    assert 0 < data["planning_seconds"] and 0 < data["seconds"] < 30
+
+
+def test_a_tool_out_of_reach_fails_cleanly(tooltidy, cell, tmp_path_factory):
+    cell.set_pose("hammer_1", cell.pose("hammer_1").shifted(np.array([0.55, 0.0, 0.0])))
+    context = tidy_context(tooltidy, cell, models_directory(tmp_path_factory), ["hammer_1"])
+    start = cell.time
+    outcome = drive(tooltidy.picking.PickUpForF(), context, SkillCall("pick_up_for_f", ("rob", "hammer_1", "stow")),
+                    cell, 30.0)
+    assert not outcome.success and "out of reach, 0 tried" in outcome.message, outcome.message
+    assert cell.held() is None and context.belief.held is None
+    assert cell.time - start < 0.5  # nothing moved: no candidate was reachable
+
+
+def test_a_tool_moved_after_perception_is_missed_three_times_then_given_up(tooltidy, cell, tmp_path_factory):
+    """Every candidate planned on the stale perception misses: three are tried, then the pick-up fails."""
+    context = tidy_context(tooltidy, cell, models_directory(tmp_path_factory), ["screwdriver_1"])
+    cell.set_pose("screwdriver_1", cell.pose("screwdriver_1").shifted(np.array([0.0, 0.12, 0.0])))
+    outcome = _pick(tooltidy, context, "screwdriver_1", "stow")
+    assert not outcome.success and "3 tried" in outcome.message, outcome.message
+    assert outcome.message.count("the fingers closed") + outcome.message.count("stopped") == 3
+    assert cell.held() is None and context.belief.held is None
+
+
+def test_a_tool_not_perceived_is_refused_a_malformed_call_raises(tooltidy, cell, tmp_path_factory):
+    context = tidy_context(tooltidy, cell, models_directory(tmp_path_factory), ["hammer_1"])
+    skill = tooltidy.picking.PickUpForF()
+    outcome = drive(skill, context, SkillCall("pick_up_for_f", ("rob", "cup_1", "stow")), cell, 5.0)
+    assert not outcome.success and "cup_1 is not a perceived tool" in outcome.message
+    with pytest.raises(SkillError):
+        drive(skill, context, SkillCall("pick_up_for_f", ("rob", "hammer_1")), cell, 5.0)
