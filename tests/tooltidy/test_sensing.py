@@ -18,10 +18,11 @@ def put_arm(world, pose: Pose) -> None:
     world.panda.command(q)
 
 
-def cell(tooltidy, name: str = "tidy_4", seed: int = 0, **changes):
-    """The Tool Tidy cell of task ``name`` (keys changed by ``changes``) and its skills' context."""
+def cell(tooltidy, name: str = "tidy_4", seed: int = 0, scene=None, **changes):
+    """The Tool Tidy cell of task ``name`` (keys changed by ``changes``; ``scene``: another layout) and
+    its skills' context."""
     settings = _read(tooltidy, {**_section(name), **changes}, f"{name}.yaml")
-    world = tooltidy.world.TidyWorld(settings, seed=seed)
+    world = tooltidy.world.TidyWorld(settings, seed=seed, scene=scene)
     context = tooltidy.context.TidyContext(world, tooltidy.belief.Belief(), world.scene.pockets,
                                            np.random.default_rng(seed))
     return world, context

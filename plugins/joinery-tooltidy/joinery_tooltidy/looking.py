@@ -1,0 +1,128 @@
+"""The looking skills: ``look_f(R, V)`` and ``identify_f(R, T)``, and the stow check's look into a pocket.
+
+They see the cell only through the wrist camera (``sensing.capture``) and turn views into
+belief with the ``perceiving.Perceiver``. The perceiver a skill uses comes from its
+``perceiver`` factory (default ``default_perceiver``: the stored identifier and keypoint
+networks, ``joinery.perception.identification.load_or_train`` and
+``joinery.perception.keypoints.training.load_or_train``, loaded once per process and class).
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+from functools import cache
+
+from joinery.errors import SkillError
+from joinery.perception import identification
+from joinery.perception.keypoints import training
+from joinery.perception.keypoints.model import TrainedModel
+from joinery.perception.render import View
+from joinery.skills.api import SkillCall, SkillOutcome, SkillRun
+from joinery.skills.builtin._args import unpack
+from joinery.skills.builtin.arm import Gen, settle, wait
+
+from .context import TidyContext
+from .perceiving import Perceiver, PocketLook
+from .scene import Pocket
+from .sensing import capture
+
+log = logging.getLogger(__name__)
+
+DOMAINS = ("tooltidy",)
+STILL = 0.1
+"""Simulated seconds the camera is held still after the arm settled, before a view is taken."""
+
+
+@cache
+def _identifier() -> identification.Identifier:
+    return identification.load_or_train()
+
+
+@cache
+def _keypoints(object_class: str) -> TrainedModel:
+    return training.load_or_train(object_class)
+
+
+def default_perceiver(context: TidyContext) -> Perceiver:
+    """The task's perceiver with the stored default models (loaded, or trained, once per process)."""
+    return Perceiver(context.world.settings, context.pockets, _identifier(), _keypoints,
+                     context.tidy.identify_threshold)
+
+
+PerceiverFactory = Callable[[TidyContext], Perceiver]
+
+
+def _look(context: TidyContext) -> Gen[View]:
+    """Let the arm come to rest, then take one view with the wrist camera."""
+    yield from settle(context)
+    yield from wait(context, STILL)
+    return capture(context.world, context.world.wrist_camera(), context.rng, context.tidy.view_scale)
+
+
+@dataclass(frozen=True)
+class LookF:
+    """``look_f(R, V)``: a view of the workbench from view location V (where ``move_f`` brought the
+    arm); after the last of the model's views, the workbench is perceived and the belief takes its tools."""
+
+    name: str = "look_f"
+    domains: tuple[str, ...] = DOMAINS
+    perceiver: PerceiverFactory = default_perceiver
+
+    def run(self, context: TidyContext, call: SkillCall) -> SkillRun:
+        _robot, location = unpack(call, "robot", "view")
+        views = context.model().views
+        if location not in views:
+            raise SkillError(f"{call}: {location} is no view location (views: {', '.join(views)})")
+        view = yield from _look(context)
+        belief = context.belief
+        if location in belief.view_names:
+            belief.views[belief.view_names.index(location)] = view
+        else:
+            belief.views.append(view)
+            belief.view_names.append(location)
+        missing = [v for v in views if v not in belief.view_names]
+        if missing:
+            return SkillOutcome(True, f"view {location} taken ({', '.join(missing)} to go)")
+        tools = self.perceiver(context).workbench(belief.views, belief.next_name)
+        belief.perceived(tools)
+        if not tools:
+            return SkillOutcome(False, "the workbench looks empty")
+        seen = ", ".join(f"{t.name} ({t.probability:.2f}{', uncertain' if t.uncertain else ''})" for t in tools)
+        return SkillOutcome(True, f"seen on the workbench: {seen}", {"tools": [t.name for t in tools]})
+
+
+@dataclass(frozen=True)
+class IdentifyF:
+    """``identify_f(R, T)``: a second look at tool T from above it. The second look settles the
+    class: the tool is no longer uncertain (else the planner would look again and again); a new
+    class renames it (``Belief.next_name``), and the outcome says so."""
+
+    name: str = "identify_f"
+    domains: tuple[str, ...] = DOMAINS
+    perceiver: PerceiverFactory = default_perceiver
+
+    def run(self, context: TidyContext, call: SkillCall) -> SkillRun:
+        _robot, name = unpack(call, "robot", "tool")
+        belief = context.belief
+        tool = belief.tools.get(name)
+        if tool is None:
+            raise SkillError(f"{call}: no perceived tool {name} (tools: {', '.join(belief.tools) or 'none'})")
+        view = yield from _look(context)
+        again = replace(self.perceiver(context).second_look([view], tool), uncertain=False)
+        if again.object_class == tool.object_class:
+            belief.tools[name] = again
+            return SkillOutcome(True, f"{name} is a {again.object_class} ({again.probability:.2f})")
+        renamed = replace(again, name=belief.next_name(again.object_class, set(belief.tools) - {name}))
+        del belief.tools[name]
+        belief.tools[renamed.name] = renamed
+        return SkillOutcome(True, f"{name} is a {renamed.object_class} ({renamed.probability:.2f}), not a "
+                                  f"{tool.object_class}: now {renamed.name}", {"renamed": {name: renamed.name}})
+
+
+def look_into_pocket(context: TidyContext, pocket: Pocket, perceiver: PerceiverFactory = default_perceiver
+                     ) -> PocketLook:
+    """The tool in ``pocket`` as the wrist camera sees it from where the arm is now (above the pocket)."""
+    view = capture(context.world, context.world.wrist_camera(), context.rng, context.tidy.view_scale)
+    return perceiver(context).in_pocket([view], pocket)

@@ -1,0 +1,188 @@
+"""Perception in the loop on the real simulated cell: wrist-camera views (ray cast, D415 noise) of
+tools where pybullet has them, through segmentation, identification, fusion, keypoints and the
+pose registration; the looking skills driven with the arm placed at the view poses.
+
+The simulation's poses and the views' tool labels serve only to evaluate. The identifier is the
+stored default model (held-out accuracy is the point); the keypoint networks are tiny ones
+trained in seconds (their accuracy is not).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+from functools import cache
+
+import numpy as np
+import pytest
+
+from joinery.errors import PerceptionError
+from joinery.perception import identification
+from joinery.perception.keypoints.training import load_or_train
+from joinery.perception.segmentation import match_segments
+from joinery.skills.api import SkillCall, drive
+from tests.perception.helpers import TINY
+
+from .test_sensing import cell, put_arm
+from .test_settings import _read, _section
+
+HELD_OUT_SCENES = (("mixed_5", 1, 1), ("tidy_4", 3, 5))
+"""(task, instance set, seed): scenes of held-out instances the accuracy is measured on."""
+
+
+@pytest.fixture(scope="module")
+def models(tmp_path_factory):
+    """The default identifier and tiny keypoint networks (trained once per class, under a temporary directory)."""
+    directory = tmp_path_factory.mktemp("keypoints")
+    return identification.load_or_train(), cache(lambda c: load_or_train(c, TINY, 0, directory))
+
+
+def _perceiver(tooltidy, models, world, context):
+    identifier, keypoints = models
+    return tooltidy.perceiving.Perceiver(world.settings, context.pockets, identifier, keypoints)
+
+
+def _views(tooltidy, world, context, rng):
+    views = []
+    for location in context.model().views:
+        put_arm(world, context.location_pose(location))
+        views.append(tooltidy.sensing.capture(world, world.wrist_camera(), rng))
+    return views
+
+
+def _errors(tooltidy, world, name, placement) -> tuple[float, float]:
+    truth = world.pose(name)
+    yaw = abs(math.remainder(tooltidy.world.yaw_of(truth) - placement.yaw, 2 * math.pi))
+    return math.hypot(truth.position[0] - placement.x, truth.position[1] - placement.y), yaw
+
+
+def test_segments_of_a_two_tool_scene_match_the_tools(tooltidy, models):
+    settings = _read(tooltidy, _section("tidy_4"), "tidy_4.yaml")
+    scene = tooltidy.scene.layout(settings, 0)
+    keep = [i for i, t in enumerate(scene.tools) if t.object_class in ("hammer", "spoon")]
+    two = replace(scene, tools=tuple(scene.tools[i] for i in keep), poses=tuple(scene.poses[i] for i in keep),
+                  pockets=tuple(scene.pockets[i] for i in keep))
+    world, context = cell(tooltidy, scene=two)
+    try:
+        views = _views(tooltidy, world, context, np.random.default_rng(0))
+        segmented = _perceiver(tooltidy, models, world, context).segment(views)
+        cloud = segmented.cloud
+        label = np.stack([view.part.reshape(-1) for view in views])[cloud.view, cloud.pixel]
+        segments = segmented.segmentation.segments
+        assert len(segments) == 2
+        matches = match_segments(segments, [np.flatnonzero(label == k) for k in range(2)])
+        # measured: precision 0.960 (hammer) and 0.881 (spoon): table pixels at their silhouettes, averaged
+        # up by the measurement with the tool's depth; recall 0.989 and 0.995
+        for match in matches:
+            assert match.segment is not None
+            assert match.precision > 0.85 and match.recall > 0.95, match
+    finally:
+        world.close()
+
+
+def test_held_out_tools_are_identified_and_placed(tooltidy, models):
+    right, total, position, yaws = 0, 0, [], []
+    for task, instance_set, seed in HELD_OUT_SCENES:
+        world, context = cell(tooltidy, task, seed, instance_set=instance_set)
+        try:
+            views = _views(tooltidy, world, context, np.random.default_rng(seed))
+            tools = _perceiver(tooltidy, models, world, context).workbench(views, context.belief.next_name)
+            assert len(tools) == len(world.tools), task
+            for tool in tools:
+                truth = min(world.tools, key=lambda n: _errors(tooltidy, world, n, tool.placement)[0])
+                total += 1
+                right += world.tools[truth].object_class == tool.object_class
+                d, a = _errors(tooltidy, world, truth, tool.placement)
+                assert tool.pocket == world.pockets[truth].name or tool.object_class != world.tools[truth].object_class
+                if tool.object_class != "cup":  # a cup's yaw hangs on its handle alone
+                    position.append(d)
+                    yaws.append(a)
+                assert len(tool.perceived.cloud) > 500 and len(tool.perceived.keypoints) == len(
+                    tool.perceived.keypoint_names), tool.name
+        finally:
+            world.close()
+    assert right / total >= 0.95, (right, total)
+    assert max(position) < 0.005 and max(yaws) < math.radians(3), (position, yaws)
+
+
+def test_a_look_into_a_pocket_tells_stowed_from_not(tooltidy, models):
+    world, context = cell(tooltidy)
+    try:
+        perceiver = _perceiver(tooltidy, models, world, context)
+        rng = np.random.default_rng(2)
+        for name in ("hammer_1", "spoon_1"):
+            pocket = world.pockets[name]
+            put_arm(world, context.location_pose(f"above_{pocket.name}"))
+            empty = perceiver.in_pocket([tooltidy.sensing.capture(world, world.wrist_camera(), rng)], pocket)
+            assert empty.placement is None
+            world.set_pose(name, world.pocket_pose(name))
+            for _ in range(30):
+                world.step()
+            assert world.stowed(name)
+            look = tooltidy.looking.look_into_pocket(context, pocket, lambda _: perceiver)
+            assert look.horizontal < 0.004 and look.yaw < math.radians(2), look
+            world.set_pose(name, world.pocket_pose(name).shifted(np.array([0.02, 0.0, 0.008])))
+            for _ in range(60):
+                world.step()
+            assert not world.stowed(name)
+            off = tooltidy.looking.look_into_pocket(context, pocket, lambda _: perceiver)
+            assert off.horizontal > 0.015, off
+            world.set_pose(name, world.pocket_pose(name))
+    finally:
+        world.close()
+
+
+def test_no_view_or_nothing_to_see_is_refused(tooltidy, models):
+    world, context = cell(tooltidy)
+    try:
+        perceiver = _perceiver(tooltidy, models, world, context)
+        with pytest.raises(PerceptionError, match="no view"):
+            perceiver.workbench([], context.belief.next_name)
+        put_arm(world, context.location_pose("view_1"))
+        view = tooltidy.sensing.capture(world, world.wrist_camera(), np.random.default_rng(0))
+        with pytest.raises(PerceptionError, match="no depth"):
+            perceiver.workbench([replace(view, depth=np.zeros_like(view.depth))], context.belief.next_name)
+        put_arm(world, context.location_pose("above_board"))
+        board = tooltidy.sensing.capture(world, world.wrist_camera(), np.random.default_rng(0))
+        with pytest.raises(PerceptionError, match="over the workbench"):
+            perceiver.workbench([board], context.belief.next_name)
+        with pytest.raises(PerceptionError, match="no view"):
+            perceiver.in_pocket([], world.pockets["hammer_1"])
+    finally:
+        world.close()
+
+
+def test_look_f_perceives_the_workbench_and_identify_f_renames_a_misidentified_tool(tooltidy, models):
+    world, context = cell(tooltidy)
+    looking = tooltidy.looking
+    try:
+        perceiver = _perceiver(tooltidy, models, world, context)
+        look = looking.LookF(perceiver=lambda _: perceiver)
+        outcomes = []
+        for location in context.model().views:
+            put_arm(world, context.location_pose(location))
+            outcomes.append(drive(look, context, SkillCall("look_f", ("rob", location)), world, 10.0))
+        assert all(o.success for o in outcomes), outcomes
+        belief = context.belief
+        assert belief.explored and belief.view_names == list(context.model().views)
+        assert sorted(belief.tools) == sorted(world.tools)
+        assert all(name in outcomes[-1].message for name in world.tools)
+        # the first look took the hammer for a cup: the second look from above it renames it
+        hammer = belief.tools.pop("hammer_1")
+        belief.tools["cup_1"] = replace(hammer, name="cup_1", object_class="cup", probability=0.5, uncertain=True)
+        put_arm(world, context.location_pose("above_cup_1"))
+        identify = looking.IdentifyF(perceiver=lambda _: perceiver)
+        outcome = drive(identify, context, SkillCall("identify_f", ("rob", "cup_1")), world, 10.0)
+        assert outcome.success and outcome.data["renamed"] == {"cup_1": "hammer_1"}, outcome
+        assert "cup_1" not in belief.tools and belief.tools["hammer_1"].object_class == "hammer"
+        assert not belief.tools["hammer_1"].uncertain
+        # every tool in its pocket: the workbench looks empty
+        for name in world.tools:
+            world.set_pose(name, world.pocket_pose(name))
+        belief.forget_workbench("test")
+        for location in context.model().views:
+            put_arm(world, context.location_pose(location))
+            last = drive(look, context, SkillCall("look_f", ("rob", location)), world, 10.0)
+        assert not last.success and last.message == "the workbench looks empty"
+    finally:
+        world.close()
