@@ -128,6 +128,11 @@ class DomainTask(Protocol):
         """Perturb the world after ``call`` succeeded, as a fault of it; what was done (None: nothing)."""
         ...
 
+    def audit(self, world: World) -> dict[str, Any]:
+        """What the simulation knows beyond the observer, at the end of a run (JSON-ready ground
+        truth for benchmarks and for checking the observer; empty when the observer reads the truth)."""
+        ...
+
 
 class Domain(Protocol):
     """A task family: reads its part of task files and loads tasks.

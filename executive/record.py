@@ -97,6 +97,8 @@ class Summary:
     seed: int = 0
     reason: str = ""
     """Why the run stopped: the goal reached, the replan budget spent, a time limit, interrupted..."""
+    audit: Mapping[str, Any] = field(default_factory=dict)
+    """The simulation's ground truth beside the observer's figures (``DomainTask.audit``; empty: none)."""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "status", RunStatus(self.status))
@@ -115,6 +117,7 @@ class Summary:
             "wall_seconds": self.wall_seconds,
             "seed": self.seed,
             "reason": self.reason,
+            **({"audit": dict(self.audit)} if self.audit else {}),
         }
 
     @classmethod

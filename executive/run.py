@@ -83,17 +83,17 @@ def run_task(config: TaskConfig, progress: Callable[[str], None] = lambda text: 
         reached = task.progress(task.observe(world).fine)
         status = RunStatus.COMPLETE if reached.complete else (
             RunStatus.ERROR if runtime.internal_errors else RunStatus.INCOMPLETE)
-        completion, counts = reached.completion, dict(reached.counts)
+        completion, counts, audit = reached.completion, dict(reached.counts), task.audit(world)
         reason = "interrupted" if interrupted else _stop_reason(config, runtime, tree, reached.complete)
     except Exception:
-        status, completion, counts = RunStatus.ERROR, 0.0, {}
+        status, completion, counts, audit = RunStatus.ERROR, 0.0, {}, {}
         reason = "the executive failed (traceback in the error event)"
         runtime.event("error", where="executive", message=traceback.format_exc())
     summary = Summary(status=status, completion=completion, counts=counts,
                       actions_executed=runtime.actions_executed, replans=runtime.replans,
                       plans_failed=runtime.plans_failed, failures=dict(runtime.failures),
                       sim_seconds=round(world.time, 3), wall_seconds=round(runtime.wall(), 3), seed=config.seed,
-                      reason=reason)
+                      reason=reason, audit=audit)
     runtime.event("status", message=str(status), completion=summary.completion, reason=reason)
     record.write_summary(summary)
     if runtime.frames:

@@ -151,6 +151,10 @@ class BeamCellTask:
     def inject_fault(self, call: SkillCall, world: World, rng: np.random.Generator) -> str | None:
         return faults.perturb(call, cast(SimWorld, world), self.task, rng)
 
+    def audit(self, world: World) -> dict[str, Any]:
+        """Nothing: the beam observer reads the simulation's poses."""
+        return {}
+
 
 @hookimpl
 def joinery_register_domains(register: Callable[[Domain], None]) -> None:

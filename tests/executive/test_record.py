@@ -129,3 +129,11 @@ def test_summary_has_exactly_the_documented_keys():
     assert list(other)[:4] == ["status", "completion", "blocks_stacked", "blocks_total"]
     with pytest.raises(ValueError):
         summary(status="finished")
+
+
+def test_a_domain_audit_is_written_last_and_read_back():
+    audited = summary(audit={"tools": {"hammer": {"stowed": True}}})
+    data = json.loads(json.dumps(audited.as_dict()))
+    assert list(data)[-1] == "audit" and data["audit"]["tools"]["hammer"]["stowed"] is True
+    assert Summary.from_dict(data) == audited
+    assert "audit" not in summary().as_dict()  # an empty audit is not written
