@@ -161,6 +161,9 @@ class PickUpForF:
             return SkillOutcome(True, f"holding {tool} for {purpose} ({task} grasp {grasp.rank}, score "
                                       f"{grasp.score:.3f}, try {len(failures) + 1}, fingers at {gap * 1000:.1f} mm)",
                                 data)
+        if not choice.grasps:
+            return SkillOutcome(False, f"{call}: none of the {choice.found} {task} grasps synthesis found "
+                                       "approaches from above", data)
         tried = f": {'; '.join(failures)}" if failures else ""
         return SkillOutcome(False, f"{call}: no grasp of {len(choice.grasps)} {task} candidates worked "
                                    f"({unreachable} out of reach, {len(failures)} tried{tried})", data)
