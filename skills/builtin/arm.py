@@ -39,8 +39,6 @@ class ArmWorld(Protocol):
 
     def pose(self, name: str) -> Pose: ...
 
-    def grasp(self, name: str, tolerance: float = ...) -> bool: ...
-
 
 class ArmContext(Protocol):
     """What the helpers run with: the world, its control period (s) and the arm settings."""
@@ -220,17 +218,19 @@ def open_fingers(context: ArmContext, width: float, max_time: float = 1.0) -> Ge
     return panda.finger_width()
 
 
-def close_fingers(context: ArmContext, max_time: float = 1.5, grasp: str | None = None) -> Gen[float]:
+def close_fingers(context: ArmContext, max_time: float = 1.5, attach: Callable[[], object] | None = None
+                  ) -> Gen[float]:
     """Close the coupled fingers until they stall on something or shut; returns the gap (m).
 
-    With ``grasp``, attach that thing as soon as both fingers touch it (the fingers then hold).
+    With ``attach`` (e.g. ``lambda: world.grasp(thing)``), called every control period while
+    closing: closing stops as soon as it returns a true value (it attached what the fingers hold).
     """
     panda = context.world.panda
     panda.command_fingers(0.0)
     last, still = panda.finger_width(), 0
     for _ in range(max(1, round(max_time / context.dt))):
         yield
-        if grasp is not None and context.world.grasp(grasp):
+        if attach is not None and attach():
             break
         width = panda.finger_width()
         still = still + 1 if abs(width - last) < 2e-5 else 0

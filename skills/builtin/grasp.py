@@ -43,7 +43,7 @@ class PickUpF:
         drop = grasp_height - float(here.position[2])
         if 1e-4 < abs(drop) <= DESCENT_RANGE:
             yield from line_move(context, here.shifted(np.array([0.0, 0.0, drop])), insert_limits(context))
-        width = yield from close_fingers(context, grasp=thing)
+        width = yield from close_fingers(context, attach=lambda: context.world.grasp(thing))
         if world.held() != thing:
             distance = world.finger_distance(thing)
             yield from open_fingers(context, ready_width(context))

@@ -66,7 +66,7 @@ class Push:
         result = yield from line_move(context, grasp_pose, limits)
         if not result.reached:
             return SkillOutcome(False, f"cannot reach {beam}: {result.message}")
-        yield from close_fingers(context, grasp=beam)
+        yield from close_fingers(context, attach=lambda: context.world.grasp(beam))
         if world.held() != beam:
             yield from open_fingers(context, ready_width(context))
             return SkillOutcome(False, f"cannot take hold of {beam} to push it")

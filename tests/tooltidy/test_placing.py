@@ -64,7 +64,7 @@ def _grasp(tooltidy, context, name: str, grasp: Pose, purpose: str) -> None:
     world.panda.command(q)
     _run(context, arm.open_fingers(context, 0.08))
     assert _run(context, arm.line_move(context, target, arm.insert_limits(context))).reached
-    _run(context, arm.close_fingers(context, grasp=name))
+    _run(context, arm.close_fingers(context, attach=lambda: context.world.grasp(name)))
     assert world.held() == name
     in_tool = world.pose(name).inverse() @ world.gripper_pose()
     context.belief.held = tooltidy.belief.HeldGrasp(name, purpose, context.grasp_task(purpose), in_tool)

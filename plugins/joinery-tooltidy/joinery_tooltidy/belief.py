@@ -17,16 +17,18 @@ views, so the next plan perceives the workbench again.
 from __future__ import annotations
 
 import logging
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from joinery.perception.psdf import SurfaceCloud
 from joinery.perception.render import View
 from joinery.perception.scan import PerceivedObject
 from joinery.se3 import Pose
 
 from .model import Observation, ObservedTool
 from .scene import Placement
+from .world import planar
 
 log = logging.getLogger(__name__)
 
@@ -57,6 +59,18 @@ class PerceivedTool:
     points: np.ndarray
 
 
+def relocated(tool: PerceivedTool, placement: Placement, height: float = 0.0) -> PerceivedTool:
+    """``tool`` as seen again at ``placement`` (its object frame raised by ``height``, m): its
+    perception moved rigidly there (surface, keypoints, frames, points)."""
+    move = planar(placement, height) @ planar(tool.placement).inverse()
+    m = move.matrix()
+    seen = tool.perceived
+    cloud = SurfaceCloud(move.transform(seen.cloud.points), seen.cloud.normals @ m[:3, :3].T, seen.cloud.sigma)
+    frames = tuple(replace(f, pose=m @ f.pose) for f in seen.frames)
+    perceived = replace(seen, cloud=cloud, keypoints=move.transform(seen.keypoints), frames=frames)
+    return replace(tool, placement=placement, perceived=perceived, points=move.transform(tool.points))
+
+
 @dataclass(frozen=True)
 class HeldGrasp:
     """The grasp in hand: which tool, what for (``stow``/``handover``), the grasp task the
@@ -83,6 +97,8 @@ class Belief:
     finished: dict[str, PerceivedTool] = field(default_factory=dict)
     """The last perception of each done tool."""
     held: HeldGrasp | None = None
+    at: str | None = None
+    """The fine location the last move (or stow) ended at (None: not known; the observer takes the nearest)."""
     explored: bool = False
     """The workbench was perceived and nothing has been lost since."""
 

@@ -3,7 +3,7 @@
 % target of each pocket and the handover pose, with the task's own fine actions and
 % the bridge axioms of its coarse fluents. Load with core/incremental.lp and robot/fine.lp.
 %
-% Input:   tool/1, own_pocket(T,Q), pocket_at(Q,L) (L: where T rests in Q),
+% Input:   tool/1, own_pocket(T,Q), pocket_at(Q,L) (L: where T rests in Q), pocket_above(Q,A),
 %          view(V,W) (view pose V over the workbench W), above(A,L) (the hover A over
 %          the table location L of a tool), handover_at(L), bench_place/1, and the
 %          robot domain's fine facts (robot, part_of, location, in_area, next_to_f).
@@ -57,6 +57,8 @@ possible(stow_f(R,T,Q),t) :- own_pocket(T,Q), pocket_at(Q,L), holds(in_hand_f(R,
 del(in_hand_f(R,T),t) :- occurs(stow_f(R,T,Q),t).
 del(grasped_for(T,stow),t) :- occurs(stow_f(R,T,Q),t).
 add(stowed(T),t) :- occurs(stow_f(R,T,Q),t).
+% the stow ends with the hand above the pocket, from where it looks in
+add(loc_f(R,A),t) :- occurs(stow_f(R,T,Q),t), pocket_above(Q,A).
 
 possible(hand_over_f(R,T),t) :- handover_at(L), tool(T), holds(in_hand_f(R,T),t-1),
                                 holds(grasped_for(T,handover),t-1), holds(loc_f(R,L),t-1).

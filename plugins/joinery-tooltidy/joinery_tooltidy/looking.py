@@ -14,7 +14,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, replace
 from functools import cache
 
-from joinery.errors import SkillError
+from joinery.errors import PerceptionError, SkillError
 from joinery.perception import identification
 from joinery.perception.keypoints import training
 from joinery.perception.keypoints.model import TrainedModel
@@ -85,7 +85,11 @@ class LookF:
         missing = [v for v in views if v not in belief.view_names]
         if missing:
             return SkillOutcome(True, f"view {location} taken ({', '.join(missing)} to go)")
-        tools = self.perceiver(context).workbench(belief.views, belief.next_name)
+        try:
+            tools = self.perceiver(context).workbench(belief.views, belief.next_name)
+        except PerceptionError as error:
+            belief.forget_workbench(f"its views gave nothing: {error}")
+            return SkillOutcome(False, f"the workbench could not be perceived: {error}")
         belief.perceived(tools)
         if not tools:
             return SkillOutcome(False, "the workbench looks empty")

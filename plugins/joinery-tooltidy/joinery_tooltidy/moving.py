@@ -4,7 +4,8 @@ The goal is the gripper pose of fine location L as believed (``TidyContext.locat
 over a pocket, with a tool in hand, it already places the tool's estimated frame).
 
 - Empty hand: ``arm.move_to`` (joint motions high up, vertical lines near the table).
-- A tool in hand: Cartesian lines only, so the tool stays level all the way. Over the pocket
+- A tool in hand: Cartesian lines, so the tool stays level all the way (where a line meets the
+  arm's limits, the rest by a joint motion, which may tilt it on the way). Over the pocket
   locations the goal keeps the tool level by construction; elsewhere the goal orientation is
   the held tool's now, levelled (its estimated yaw kept) through the grasp in hand
   (``HeldGrasp.gripper_in_tool``). Between two pocket locations of one pocket the line is vertical.
@@ -24,7 +25,7 @@ import numpy as np
 from joinery.errors import SimulationError, SkillError
 from joinery.se3 import Pose, pose_error
 from joinery.skills.api import SkillCall, SkillOutcome, SkillRun
-from joinery.skills.builtin.arm import free_limits, line_move, move_to
+from joinery.skills.builtin.arm import PathResult, free_limits, joint_move, line_move, move_to
 
 from .belief import HeldGrasp
 from .context import TidyContext
@@ -74,14 +75,19 @@ class MoveF:
                 result = yield from move_to(context, goal)
             else:
                 result = yield from line_move(context, goal, free_limits(context))
+                if not result.reached:  # the line meets the arm's limits: the rest by a joint motion
+                    log.info("move_f %s: %s; the rest by a joint motion", location, result.message)
+                    yield from joint_move(context, goal)
+                    result = PathResult(True)
         except SimulationError as exc:
             return SkillOutcome(False, f"cannot move to {location}: {exc}")
         d, a = pose_error(world.gripper_pose(), goal)
         seconds = context.world.time - start
         data = {"position_error": d, "angle_error": a, "seconds": seconds}
         if holding is not None and world.held() != holding:
-            return SkillOutcome(False, f"{holding} was lost on the way to {location}", data)
+            return SkillOutcome(False, f"the tool in hand was lost on the way to {location}", data)
         ok = d <= context.settings.reach_tolerance and a <= context.settings.angle_tolerance
+        context.belief.at = location if ok else None
         why = "" if result.reached else f" ({result.message})"
         return SkillOutcome(ok, f"{'reached' if ok else 'missed'} {location}: {d * 1000:.2f} mm, "
                                 f"{math.degrees(a):.2f} deg after {seconds:.2f} s{why}", data)

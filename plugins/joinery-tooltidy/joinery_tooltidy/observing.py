@@ -30,12 +30,15 @@ from .planning import TidyPlanning
 
 log = logging.getLogger(__name__)
 
+NEAR = 0.15
+"""How far (m) the gripper may be from where its last move ended for the robot to be still there."""
+
 
 def sense_hand(context: TidyContext) -> str | None:
     """Check the fingers hold what the belief says; a lost tool makes the belief forget the
     workbench. Returns what was lost (None: nothing)."""
     belief, world = context.belief, context.world
-    if belief.held is None or world.held() == belief.held.tool:
+    if belief.held is None or world.held() is not None:  # the fingers hold something
         return None
     lost = belief.held.tool
     belief.held = None
@@ -44,9 +47,15 @@ def sense_hand(context: TidyContext) -> str | None:
 
 
 def robot_location(context: TidyContext) -> str:
-    """The fine location whose gripper pose (as now believed) is nearest the measured gripper."""
+    """Where the robot is: the location its last move ended at while the gripper is within
+    ``NEAR`` of it (a pick-up or a look leaves it there), else the fine location whose gripper
+    pose (as now believed) is nearest the measured gripper."""
     here = context.world.gripper_pose().position
-    names = list(context.model().locations)
+    locations = context.model().locations
+    last = context.belief.at
+    if last in locations and float(np.linalg.norm(context.location_pose(last).position - here)) <= NEAR:
+        return last
+    names = list(locations)
     distances = [float(np.linalg.norm(context.location_pose(n).position - here)) for n in names]
     return names[int(np.argmin(distances))]
 

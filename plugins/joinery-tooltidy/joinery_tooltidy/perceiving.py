@@ -222,16 +222,20 @@ def _icp(data: np.ndarray, model: np.ndarray, tree: cKDTree, yaw: float, shift: 
     return math.atan2(float(rotation[1, 0]), float(rotation[0, 0])), shift, float(np.mean(distance))
 
 
-def register(footprint: np.ndarray, outline: np.ndarray, yaws: Sequence[float] = ()) -> tuple[Placement, float]:
+def register(footprint: np.ndarray, outline: np.ndarray, yaws: Sequence[float] = (), axes: bool = True
+             ) -> tuple[Placement, float]:
     """The placement of the frame an outline (object frame, (M, 2)) is drawn in that best fits the
-    top-down footprint points (N, 2, world), and the fit's mean residual (m). ICP starts from the
-    principal axes matched both ways (and across when round) and from ``yaws``."""
+    top-down footprint points (N, 2, world), and the fit's mean residual (m). ICP starts from
+    ``yaws`` and, with ``axes``, from the principal axes matched both ways (and across when round);
+    without, only from ``yaws`` (a prior that rules out a half-turned fit of a near-symmetric outline)."""
     data, model = _boundary(_hull(footprint)), _boundary(outline)
     tree = cKDTree(model)
-    data_axis, data_ratio = _principal(data)
-    model_axis, model_ratio = _principal(model)
-    turns = (0.0, math.pi, math.pi / 2, -math.pi / 2) if min(data_ratio, model_ratio) < ROUND else (0.0, math.pi)
-    starts = [data_axis - model_axis + t for t in turns] + list(yaws)
+    starts = list(yaws)
+    if axes:
+        data_axis, data_ratio = _principal(data)
+        model_axis, model_ratio = _principal(model)
+        turns = (0.0, math.pi, math.pi / 2, -math.pi / 2) if min(data_ratio, model_ratio) < ROUND else (0.0, math.pi)
+        starts += [data_axis - model_axis + t for t in turns]
     best: tuple[Placement, float] | None = None
     for start in starts:
         shift = data.mean(axis=0) - model.mean(axis=0) @ _rotation(start).T
@@ -274,14 +278,19 @@ class Perceiver:
 
     def workbench(self, views: Sequence[View], names: Callable[[str, set[str]], str]) -> list[PerceivedTool]:
         """The tools on the workbench seen in ``views``, named by ``names(class, taken)``
-        (``Belief.next_name``); PerceptionError as ``segment`` raises it."""
+        (``Belief.next_name``); PerceptionError as ``segment`` raises it. A segment that yields no
+        tool (too few pixels, no surface) is left out with a warning."""
         start = time.perf_counter()
         segmented = self.segment(views)
         tools: list[PerceivedTool] = []
         taken: set[str] = set()
         for segment in segmented.segmentation.segments:
-            tool = self._tool(segment, segmented.segmentation.plane, segmented.cloud, views, segmented.measured,
-                              names, taken)
+            try:
+                tool = self._tool(segment, segmented.segmentation.plane, segmented.cloud, views, segmented.measured,
+                                  names, taken)
+            except PerceptionError as error:  # a segment that yields no tool (a sliver at the crop's edge)
+                log.warning("workbench: a segment of %d points left out: %s", len(segment), error)
+                continue
             taken.add(tool.name)
             tools.append(tool)
         log.info("workbench: %d view(s), %d points over it, %d tool(s) (%s), %.2f s", len(views),
@@ -389,7 +398,9 @@ class Perceiver:
         if len(cluster) == 0:
             log.info("look into %s: empty (%d point(s) above the board)", pocket.name, len(points))
             return PocketLook(None, math.inf, math.inf, len(cluster))
-        local, residual = register(cluster[:, :2], _in_frame(pocket.outline, pocket.rest), (pocket.rest.yaw,))
+        # a released tool drops in turned a little, never half a turn: ICP starts from the pocket's yaw only
+        local, residual = register(cluster[:, :2], _in_frame(pocket.outline, pocket.rest), (pocket.rest.yaw,),
+                                   axes=False)
         rest = pocket.rest
         outside = max(0.0, float(np.percentile(_outside(pocket.outline, cluster[:, :2]), OUT_PERCENTILE)))
         fitted = math.hypot(local.x - rest.x, local.y - rest.y)

@@ -81,10 +81,10 @@ def _attempt(context: TidyContext, tool: str, grasp: PandaGrasp) -> Gen[str | No
         return f"pregrasp out of reach ({exc})"
     inward = yield from line_move(context, grasp.pose, insert_limits(context))
     if inward.reached:
-        gap = yield from close_fingers(context, grasp=tool)
-        if world.held() == tool:
+        gap = yield from close_fingers(context, attach=world.grasp_touched)
+        if world.held() is not None:
             return None
-        why = f"the fingers closed to {gap * 1000:.1f} mm, {world.finger_distance(tool) * 1000:.1f} mm from {tool}"
+        why = f"the fingers closed to {gap * 1000:.1f} mm on nothing they could hold"
     else:
         why = f"the line in stopped: {inward.message}"
     yield from open_fingers(context, grasp.opening)
@@ -148,12 +148,14 @@ class PickUpForF:
                 failures.append(why)
                 continue
             gripper = world.gripper_pose()
-            contacts = finger_contacts(context, tool, frame)
+            held = world.held()
+            assert held is not None
+            contacts = finger_contacts(context, held, frame)
             lifted = yield from _lift(context, context.tidy.lift)
             gap = world.panda.finger_width()
             data |= {"score": grasp.score, "rank": grasp.rank, "tries": len(failures) + 1, "finger_gap": gap,
                      "contacts": [c.round(5).tolist() for c in contacts], "seconds": world.time - start}
-            if world.held() != tool or gap < SHUT:
+            if world.held() is None or gap < SHUT:
                 return SkillOutcome(False, f"{call}: {tool} was lost while lifting (gap {gap * 1000:.1f} mm)", data)
             if lifted is not None:
                 return SkillOutcome(False, f"{call}: holding {tool}, the lift stopped: {lifted}", data)

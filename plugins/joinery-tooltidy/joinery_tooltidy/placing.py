@@ -26,14 +26,16 @@ from joinery.perception.grasping.regions import region_mask
 from joinery.perception.objects import make_instance
 from joinery.se3 import Pose
 from joinery.skills.api import SkillCall, SkillOutcome, SkillRun
-from joinery.skills.builtin.arm import Gen, commanded_pose, free_limits, line_move, open_fingers, wait
+from joinery.skills.builtin.arm import Gen, commanded_pose, free_limits, line_move, move_to, open_fingers, wait
 from joinery.skills.sim.panda import FINGERS
 
 from . import belief as _belief
+from . import board as _board
 from . import looking
 from . import person as _person
 from .context import TidyContext
 from .model import APPROACH
+from .scene import Placement
 from .world import BOARD, ROBOT, STOW_ANGLE, STOW_POSITION
 
 log = logging.getLogger(__name__)
@@ -151,6 +153,8 @@ class StowF:
         approach = context.tool_target(pocket, APPROACH) @ held.gripper_in_tool
         rise = float(approach.position[2] - commanded_pose(context).position[2])
         yield from _watched(_retreat(context, rise / max(-commanded_pose(context).axis(2)[2], 1e-3)), watch)
+        yield from _watched(move_to(context, context.location_pose(context.model().above(pocket_name))), watch)
+        context.belief.at = context.model().above(pocket_name)
         look = looking.look_into_pocket(context, pocket)
         data = {"touched_board": touched[0], "tilt": tilt, "horizontal": look.horizontal, "yaw": look.yaw}
         seen = look.placement is not None
@@ -162,10 +166,22 @@ class StowF:
         if not ok:
             seen_as = (f"seen {look.horizontal * 1000:.1f} mm and {math.degrees(look.yaw):.1f} deg from its pose"
                        if seen else "not seen")
+            _lost_at_pocket(context, tool, look.placement)
             return SkillOutcome(False, f"{tool} is not stowed in {pocket_name}: {seen_as}", data)
         context.belief.finish(tool, _belief.STOWED)
         return SkillOutcome(True, f"{tool} stowed in {pocket_name} ({look.horizontal * 1000:.1f} mm, "
                                   f"{math.degrees(look.yaw):.1f} deg)", data)
+
+
+def _lost_at_pocket(context: TidyContext, tool: str, seen_at: Placement | None) -> None:
+    """After a failed stow: the belief has ``tool`` where the look into its pocket saw it, to be
+    picked up again from there; not seen there, the workbench is forgotten (perceived again)."""
+    belief = context.belief
+    if seen_at is None or tool not in belief.tools:
+        belief.tools.pop(tool, None)
+        belief.forget_workbench(f"{tool} was not seen in or at its pocket")
+        return
+    belief.tools[tool] = _belief.relocated(belief.tools[tool], seen_at, _board.FLOOR)
 
 
 def _free_handle(context: TidyContext, tool: str, handle: np.ndarray) -> np.ndarray:
@@ -239,10 +255,13 @@ class HandOverF:
             return SkillOutcome(False, f"the person dropped {tool}", {"handle_fraction": 0.0})
         fraction = float(region_mask(instance, HANDLE_TASK, hold.points).mean()) if len(hold.points) else 0.0
         data = {"handle_fraction": fraction}
+        world.person_puts_away(true, fraction)
         log.info("hand_over_f %s: the person holds it, %.0f %% of %d held points on the handle; %.2f s simulated, "
                  "%.2f s wall", tool, 100 * fraction, len(hold.points), world.time - simulated,
                  time.perf_counter() - started)
         if fraction < HANDLE_SHARE:
+            context.belief.tools.pop(tool, None)
+            context.belief.forget_workbench(f"the person took {tool} away by the wrong part")
             return SkillOutcome(False, f"the person holds {tool} off its handle ({100 * fraction:.0f} % on it)",
                                 data)
         context.belief.finish(tool, _belief.HANDED)

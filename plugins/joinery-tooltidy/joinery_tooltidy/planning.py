@@ -72,6 +72,7 @@ class TidyPlanning:
         facts += [("above", m.above(t.name), m.at(t.name)) for t in m.on_bench]
         facts += [("own_pocket", t, q) for t, q in sorted(m.own_pocket.items())]
         facts += [("pocket_at", p.name, m.target(p.name)) for p in m.pockets]
+        facts += [("pocket_above", p.name, m.above(p.name)) for p in m.pockets]
         facts += [("view", v, WORKBENCH) for v in m.views]
         for location in m.locations.values():
             facts += [("location", location.name), ("in_area", location.name, location.area)]

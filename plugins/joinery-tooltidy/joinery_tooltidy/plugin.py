@@ -31,6 +31,7 @@ from .context import TidyContext, TidySkillSettings
 from .fluents import seen
 from .model import TidyModel
 from .observing import mismatches, observe
+from .placing import HANDLE_SHARE
 from .planning import TidyPlanning
 from .scene import Pocket, board, tools
 from .settings import TidySettings, _Section, problems, resolved
@@ -39,6 +40,8 @@ from .world import TidyWorld
 SKILLS = frozenset({"move_f", "look_f", "identify_f", "pick_up_for_f", "stow_f", "hand_over_f"})
 """The fine actions of the domain (each needs a skill)."""
 TREE = Path(__file__).resolve().parent / "tree.yaml"
+MATCH = 0.05
+"""Largest distance (m) from where a tool was perceived to a true workbench pose for the audit to pair them."""
 
 
 class TidyDomain:
@@ -143,6 +146,35 @@ class TidyCellTask:
 
     def inject_fault(self, call: SkillCall, world: World, rng: np.random.Generator) -> str | None:
         return faults.perturb(call, cast(TidyWorld, world), rng)
+
+    def audit(self, world: World) -> dict[str, Any]:
+        """The truth beside the belief: each tool's class and whether it is really stowed or handed
+        over by its handle; each perceived tool's class against the true tool nearest where it was
+        seen; the requests met in truth (``tools_stowed``, ``handovers_done``)."""
+        cell = cast(TidyWorld, world)
+        belief = self.context.belief if self.context is not None else Belief()
+        truth: dict[str, dict[str, Any]] = {}
+        for name, tool in cell.tools.items():
+            error = cell.stow_error(name)
+            share = cell.handed_over.get(name)
+            truth[name] = {"class": tool.object_class, "stowed": error.stowed,
+                           "stow_error_mm": round(error.horizontal * 1000, 1),
+                           "handed": share is not None and share >= HANDLE_SHARE}
+        identified = {}
+        for seen_tool in [*belief.finished.values(), *belief.tools.values()]:
+            p = seen_tool.placement
+            distance = {n: float(np.hypot(*(cell.workbench_pose(n).position[:2] - np.array([p.x, p.y]))))
+                        for n in cell.tools}
+            nearest = min(distance, key=distance.__getitem__)
+            if distance[nearest] > MATCH:  # seen elsewhere than on the workbench (after a failed stow)
+                continue
+            identified[seen_tool.name] = {"as": seen_tool.object_class, "tool": nearest,
+                                          "correct": seen_tool.object_class == truth[nearest]["class"]}
+        stowed = Counter(t["class"] for t in truth.values() if t["stowed"])
+        handed = Counter(t["class"] for t in truth.values() if t["handed"])
+        return {"tools_stowed": sum((stowed & Counter(self.settings.stow)).values()),
+                "handovers_done": sum((handed & Counter(self.settings.handover)).values()),
+                "tools": truth, "identified": identified}
 
 
 @hookimpl

@@ -14,6 +14,7 @@ from joinery.domains.robot.fluents import (
     held_thing,
     in_hand,
     in_hand_f,
+    loc_f,
     location_of,
     moved,
     moved_f,
@@ -204,4 +205,6 @@ class FineSystem:
             purpose = "stow" if action.name == "stow_f" else "handover"
             s -= {in_hand_f(ROBOT, tool), grasped_for(tool, purpose)}
             s.add(stowed(tool) if action.name == "stow_f" else handed(tool))
+            if action.name == "stow_f":  # the hand ends above the pocket, from where it looked in
+                s = (s - {loc_f(ROBOT, self.model.target(args[2]))}) | {loc_f(ROBOT, self.model.above(args[2]))}
         return frozenset(s)

@@ -43,7 +43,7 @@ from joinery.skills.sim.physics import Physics
 from joinery.skills.sim.settings import SimSettings
 
 from . import board as _board
-from .person import Hold, PersonHand
+from .person import WAITING, Hold, PersonHand
 from .scene import Placement, Pocket, Scene, Tool, layout
 from .settings import TidySettings
 
@@ -65,6 +65,8 @@ STOW_POSITION = 0.010
 """A stowed tool's horizontal distance from its pocket pose, and its height above the pocket floor, at most (m)."""
 STOW_ANGLE = math.radians(10.0)
 """A stowed tool's yaw error, and the tilt of its z axis, at most (rad)."""
+PUT_AWAY = (0.0, 0.9, 0.05)
+"""Where (world, m) the person puts handed-over tools: its own bench beside the cell."""
 CAMERA_ON_HAND = Pose.translation_only(0.065, 0.0, 0.03)
 """The wrist camera in the Panda hand's link frame (link 8): beside the fingers, looking along the hand's z."""
 
@@ -114,6 +116,8 @@ class TidyWorld(PandaCell):
         self.pockets: dict[str, Pocket] = {p.tool: p for p in self.scene.pockets}
         self._bodies: dict[str, ObjectBody] = {}
         self._vertices: dict[str, np.ndarray] = {}
+        self.handed_over: dict[str, float] = {}
+        """Tools the person took away, with the share of its grip that was on the handle."""
         self._steps = 0
         self._substeps, self._period = sim.substeps, sim.control_period
         try:
@@ -262,6 +266,15 @@ class TidyWorld(PandaCell):
         """What the person's hand holds (the tool and the part of its mesh between the pads)."""
         return self.person.holding()
 
+    def person_puts_away(self, name: str, handle_fraction: float) -> None:
+        """The person takes the tool it holds away (onto its own bench, ``PUT_AWAY``, out of the
+        cell's way) and opens its hand for the next; ``handed_over`` keeps the grip's handle share."""
+        self.person.open()
+        offset = np.array([0.0, 0.1 * len(self.handed_over), 0.0])
+        self.set_pose(name, Pose.translation_only(*PUT_AWAY).shifted(offset))
+        self.person.move_to(Pose.translation_only(*self.scene.handover) @ WAITING)
+        self.handed_over[name] = handle_fraction
+
     # -- the Panda ------------------------------------------------------------
     def wrist_camera_pose(self) -> Pose:
         """World pose of the wrist camera (OpenCV axes: z forward along the hand's z, y along the fingers)."""
@@ -275,6 +288,16 @@ class TidyWorld(PandaCell):
         """Larger of the two fingers' distances to a tool (0 when both touch it), metres."""
         self._body(name)
         return self.gripper.finger_distance(name)
+
+    def grasp_touched(self, tolerance: float = GRASP_TOLERANCE) -> str | None:
+        """Attach whichever tool both fingers touch (within ``tolerance``), as a real gripper holds
+        what is between its fingers; the tool's name, or None when they touch none."""
+        for name in sorted(self._bodies, key=self.finger_distance):
+            if self.finger_distance(name) > tolerance:
+                return None
+            if self.gripper.grasp(name, tolerance):
+                return name
+        return None
 
     def grasp(self, name: str, tolerance: float = GRASP_TOLERANCE) -> bool:
         """Attach the tool to the Panda hand if both fingers touch it (within ``tolerance``)."""
