@@ -38,6 +38,7 @@ fi
 # torch is pinned to the CPU build (torch==2.13.0); a loose pin would pull a CUDA build.
 .venv/bin/python -m pip install -q -e '.[dev]'
 .venv/bin/python -m pip install -q -e plugins/joinery-example-skill
+.venv/bin/python -m pip install -q -e plugins/joinery-tooltidy
 
 if ((run_main)); then
   .venv/bin/joinery run domains/beams/data/tasks/d1.yaml

@@ -1,13 +1,18 @@
-"""The joinery-tooltidy distribution installed like a third-party plugin, once per session.
+"""The joinery-tooltidy distribution as a user has it: installed by ``install.sh``.
 
-``plugins/joinery-tooltidy`` is pip-installed (``--no-deps --no-build-isolation --target``)
-into a temporary directory that each test puts on ``sys.path`` (as
-``tests/executive/test_domain_plugin.py`` does for the blocks fixture); its modules are
-forgotten after the test.
+``install.sh`` installs ``plugins/joinery-tooltidy`` (editable) into the venv, so its entry
+points are found like any third party's. Where it is not installed (a bare environment),
+it is pip-installed (``--no-deps --no-build-isolation --target``) into a temporary
+directory that each test puts on ``sys.path`` (as ``tests/executive/test_domain_plugin.py``
+does for the blocks fixture). Either way the package's modules are imported for each test
+and forgotten after it.
 """
 
 from __future__ import annotations
 
+import importlib
+import sys
+from importlib.metadata import PackageNotFoundError, distribution
 from pathlib import Path
 
 import pytest
@@ -20,12 +25,26 @@ MODULES = tuple(sorted(p.stem for p in (SOURCE / "joinery_tooltidy").glob("*.py"
 """Every module of the package, imported for each test (``tooltidy.world``, ``tooltidy.skills``, ...)."""
 
 
+def _installed() -> bool:
+    try:
+        distribution("joinery-tooltidy")
+    except PackageNotFoundError:
+        return False
+    return True
+
+
 @pytest.fixture(scope="session")
-def tooltidy_site(tmp_path_factory) -> Path:
-    return install(SOURCE, tmp_path_factory)
+def tooltidy_site(tmp_path_factory) -> Path | None:
+    """None when the distribution is installed, else the temporary directory it was installed into."""
+    return None if _installed() else install(SOURCE, tmp_path_factory)
 
 
 @pytest.fixture
 def tooltidy(tooltidy_site, monkeypatch):
-    """The installed package (``joinery_tooltidy``), every module imported, on ``sys.path`` for one test."""
-    yield from imported(tooltidy_site, "joinery_tooltidy", MODULES, monkeypatch)
+    """The package (``joinery_tooltidy``), every module imported, for one test."""
+    if tooltidy_site is not None:
+        yield from imported(tooltidy_site, "joinery_tooltidy", MODULES, monkeypatch)
+        return
+    for module in MODULES:
+        importlib.import_module(f"joinery_tooltidy.{module}")
+    yield sys.modules["joinery_tooltidy"]
