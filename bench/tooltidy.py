@@ -1,0 +1,173 @@
+"""Tool Tidy benchmark: whole seeded tasks through the executive, judged by the simulation's truth.
+
+    .venv/bin/python bench/tooltidy.py [--scenes N] [--json]
+
+Four sets of N seeded scenes (default 20): four tools stowed (``tidy_4``) and two handed
+over (``handover_2``), each with the task-oriented grasps, with the baseline grasp (no task
+model) and with faults (the tool drops out of the hand as a carry starts, p = 0.2 per
+pick-up). A scene's seed lays the tools out; its held-out instances cycle through five
+instance sets. Every figure is judged by the run's audit (the simulation's truth), not by
+what the robot believed:
+
+- ``stowed_fraction``, ``handover_fraction``: requests met in truth (task grasps);
+- ``identification_accuracy``: perceived classes against the true tool nearest where seen;
+- ``grasp_success``: pick-ups that lifted the tool on the first candidate and carried it
+  to its stow or handover;
+- ``task_suitable_fraction``: of the grasps carried to their purpose, those that suited it
+  (stow: the fingers never touched the board and the tool hung level within 10 degrees;
+  handover: the person's grip on the handle);
+- ``baseline_handover_fraction``; ``faulty_complete_fraction`` (every request met in truth);
+  ``replans_median`` (faulty runs); ``sim_seconds_per_tool``, ``wall_seconds_per_tool``
+  (task-grasp runs, per requested tool).
+
+Targets: stowed >= 0.90, handover >= 0.90, identification >= 0.95, task-suitable >= 0.90,
+the baseline's handover fraction clearly lower, >= 0.90 of faulty scenes complete.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import statistics
+import sys
+import tempfile
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+from joinery.executive.config import load_task
+from joinery.executive.record import read_events
+from joinery.executive.run import run_task
+
+REPO = Path(__file__).resolve().parent.parent
+TASKS = REPO / "plugins" / "joinery-tooltidy" / "tasks"
+INSTANCE_SETS = 5
+DROP = {"pick_up_for_f": 0.2}
+LEVEL = math.radians(10.0)
+SUITED_HANDLE = 0.8
+
+
+def _run(task: str, seed: int, out: Path, grasping: str = "task", faults: dict[str, float] | None = None
+         ) -> dict[str, Any]:
+    config = load_task(TASKS / f"{task}.yaml")
+    settings = replace(config.task, instance_set=seed % INSTANCE_SETS, grasping=grasping)
+    config = replace(config, task=settings, output=out, seed=seed, faults=faults or {},
+                     simulation=replace(config.simulation, gif=False))
+    summary = run_task(config).as_dict()
+    events = [e for e in read_events(out / "events.jsonl") if e["kind"] == "action_end"]
+    record = {"task": task, "seed": seed, "grasping": grasping, "faulty": bool(faults), **summary,
+              **_grasps(events)}
+    print(f"  {task} seed {seed} {grasping}{' faulty' if faults else ''}: {summary['status']}, "
+          f"truth {summary['audit']['tools_stowed']}/{summary['tools_total']} stowed, "
+          f"{summary['audit']['handovers_done']}/{summary['handovers_total']} handed, "
+          f"{summary['replans']} replans, {summary['sim_seconds']:.0f} s sim, {summary['wall_seconds']:.0f} s wall",
+          file=sys.stderr, flush=True)
+    return record
+
+
+def _grasps(ends: list[dict[str, Any]]) -> dict[str, int]:
+    """Pick-ups and their fate in one run's action_end events, in order."""
+    picks = first_try = carried = suited = 0
+    holding: dict[str, Any] | None = None
+    for event in ends:
+        name = event["action"].split("(")[0]
+        data = event.get("data", {})
+        if name == "pick_up_for_f":
+            picks += 1
+            holding = data if event["status"] == "success" else None
+        elif name in ("stow_f", "hand_over_f") and holding is not None:
+            carried += 1
+            first_try += holding.get("tries") == 1
+            if name == "stow_f":
+                suited += (not data.get("touched_board", True)) and data.get("tilt", math.inf) <= LEVEL
+            else:
+                suited += data.get("handle_fraction", 0.0) >= SUITED_HANDLE
+            holding = None
+    return {"pick_ups": picks, "first_try_carried": first_try, "carried": carried, "suited": suited}
+
+
+def _fraction(done: float, total: float) -> float:
+    return done / total if total else math.nan
+
+
+def _met(run: dict[str, Any]) -> bool:
+    audit = run["audit"]
+    return audit["tools_stowed"] == run["tools_total"] and audit["handovers_done"] == run["handovers_total"]
+
+
+def report(runs: list[dict[str, Any]]) -> dict[str, Any]:
+    """The benchmark's figures from every run's record."""
+    task = [r for r in runs if r["grasping"] == "task" and not r["faulty"]]
+    stow = [r for r in task if r["task"] == "tidy_4"]
+    hand = [r for r in task if r["task"] == "handover_2"]
+    baseline_hand = [r for r in runs if r["grasping"] == "baseline" and r["task"] == "handover_2"]
+    baseline_stow = [r for r in runs if r["grasping"] == "baseline" and r["task"] == "tidy_4"]
+    faulty = [r for r in runs if r["faulty"]]
+    identified = [p for r in task for p in r["audit"]["identified"].values()]
+    tools = sum(r["tools_total"] + r["handovers_total"] for r in task)
+    return {
+        "stowed_fraction": _fraction(sum(r["audit"]["tools_stowed"] for r in stow),
+                                     sum(r["tools_total"] for r in stow)),
+        "handover_fraction": _fraction(sum(r["audit"]["handovers_done"] for r in hand),
+                                       sum(r["handovers_total"] for r in hand)),
+        "identification_accuracy": _fraction(sum(p["correct"] for p in identified), len(identified)),
+        "grasp_success": _fraction(sum(r["first_try_carried"] for r in task), sum(r["pick_ups"] for r in task)),
+        "task_suitable_fraction": _fraction(sum(r["suited"] for r in task), sum(r["carried"] for r in task)),
+        "baseline_handover_fraction": _fraction(sum(r["audit"]["handovers_done"] for r in baseline_hand),
+                                                sum(r["handovers_total"] for r in baseline_hand)),
+        "baseline_stowed_fraction": _fraction(sum(r["audit"]["tools_stowed"] for r in baseline_stow),
+                                              sum(r["tools_total"] for r in baseline_stow)),
+        "faulty_complete_fraction": _fraction(sum(_met(r) for r in faulty), len(faulty)),
+        "replans_median": statistics.median(r["replans"] for r in faulty) if faulty else math.nan,
+        "sim_seconds_per_tool": _fraction(sum(r["sim_seconds"] for r in task), tools),
+        "wall_seconds_per_tool": _fraction(sum(r["wall_seconds"] for r in task), tools),
+        "scenes_per_set": len(stow),
+    }
+
+
+def _table(runs: list[dict[str, Any]]) -> str:
+    rows = [("set", "scenes", "complete (truth)", "stowed", "handed", "replans (median)", "sim s/run", "wall s/run")]
+    for label, task, grasping, faulty in (("stow, task grasps", "tidy_4", "task", False),
+                                          ("stow, baseline", "tidy_4", "baseline", False),
+                                          ("stow, drops p=0.2", "tidy_4", "task", True),
+                                          ("handover, task grasps", "handover_2", "task", False),
+                                          ("handover, baseline", "handover_2", "baseline", False),
+                                          ("handover, drops p=0.2", "handover_2", "task", True)):
+        group = [r for r in runs if r["task"] == task and r["grasping"] == grasping and r["faulty"] == faulty]
+        if not group:
+            continue
+        rows.append((label, str(len(group)), f"{sum(_met(r) for r in group)}/{len(group)}",
+                     f"{sum(r['audit']['tools_stowed'] for r in group)}/{sum(r['tools_total'] for r in group)}",
+                     f"{sum(r['audit']['handovers_done'] for r in group)}/{sum(r['handovers_total'] for r in group)}",
+                     f"{statistics.median(r['replans'] for r in group):.0f}",
+                     f"{statistics.median(r['sim_seconds'] for r in group):.1f}",
+                     f"{statistics.median(r['wall_seconds'] for r in group):.1f}"))
+    widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]))]
+    return "\n".join("  ".join(c.rjust(w) for c, w in zip(r, widths, strict=True)) for r in rows)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--scenes", type=int, default=20, help="seeded scenes per set (default 20)")
+    parser.add_argument("--json", action="store_true", help="print one JSON object (the figures and every run)")
+    args = parser.parse_args()
+    runs = []
+    with tempfile.TemporaryDirectory() as scratch:
+        for task in ("tidy_4", "handover_2"):
+            for grasping, faults in (("task", None), ("baseline", None), ("task", DROP)):
+                for seed in range(args.scenes):
+                    label = f"{task}-{grasping}-{'faulty' if faults else 'clean'}-{seed}"
+                    runs.append(_run(task, seed, Path(scratch) / label, grasping, faults))
+    figures = report(runs)
+    if args.json:
+        print(json.dumps({**figures, "runs": runs}, indent=2, default=str))
+        return
+    print(_table(runs))
+    print()
+    for key, value in figures.items():
+        print(f"{key:28s} {value:.3f}" if isinstance(value, float) else f"{key:28s} {value}")
+
+
+if __name__ == "__main__":
+    main()
