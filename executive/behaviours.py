@@ -22,6 +22,7 @@ from typing import Any
 import py_trees
 from py_trees.common import Status
 
+from joinery.planners.domain import TaskDomain
 from joinery.planners.pipeline import Start, plan_task
 from joinery.planners.result import Action, PlanResult, PlanStatus, State
 from joinery.skills.api import SkillCall, SkillOutcome, SkillRun
@@ -30,7 +31,7 @@ from .runtime import Runtime
 
 log = logging.getLogger(__name__)
 
-OBSERVED, PLAN = "observed", "plan"
+OBSERVED, PLAN, PLANNING = "observed", "plan", "planning"
 JOIN_SECONDS = 30.0
 """Longest wait for a cancelled planner thread to stop (clingo is interrupted at once)."""
 
@@ -75,6 +76,7 @@ class Plan(_Behaviour):
     def _register(self, blackboard: py_trees.blackboard.Client) -> None:
         blackboard.register_key(OBSERVED, access=py_trees.common.Access.READ)
         blackboard.register_key(PLAN, access=py_trees.common.Access.WRITE)
+        blackboard.register_key(PLANNING, access=py_trees.common.Access.WRITE)
         self.thread: threading.Thread | None = None
 
     def initialise(self) -> None:
@@ -87,13 +89,14 @@ class Plan(_Behaviour):
         self.error: str | None = None
         self.cancel = threading.Event()
         start = self.blackboard.get(OBSERVED)
+        self.planning = rt.task.planning  # the problems as the task is now known; Execute replays with them
         self.thread = threading.Thread(target=self._plan, args=(start, self.cancel), name=self.name, daemon=True)
         _THINKING.add(self)
         self.thread.start()
 
     def _plan(self, start: Start, cancel: threading.Event) -> None:
         try:
-            self.result = plan_task(self.runtime.task.planning, self.runtime.options, start, cancel=cancel)
+            self.result = plan_task(self.planning, self.runtime.options, start, cancel=cancel)
         except Exception:  # reported on the blackboard's behalf, never lost
             self.error = traceback.format_exc()
 
@@ -118,6 +121,7 @@ class Plan(_Behaviour):
             rt.failed(f"no plan ({result.status.value}: {result.reason})")
             return Status.FAILURE
         self.blackboard.set(PLAN, result)
+        self.blackboard.set(PLANNING, self.planning)
         return Status.SUCCESS
 
     def terminate(self, new_status: Status) -> None:
@@ -153,10 +157,12 @@ class Execute(_Behaviour):
     def _register(self, blackboard: py_trees.blackboard.Client) -> None:
         blackboard.register_key(OBSERVED, access=py_trees.common.Access.READ)
         blackboard.register_key(PLAN, access=py_trees.common.Access.READ)
+        blackboard.register_key(PLANNING, access=py_trees.common.Access.READ)
         self.run: SkillRun | None = None
 
     def initialise(self) -> None:
         self.plan: PlanResult = self.blackboard.get(PLAN)
+        self.planning: TaskDomain = self.blackboard.get(PLANNING)
         self.index = 0
         self.expected: State = self.blackboard.get(OBSERVED).fine
         self.run = None
@@ -205,9 +211,13 @@ class Execute(_Behaviour):
         return SkillOutcome(False, f"skill {call.name} ({where}) raised {type(exc).__name__}: {exc}")
 
     def _advance(self, action: Action) -> None:
-        system = self.runtime.task.planning.fine_system
-        if system.check(self.expected, action) is None:
+        """What the plan expects after ``action``, by the problems it was planned with."""
+        system = self.planning.fine_system
+        problem = system.check(self.expected, action)
+        if problem is None:
             self.expected = system.apply(self.expected, action)
+        else:
+            log.warning("%s: %s does not apply to the expected state (%s)", self.name, action, problem)
         self.index += 1
 
     def _start(self, action: Action) -> None:

@@ -190,9 +190,6 @@ def test_a_class_the_workbench_lacks_stops_after_the_replan_budget(tooltidy, tmp
     assert reason.endswith(f"after {config.max_replans} replan(s)")
 
 
-@pytest.mark.xfail(reason="Execute._advance checks the action against task.planning as believed after the action "
-                          "(the renamed tool is no observed tool then), so the expectation is not advanced and the "
-                          "replan reason lists a stale uncertain(T)", strict=False)
 def test_the_expectation_after_a_renaming_look_is_the_plan_s(tooltidy, tmp_path):
     _, tree, runtime, _ = _run(tooltidy, tmp_path, extra=(("cup", (0.60, -0.40, 0.0)),),
                                looks_like={"extra_1": ("hammer", 0.6)})
@@ -201,9 +198,6 @@ def test_the_expectation_after_a_renaming_look_is_the_plan_s(tooltidy, tmp_path)
     assert "('uncertain', 'hammer_1')" not in replan["reason"]  # identify_f removed it from what the plan expects
 
 
-@pytest.mark.xfail(reason="observing.robot_location puts the robot at the nearest known location however far: after "
-                          "a slip (at_T and above_T forgotten) the robot, far below view_2, is believed at view_2 "
-                          "and the plan looks from there without moving", strict=False)
 def test_after_a_slip_the_robot_moves_to_a_view_before_looking(tooltidy, tmp_path):
     _, tree, runtime, _ = _run(tooltidy, tmp_path, slips=1)
     assert _tick_to_end(tree, runtime) is Status.SUCCESS

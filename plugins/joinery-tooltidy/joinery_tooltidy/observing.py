@@ -25,7 +25,7 @@ from joinery.planners.result import Fluent, State
 from .belief import HANDED, STOWED
 from .context import TidyContext
 from .fluents import grasped_for, handed, seen, stowed, uncertain
-from .model import ROBOT
+from .model import HOME, ROBOT
 from .planning import TidyPlanning
 
 log = logging.getLogger(__name__)
@@ -48,8 +48,10 @@ def sense_hand(context: TidyContext) -> str | None:
 
 def robot_location(context: TidyContext) -> str:
     """Where the robot is: the location its last move ended at while the gripper is within
-    ``NEAR`` of it (a pick-up or a look leaves it there), else the fine location whose gripper
-    pose (as now believed) is nearest the measured gripper."""
+    ``NEAR`` of it (a pick-up or a look leaves it there), else the fine location nearest the
+    measured gripper (gripper poses as now believed) if within ``NEAR``, else ``home``: a plan
+    from there starts by moving (every move goes to its goal from wherever the arm is), so no
+    look or grasp is planned where the arm is not."""
     here = context.world.gripper_pose().position
     locations = context.model().locations
     last = context.belief.at
@@ -57,7 +59,8 @@ def robot_location(context: TidyContext) -> str:
         return last
     names = list(locations)
     distances = [float(np.linalg.norm(context.location_pose(n).position - here)) for n in names]
-    return names[int(np.argmin(distances))]
+    nearest = int(np.argmin(distances))
+    return names[nearest] if distances[nearest] <= NEAR else HOME
 
 
 def observe(context: TidyContext) -> Start:
