@@ -98,7 +98,7 @@ def test_a_held_tool_is_stowed_in_its_pocket(tooltidy, context, true_look, name)
     assert context.belief.done == {name: tooltidy.belief.STOWED}
     assert outcome.data["touched_board"] is False and outcome.data["tilt"] < math.radians(2)
     assert outcome.data["horizontal"] <= 0.010
-    assert seconds < 2.0  # open, settle 0.5 s, back out
+    assert seconds < 4.0  # open, settle 0.5 s, back out, up above the pocket to look in
 
 
 def test_a_tool_released_20_mm_off_its_pocket_is_not_stowed(tooltidy, context):  # the wrist camera's look
@@ -130,13 +130,10 @@ def test_a_hammer_held_by_its_head_is_handed_over_by_its_handle(tooltidy, contex
     outcome = drive(tooltidy.placing.HandOverF(), context, SkillCall("hand_over_f", ("rob", name)), world, 10.0)
     assert outcome.success, outcome.message
     assert outcome.data["handle_fraction"] >= 0.8
-    hold = world.person_holds()
-    assert hold is not None and hold.tool == name and world.held() is None
+    assert world.person_holds() is None and world.held() is None  # the person put it away, hand open again
+    assert world.handed_over == {name: outcome.data["handle_fraction"]}
+    assert np.linalg.norm(world.pose(name).position[:2] - np.array(tooltidy.world.PUT_AWAY[:2])) < 0.05
     assert context.belief.done == {name: tooltidy.belief.HANDED} and context.belief.held is None
-    before = world.pose(name).position
-    for _ in range(round(1.0 / world.dt)):
-        world.step()
-    assert np.linalg.norm(world.pose(name).position - before) < 0.005  # the person holds it up
 
 
 def test_a_screwdriver_held_by_its_handle_is_not_handed_over(tooltidy, context):

@@ -65,7 +65,8 @@ def _tick(tree, runtime: Runtime) -> None:
         time.sleep(0.001)
 
 
-def _tick_to_end(tree, runtime: Runtime, seconds: float = 30.0) -> Status:
+def _tick_to_end(tree, runtime: Runtime, seconds: float = 600.0) -> Status:
+    """Tick until the tree ends; ``seconds`` of wall time only guard against a hang (no timing is checked)."""
     end = time.monotonic() + seconds
     while time.monotonic() < end:
         _tick(tree, runtime)
