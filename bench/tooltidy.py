@@ -1,8 +1,8 @@
 """Tool Tidy benchmark: whole seeded tasks through the executive, judged by the simulation's truth.
 
-    .venv/bin/python bench/tooltidy.py [--scenes N] [--json]
+    .venv/bin/python bench/tooltidy.py [--scenes N] [--json] [--runs FILE] [--from FILE]
 
-Four sets of N seeded scenes (default 20): four tools stowed (``tidy_4``) and two handed
+Six sets of N seeded scenes (default 20): four tools stowed (``tidy_4``) and two handed
 over (``handover_2``), each with the task-oriented grasps, with the baseline grasp (no task
 model) and with faults (the tool drops out of the hand as a carry starts, p = 0.2 per
 pick-up). A scene's seed lays the tools out; its held-out instances cycle through five
@@ -44,6 +44,9 @@ REPO = Path(__file__).resolve().parent.parent
 TASKS = REPO / "plugins" / "joinery-tooltidy" / "tasks"
 INSTANCE_SETS = 5
 DROP = {"pick_up_for_f": 0.2}
+SETS = tuple((task, grasping, faults) for task in ("tidy_4", "handover_2")
+             for grasping, faults in (("task", None), ("baseline", None), ("task", DROP)))
+"""(task file, grasping, faults) of the six sets."""
 LEVEL = math.radians(10.0)
 SUITED_HANDLE = 0.8
 
@@ -55,6 +58,7 @@ def _run(task: str, seed: int, out: Path, grasping: str = "task", faults: dict[s
     config = replace(config, task=settings, output=out, seed=seed, faults=faults or {},
                      simulation=replace(config.simulation, gif=False))
     summary = run_task(config).as_dict()
+    summary.setdefault("audit", {"tools_stowed": 0, "handovers_done": 0, "tools": {}, "identified": {}})
     events = [e for e in read_events(out / "events.jsonl") if e["kind"] == "action_end"]
     record = {"task": task, "seed": seed, "grasping": grasping, "faulty": bool(faults), **summary,
               **_grasps(events)}
@@ -151,14 +155,21 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenes", type=int, default=20, help="seeded scenes per set (default 20)")
     parser.add_argument("--json", action="store_true", help="print one JSON object (the figures and every run)")
+    parser.add_argument("--runs", type=Path, help="append every run's record to this JSON-lines file as it ends")
+    parser.add_argument("--from", dest="source", type=Path, help="report on the runs of such a file, run nothing")
     args = parser.parse_args()
-    runs = []
-    with tempfile.TemporaryDirectory() as scratch:
-        for task in ("tidy_4", "handover_2"):
-            for grasping, faults in (("task", None), ("baseline", None), ("task", DROP)):
-                for seed in range(args.scenes):
+    if args.source is not None:
+        runs = [json.loads(line) for line in args.source.read_text().splitlines() if line.strip()]
+    else:
+        runs = []
+        with tempfile.TemporaryDirectory() as scratch:
+            for seed in range(args.scenes):  # seed by seed, so that a partial record covers every set
+                for task, grasping, faults in SETS:
                     label = f"{task}-{grasping}-{'faulty' if faults else 'clean'}-{seed}"
                     runs.append(_run(task, seed, Path(scratch) / label, grasping, faults))
+                    if args.runs is not None:
+                        with args.runs.open("a") as log:
+                            log.write(json.dumps(runs[-1], default=str) + "\n")
     figures = report(runs)
     if args.json:
         print(json.dumps({**figures, "runs": runs}, indent=2, default=str))
