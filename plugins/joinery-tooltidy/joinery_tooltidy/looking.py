@@ -46,9 +46,14 @@ def _keypoints(object_class: str) -> TrainedModel:
 
 
 def default_perceiver(context: TidyContext) -> Perceiver:
-    """The task's perceiver with the stored default models (loaded, or trained, once per process)."""
-    return Perceiver(context.world.settings, context.pockets, _identifier(), _keypoints,
-                     context.tidy.identify_threshold)
+    """The task's perceiver with the stored default models (loaded, or trained, once per process).
+
+    Keypoints are triangulated for the classes the task hands over: the handover grasp's task
+    model needs them; a stow's grasp (the centre preference) and the baseline need the surface only.
+    """
+    settings = context.world.settings
+    return Perceiver(settings, context.pockets, _identifier(), _keypoints, context.tidy.identify_threshold,
+                     frozenset(settings.handover))
 
 
 PerceiverFactory = Callable[[TidyContext], Perceiver]

@@ -257,9 +257,12 @@ class Perceiver:
     threshold."""
 
     def __init__(self, settings: TidySettings, pockets: tuple[Pocket, ...], identifier: Identifier,
-                 keypoints: Callable[[str], TrainedModel], threshold: float = 0.8):
+                 keypoints: Callable[[str], TrainedModel], threshold: float = 0.8,
+                 keypoint_classes: frozenset[str] | None = None):
         self.settings, self.pockets, self.identifier = settings, pockets, identifier
         self.keypoints, self.threshold = keypoints, threshold
+        self.keypoint_classes = keypoint_classes
+        """The classes whose keypoints are triangulated (None: every class); the others get their surface only."""
         self._tray = _board.tray(settings.board, pockets)
 
     # -- the workbench -----------------------------------------------------------------------
@@ -327,7 +330,8 @@ class Perceiver:
         used: tuple[tuple[int, ...], ...] = ()
         detections: tuple[np.ndarray, ...] = ()
         frames: tuple[KeypointFrame, ...] = ()
-        if len(seen) >= 2:
+        wanted = self.keypoint_classes is None or object_class in self.keypoint_classes
+        if len(seen) >= 2 and wanted:
             keypoints, kept, detections = locate_keypoints(self.keypoints(object_class),
                                                            [replace(views[i], mask=masks[i]) for i in seen])
             used = tuple(tuple(seen[j] for j in inliers) for inliers in kept)
@@ -336,7 +340,7 @@ class Perceiver:
             except PerceptionError as error:
                 log.warning("%s at %s: no keypoint frames (%s)", object_class,
                             np.round(segment.centroid, 3).tolist(), error)
-        else:
+        elif wanted:
             log.warning("%s at %s: seen in %d view(s), no keypoints triangulated", object_class,
                         np.round(segment.centroid, 3).tolist(), len(seen))
         return PerceivedObject(object_class, surface, names, keypoints, instance.links, instance.link_parts, frames,
