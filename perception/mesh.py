@@ -48,6 +48,23 @@ class Mesh:
         return Mesh(np.concatenate(vertices), np.concatenate(triangles), np.concatenate(labels),
                     np.concatenate(solids), tuple(parts))
 
+    @staticmethod
+    def joined(meshes: Sequence[Mesh]) -> Mesh:
+        """Several meshes as one, each keeping its parts (renumbered; names in order) and solids."""
+        vertices, triangles, parts, solids = [], [], [], []
+        names: list[str] = []
+        offset = solid_count = 0
+        for mesh in meshes:
+            vertices.append(mesh.vertices)
+            triangles.append(mesh.triangles + offset)
+            parts.append(mesh.parts + len(names))
+            solids.append(mesh.solids + solid_count)
+            names.extend(mesh.part_names)
+            offset += len(mesh.vertices)
+            solid_count += int(mesh.solids.max()) + 1
+        return Mesh(np.concatenate(vertices), np.concatenate(triangles), np.concatenate(parts),
+                    np.concatenate(solids), tuple(names))
+
     def transformed(self, transform: np.ndarray) -> Mesh:
         """The mesh moved by a 4x4 rigid transform."""
         moved = self.vertices @ transform[:3, :3].T + transform[:3, 3]

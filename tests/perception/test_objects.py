@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from joinery.errors import PerceptionError
+from joinery.perception.mesh import Mesh
 from joinery.perception.objects import OBJECT_CLASSES, ObjectInstance, make_instance
 
 INDICES = (0, 1, 2, 7)
@@ -115,3 +116,14 @@ def test_bad_input() -> None:
         make_instance("cup", -1)
     with pytest.raises(PerceptionError, match="nose.*rim_centre"):
         make_instance("cup", 0).keypoint("nose")
+
+
+def test_joined_meshes_keep_each_mesh_s_parts_and_solids() -> None:
+    a, b = make_instance("hammer", 1000).mesh, make_instance("cup", 1000).mesh
+    joined = Mesh.joined([a, b])
+    assert joined.part_names == a.part_names + b.part_names
+    assert len(joined.vertices) == len(a.vertices) + len(b.vertices)
+    second = joined.parts >= len(a.part_names)
+    assert np.array_equal(joined.triangles[second] - len(a.vertices), b.triangles)
+    assert np.array_equal(joined.parts[second] - len(a.part_names), b.parts)
+    assert joined.solids[second].min() == a.solids.max() + 1

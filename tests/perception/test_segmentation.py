@@ -35,24 +35,13 @@ Z = np.array([0.0, 0.0, 1.0])
 def _scene(placed: list[tuple[str, float, tuple[float, float]]]) -> tuple[Scene, np.ndarray]:
     """Instances 1000 of the classes at (yaw, (x, y)) on the table, joined into one mesh; the
     object number (-1: none) of every part of the joined mesh."""
-    vertices, triangles, parts, solids, names, colours, owner = [], [], [], [], [], [], []
-    offset = part_count = solid_count = 0
+    meshes, colours, owner = [], [], []
     for number, (object_class, yaw, (x, y)) in enumerate(placed):
         instance = make_instance(object_class, 1000)
-        mesh = instance.mesh.transformed(pose_of(rotation_about(Z, yaw), np.array([x, y, 0.0])))
-        vertices.append(mesh.vertices)
-        triangles.append(mesh.triangles + offset)
-        parts.append(mesh.parts + part_count)
-        solids.append(mesh.solids + solid_count)
-        names.extend(f"{number}:{name}" for name in mesh.part_names)
+        meshes.append(instance.mesh.transformed(pose_of(rotation_about(Z, yaw), np.array([x, y, 0.0]))))
         colours.append(instance.colours)
-        owner.extend([number] * len(mesh.part_names))
-        offset += len(mesh.vertices)
-        part_count += len(mesh.part_names)
-        solid_count += int(mesh.solids.max()) + 1
-    joined = Mesh(np.concatenate(vertices), np.concatenate(triangles), np.concatenate(parts),
-                  np.concatenate(solids), tuple(names))
-    return Scene(joined, np.eye(4), np.concatenate(colours)), np.array(owner)
+        owner.extend([number] * len(instance.mesh.part_names))
+    return Scene(Mesh.joined(meshes), np.eye(4), np.concatenate(colours)), np.array(owner)
 
 
 def _cloud(scene: Scene, owner: np.ndarray, seed: int = 0, views: int = 3, target: np.ndarray | None = None,

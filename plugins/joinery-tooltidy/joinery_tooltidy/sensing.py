@@ -59,24 +59,10 @@ def cell_scene(world: TidyWorld) -> tuple[Scene, np.ndarray]:
         instance = _instance(tool.object_class, tool.instance)
         pieces.append((instance.mesh.transformed(world.pose(name).matrix()), instance.colours, number))
     pieces += [(m, np.array([BOARD_COLOUR]), -1) for m in _board_meshes(world)]
-    vertices, triangles, parts, solids, colours = [], [], [], [], []
-    names: list[str] = []
-    owner: list[int] = []
-    offset = part_count = solid_count = 0
-    for mesh, albedo, number in pieces:
-        vertices.append(mesh.vertices)
-        triangles.append(mesh.triangles + offset)
-        parts.append(mesh.parts + part_count)
-        solids.append(mesh.solids + solid_count)
-        names.extend(mesh.part_names)
-        colours.append(albedo)
-        owner.extend([number] * len(mesh.part_names))
-        offset += len(mesh.vertices)
-        part_count += len(mesh.part_names)
-        solid_count += int(mesh.solids.max()) + 1
-    joined = Mesh(np.concatenate(vertices), np.concatenate(triangles), np.concatenate(parts),
-                  np.concatenate(solids), tuple(names))
-    return Scene(joined, np.eye(4), np.concatenate(colours)), np.array(owner, dtype=np.int64)
+    joined = Mesh.joined([mesh for mesh, _, _ in pieces])
+    colours = np.concatenate([albedo for _, albedo, _ in pieces])
+    owner = np.concatenate([np.full(len(mesh.part_names), number, dtype=np.int64) for mesh, _, number in pieces])
+    return Scene(joined, np.eye(4), colours), owner
 
 
 def capture(world: TidyWorld, camera: Camera, rng: np.random.Generator, scale: float = 0.5) -> View:
