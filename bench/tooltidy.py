@@ -1,6 +1,6 @@
 """Tool Tidy benchmark: whole seeded tasks through the executive, judged by the simulation's truth.
 
-    .venv/bin/python bench/tooltidy.py [--scenes N] [--json] [--runs FILE] [--from FILE]
+    .venv/bin/python bench/tooltidy.py [--scenes N] [--first K] [--json] [--runs FILE] [--from FILE ...]
 
 Six sets of N seeded scenes (default 20): four tools stowed (``tidy_4``) and two handed
 over (``handover_2``), each with the task-oriented grasps, with the baseline grasp (no task
@@ -154,16 +154,19 @@ def _table(runs: list[dict[str, Any]]) -> str:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenes", type=int, default=20, help="seeded scenes per set (default 20)")
+    parser.add_argument("--first", type=int, default=0, help="seed of the first scene (default 0)")
     parser.add_argument("--json", action="store_true", help="print one JSON object (the figures and every run)")
     parser.add_argument("--runs", type=Path, help="append every run's record to this JSON-lines file as it ends")
-    parser.add_argument("--from", dest="source", type=Path, help="report on the runs of such a file, run nothing")
+    parser.add_argument("--from", dest="sources", type=Path, nargs="+",
+                        help="report on the runs of such files (runs of one seed and set counted once), run nothing")
     args = parser.parse_args()
-    if args.source is not None:
-        runs = [json.loads(line) for line in args.source.read_text().splitlines() if line.strip()]
+    if args.sources:
+        read = [json.loads(line) for source in args.sources for line in source.read_text().splitlines() if line]
+        runs = list({(r["task"], r["grasping"], r["faulty"], r["seed"]): r for r in read}.values())
     else:
         runs = []
         with tempfile.TemporaryDirectory() as scratch:
-            for seed in range(args.scenes):  # seed by seed, so that a partial record covers every set
+            for seed in range(args.first, args.first + args.scenes):  # seed by seed: a partial record covers every set
                 for task, grasping, faults in SETS:
                     label = f"{task}-{grasping}-{'faulty' if faults else 'clean'}-{seed}"
                     runs.append(_run(task, seed, Path(scratch) / label, grasping, faults))
