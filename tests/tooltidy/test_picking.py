@@ -69,6 +69,7 @@ def test_a_tool_moved_after_perception_is_missed_three_times_then_given_up(toolt
     assert not outcome.success and "3 tried" in outcome.message, outcome.message
     assert outcome.message.count("the fingers closed") + outcome.message.count("stopped") == 3
     assert cell.held() is None and context.belief.held is None
+    assert not context.belief.explored and not context.belief.tools  # the next plan perceives it again
 
 
 def test_a_tool_not_perceived_is_refused_a_malformed_call_raises(tooltidy, cell, tmp_path_factory):

@@ -9,11 +9,14 @@ skipped (``grasps.reachable``: pregrasp, grasp and lifted poses), at most ``TRIE
 
 1. open the fingers to the grasp's approach gap, joint motion to the pregrasp
    (``TidySkillSettings.approach`` back along the gripper's axis), a line in;
-2. close the fingers (the world attaches the tool once both touch it);
+2. close the fingers (the world attaches whatever tool both fingers touch);
 3. fingers that missed open again and the gripper backs out to the pregrasp: the next candidate;
 4. a grasped tool is lifted ``TidySkillSettings.lift`` straight up (the last of it by a joint
    motion where the line meets the arm's limits), then the hand is
    checked: it holds T and its fingers are not shut.
+
+When no candidate works (none reachable, every try missed) the belief forgets the workbench:
+the next plan perceives the tool again (a try may have nudged it) before picking it up.
 
 On success the belief records the grasp in hand (``HeldGrasp``: the gripper in the tool's
 perceived frame, ``world.planar(placement)``). The outcome's data: the grasp task, score,
@@ -163,6 +166,8 @@ class PickUpForF:
             return SkillOutcome(True, f"holding {tool} for {purpose} ({task} grasp {grasp.rank}, score "
                                       f"{grasp.score:.3f}, try {len(failures) + 1}, fingers at {gap * 1000:.1f} mm)",
                                 data)
+        # no grasp worked on this perception of the tool (a try may have nudged it): perceive it again
+        belief.forget_workbench(f"no grasp of {tool} worked")
         if not choice.grasps:
             return SkillOutcome(False, f"{call}: none of the {choice.found} {task} grasps synthesis found "
                                        "approaches from above", data)
