@@ -1,12 +1,13 @@
-"""joinery-tooltidy: Tool Tidy as a Joinery task-domain plugin (task files, planning, the simulated cell).
+"""joinery-tooltidy: Tool Tidy as a Joinery task-domain plugin (see the distribution's README).
 
-Public surface: ``plugin`` (``TidyDomain``, the ``joinery.domains`` hook), ``settings``
-(the task file's keys, ``TidySettings``), ``scene`` (held-out instances, seeded tool
-poses, the shadow board's pockets), ``geometry`` (convex outlines), ``model`` (places,
-fine locations and the tools as observed), ``planning`` (``TidyPlanning``, the planners'
-``TaskDomain``), ``transitions`` (its transition systems), ``fluents``,
-and the simulated cell: ``world`` (``TidyWorld``), ``board`` (the tray's boxes) and
-``person`` (the person's hand). The ASP
-programs ``abstract.lp``, ``coarse.lp`` and ``fine.lp`` lie beside these modules; coarse
-and fine extend the general robot domain.
+Public surface: ``plugin`` (``TidyDomain``, ``TidyCellTask``, the ``joinery.domains`` hook),
+``skills`` (the ``joinery.skills`` hook), ``settings`` (the task file's keys), ``scene``
+(held-out instances, seeded poses, pockets), ``geometry``, ``model`` (places, fine
+locations, the tools as observed), ``planning`` and ``transitions`` (the planners'
+``TaskDomain``), ``fluents``; the cell: ``world`` (``TidyWorld``), ``board``, ``person``;
+the agent: ``belief``, ``context``, ``observing``, ``faults``; its skills: ``moving``,
+``looking``, ``picking`` (with ``grasps``), ``placing``; perception in the cell:
+``sensing`` (the wrist camera's views) and ``perceiving`` (views to perceived tools). The
+ASP programs ``abstract.lp``, ``coarse.lp``, ``fine.lp`` and the tree ``tree.yaml`` lie
+beside these modules; coarse and fine extend the general robot domain.
 """
