@@ -22,16 +22,19 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from joinery.errors import SkillError
+from joinery.perception.camera import D415
 from joinery.se3 import Pose
 from joinery.skills.context import SkillSettings
 
 from . import board as _board
 from .belief import Belief
-from .model import TidyModel
+from .model import HOVER, TidyModel
 from .scene import Pocket
 from .world import TidyWorld, planar
 
 DOWN = np.array([0.0, 0.0, -1.0])
+LOOK_MARGIN = 0.02
+"""Margin (m) around a pocket's outline that a look into it keeps in view."""
 PREGRASP = 0.20
 """Height (m) of ``at_T`` above the table: where a pick-up starts its approach."""
 
@@ -104,6 +107,24 @@ class TidyContext:
             pocket = next(p for p in self.pockets if name.endswith(p.name))
             return self.tool_target(pocket, float(position[2])) @ held.gripper_in_tool
         return Pose.from_axes(np.array([1.0, 0.0, 0.0]), DOWN, position)
+
+    def pocket_look_pose(self, pocket: Pocket) -> Pose:
+        """The gripper pose from which the wrist camera, looking straight down, has all of ``pocket``
+        in view: the camera over the outline's centre, its image's width along the outline's long
+        axis, at least ``HOVER`` above the pocket floor and higher for a long pocket (``LOOK_MARGIN``
+        around the outline)."""
+        world = self.world
+        camera_in_gripper = world.gripper_pose().inverse() @ world.wrist_camera_pose()
+        outline = pocket.outline
+        centre = (outline.min(axis=0) + outline.max(axis=0)) / 2
+        _, vectors = np.linalg.eigh(np.cov((outline - centre).T))
+        along = vectors[:, 1]
+        local = (outline - centre) @ np.column_stack([along, [-along[1], along[0]]])
+        half = np.abs(local).max(axis=0) + LOOK_MARGIN
+        k = D415.scaled(self.tidy.view_scale)
+        height = max(HOVER, float(half[0] * k.fx / k.cx), float(half[1] * k.fy / k.cy))
+        camera = Pose.from_axes(np.array([along[0], along[1], 0.0]), DOWN, np.array([*centre, _board.FLOOR + height]))
+        return camera @ camera_in_gripper.inverse()
 
     def tool_target(self, pocket: Pocket, height: float) -> Pose:
         """Where a held tool's frame goes over ``pocket``: its rest pose raised by ``height`` (m; at

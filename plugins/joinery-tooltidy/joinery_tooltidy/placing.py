@@ -153,7 +153,7 @@ class StowF:
         approach = context.tool_target(pocket, APPROACH) @ held.gripper_in_tool
         rise = float(approach.position[2] - commanded_pose(context).position[2])
         yield from _watched(_retreat(context, rise / max(-commanded_pose(context).axis(2)[2], 1e-3)), watch)
-        yield from _watched(move_to(context, context.location_pose(context.model().above(pocket_name))), watch)
+        yield from _watched(move_to(context, context.pocket_look_pose(pocket)), watch)
         context.belief.at = context.model().above(pocket_name)
         look = looking.look_into_pocket(context, pocket)
         data = {"touched_board": touched[0], "tilt": tilt, "horizontal": look.horizontal, "yaw": look.yaw}
