@@ -48,8 +48,9 @@ REACH = (-PALM[0] - PAD[0], 0.0, 0.0)
 """Where (hand frame, m) the pads' centre is: the middle of what the hand closes on."""
 STRETCH_GAP = 2 * PAD[2]
 """A gap (m) along the handle wider than the pads splits its free points into two stretches."""
-ROOM = PAD[2]
-"""Least length (m) of a free stretch of handle the hand takes a tool by: half its pads' length."""
+ROOM = 0.06
+"""Least length (m) of a free stretch of handle the person takes a tool by: room for a whole hand
+around the handle (a palm is 7-9 cm wide), not just for the simulated pads."""
 
 
 @dataclass(frozen=True)
