@@ -32,6 +32,21 @@ def test_unexplored_workbench_plans_perceive(tooltidy):
     assert [a.name for a in result.fine] == ["move_f", "look_f", "move_f", "look_f", "move_f", "look_f"]
 
 
+def test_a_robot_over_a_pocket_whose_tool_is_forgotten_finds_its_way_out(tooltidy):
+    """After a failed stow the workbench is forgotten: the pruned fine layer still has the moves out."""
+    from joinery.domains.robot.fluents import loc_f
+    from joinery.planners.pipeline import Start
+    settings = _read(tooltidy, _section("tidy_4"))
+    scene = tooltidy.scene.layout(settings, 0)
+    planning = tooltidy.planning.TidyPlanning(tooltidy.model.TidyModel(settings, scene.pockets, None))
+    fine = frozenset({loc_f("rob", f"in_{scene.pockets[0].name}")})
+    result = plan_task(planning, PlanOptions(prune=True), Start(planning.fine_system.project(fine), fine))
+    assert result.status is PlanStatus.SOLVED, result.reason
+    assert [str(a) for a in result.fine][:3] == [f"move_f(rob, approach_{scene.pockets[0].name})",
+                                                f"move_f(rob, above_{scene.pockets[0].name})",
+                                                "move_f(rob, above_board)"]
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("layers", [3, 2])
 @pytest.mark.parametrize(("name", "stowed", "handed"), [("tidy_4", 4, 0), ("handover_2", 0, 2), ("mixed_5", 3, 2)])

@@ -197,6 +197,11 @@ class TidyModel:
                     Location(self.target(pocket.name), BOARD, Pose.translation_only(r.x, r.y, 0.0))]
         return {loc.name: loc for loc in out}
 
+    def pocket_of(self, location: str) -> str | None:
+        """The pocket whose above, approach or target location ``location`` is (None: no pocket's)."""
+        return next((p.name for p in self.pockets
+                     if location in (self.above(p.name), self.approach(p.name), self.target(p.name))), None)
+
     def near(self, tool: str) -> frozenset[str]:
         """The locations of ``tool`` and of its own pocket (hover, table, above, approach, target)."""
         out = {self.above(tool), self.at(tool)} if tool in {t.name for t in self.on_bench} else set()
@@ -210,7 +215,8 @@ class TidyModel:
         return (HOME, self.views[0], self.above(BOARD), "handover")
 
     def edges(self, only: frozenset[str] | None = None) -> tuple[tuple[str, str], ...]:
-        """Fine moves (either direction); with ``only``, the tool and pocket edges of those tools alone (pruning)."""
+        """Fine moves (either direction); with ``only`` (tool and pocket names), the tool and pocket edges
+        of those tools and pockets alone (pruning)."""
         transit = self.transit
         pairs = [(a, b) for i, a in enumerate(transit) for b in transit[i + 1:]]
         pairs += list(zip(self.views[:-1], self.views[1:], strict=True))
@@ -218,7 +224,7 @@ class TidyModel:
             if only is None or tool.name in only:
                 pairs += [(self.views[0], self.above(tool.name)), (self.above(tool.name), self.at(tool.name))]
         for pocket in self.pockets:
-            if only is None or any(self.own_pocket.get(t) == pocket.name for t in only):
+            if only is None or pocket.name in only or any(self.own_pocket.get(t) == pocket.name for t in only):
                 q = pocket.name
                 pairs += [(self.above(BOARD), self.above(q)), (self.above(q), self.approach(q)),
                           (self.approach(q), self.target(q))]

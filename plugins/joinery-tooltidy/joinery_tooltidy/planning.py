@@ -134,11 +134,15 @@ class TidyPlanning:
         return frozenset(state)
 
     def fine_problem(self, state: State, before: State, action: Action, after: State, prune: bool) -> Problem:
-        """With ``prune``, only the moves near the tools the action names, the robot carries or the robot is at."""
+        """With ``prune``, only the moves near the tools the action names, the robot carries or the robot is
+        at, and out of the pocket the robot is over."""
         m = self.model
         here = location_of(state, ROBOT)
         only = {a for a in action.args if a in m.tool_names} | {f[2] for f in before if f[0] == "in_hand"}
         only |= {t for t in m.tool_names if here in m.near(t)}
+        pocket = m.pocket_of(here or "")
+        if pocket is not None:  # the robot is over a pocket whose tool may be forgotten: its way out
+            only.add(pocket)
         starts = tuple(("start", f) for f in sorted(before))
         facts = self._fine_facts(frozenset(only) if prune else None) + starts
         return Problem(f"fine {action}", FINE, facts, state, tuple(sorted(after)), 1, FINE_STEPS)
