@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import ast
 import csv
 import os
 import shutil
@@ -65,7 +66,8 @@ def test_the_installed_wheel_imports_and_plans(wheel, tmp_path):
                          timeout=120)
     assert run.returncode == 0, run.stderr
     lines = run.stdout.splitlines()
-    assert lines[0].startswith(str(site / "joinery" / "planners")) and lines[1] == "['beams']"
+    assert lines[0].startswith(str(site / "joinery" / "planners"))
+    assert "beams" in ast.literal_eval(lines[1])  # the wheel's domain (plugins installed beside it add theirs)
     plan = subprocess.run([sys.executable, "-m", "joinery.executive.cli", "plan", str(DATA / "d1.xml"),
                            "--beams", str(DATA / "ramp_beams.xml"), "--json"],
                           cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300)
