@@ -12,6 +12,8 @@ from collections.abc import Generator
 from dataclasses import dataclass, field
 from typing import Any, Protocol, runtime_checkable
 
+from joinery.errors import SkillError
+
 
 @dataclass(frozen=True)
 class SkillCall:
@@ -22,6 +24,12 @@ class SkillCall:
 
     def __str__(self) -> str:
         return f"{self.name}({', '.join(self.args)})"
+
+    def unpack(self, *names: str) -> tuple[str, ...]:
+        """The arguments, checked against the expected ``names`` (a call of another arity raises ``SkillError``)."""
+        if len(self.args) != len(names):
+            raise SkillError(f"{self}: expected arguments ({', '.join(names)}), got {len(self.args)}")
+        return self.args
 
 
 @dataclass(frozen=True)

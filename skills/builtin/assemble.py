@@ -29,7 +29,6 @@ from ..api import SkillCall, SkillOutcome, SkillRun
 from ..context import SkillContext
 from ..sim.motion import TimedPath, arc, line
 from ..sim.world import ROBOT
-from ._args import unpack
 from .arm import correct_held, follow_path, grip_transform, insert_limits, settle
 
 KINDS = ("square", "cap", "through", "rotate")
@@ -58,7 +57,7 @@ class Assemble:
         return context.location_of(beam, kind)
 
     def run(self, context: SkillContext, call: SkillCall) -> SkillRun:
-        _robot, joint = unpack(call, "robot", "joint")
+        _robot, joint = call.unpack("robot", "joint")
         beam = context.beam_of_joint(joint)
         world, s = context.world, context.settings
         if world.held() != beam:

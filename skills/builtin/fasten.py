@@ -21,7 +21,6 @@ from joinery.domains.beams.locations import LocationKind
 from ..api import SkillCall, SkillOutcome, SkillRun
 from ..context import SkillContext
 from ..sim.scene import PROFILE
-from ._args import unpack
 from .arm import insert_limits, line_move, open_fingers, ready_width, settle, wait
 
 START_ABOVE = 0.003
@@ -44,7 +43,7 @@ class Fasten:
     domains: tuple[str, ...] = ("beams",)
 
     def run(self, context: SkillContext, call: SkillCall) -> SkillRun:
-        _robot, male_joint, female_joint, peg = unpack(call, "robot", "male_joint", "female_joint", "peg")
+        _robot, male_joint, female_joint, peg = call.unpack("robot", "male_joint", "female_joint", "peg")
         world, s = context.world, context.settings
         c = context.world.connection_of(peg)
         if (c.male_joint, c.female_joint) != (male_joint, female_joint):

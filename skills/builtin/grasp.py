@@ -15,7 +15,6 @@ import numpy as np
 
 from ..api import SkillCall, SkillOutcome, SkillRun
 from ..context import SkillContext
-from ._args import unpack
 from .arm import close_fingers, commanded_pose, insert_limits, line_move, open_fingers, ready_width, wait
 
 DESCENT_RANGE = 0.05
@@ -32,7 +31,7 @@ class PickUpF:
     domains: tuple[str, ...] = ("beams",)
 
     def run(self, context: SkillContext, call: SkillCall) -> SkillRun:
-        _robot, part = unpack(call, "robot", "part")
+        _robot, part = call.unpack("robot", "part")
         thing = context.thing_of(part)
         world = context.world
         if world.held() is not None:
@@ -64,7 +63,7 @@ class PutdownF:
     domains: tuple[str, ...] = ("beams",)
 
     def run(self, context: SkillContext, call: SkillCall) -> SkillRun:
-        _robot, part = unpack(call, "robot", "part")
+        _robot, part = call.unpack("robot", "part")
         thing = context.thing_of(part)
         world = context.world
         if world.held() != thing:

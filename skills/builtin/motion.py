@@ -18,7 +18,6 @@ from joinery.se3 import pose_error
 
 from ..api import SkillCall, SkillOutcome, SkillRun
 from ..context import SkillContext
-from ._args import unpack
 from .arm import move_to, servo
 
 LOCAL_RANGE = 0.03
@@ -42,7 +41,7 @@ class MoveF:
     domains: tuple[str, ...] = ("beams",)
 
     def run(self, context: SkillContext, call: SkillCall) -> SkillRun:
-        _robot, location = unpack(call, "robot", "location")
+        _robot, location = call.unpack("robot", "location")
         goal = context.location_pose(location)
         try:
             result = yield from move_to(context, goal)
@@ -59,7 +58,7 @@ class MoveLocal:
     domains: tuple[str, ...] = ("beams",)
 
     def run(self, context: SkillContext, call: SkillCall) -> SkillRun:
-        _robot, location = unpack(call, "robot", "location")
+        _robot, location = call.unpack("robot", "location")
         goal = context.location_pose(location)
         d, _ = pose_error(context.world.gripper_pose(), goal)
         if d > LOCAL_RANGE:

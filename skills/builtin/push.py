@@ -17,7 +17,6 @@ from joinery.se3 import pose_error
 
 from ..api import SkillCall, SkillOutcome, SkillRun
 from ..context import SkillContext
-from ._args import unpack
 from .arm import (
     close_fingers,
     commanded_pose,
@@ -48,7 +47,7 @@ class Push:
     domains: tuple[str, ...] = ("beams",)
 
     def run(self, context: SkillContext, call: SkillCall) -> SkillRun:
-        _robot, beam = unpack(call, "robot", "beam")
+        _robot, beam = call.unpack("robot", "beam")
         world, s = context.world, context.settings
         if world.held() is not None:
             return SkillOutcome(False, f"cannot push {beam}: holding {world.held()}")

@@ -1,5 +1,5 @@
 """What every simulated cell with a Panda shares: its physics, the Panda, the Panda's
-grasp, the overview picture for the run's GIF, and closing.
+grasp, the control clock, the overview picture for the run's GIF, and closing.
 
 A cell (the beam cell ``SimWorld``, Tool Tidy's) builds ``physics``, ``panda`` and
 ``gripper`` and keeps its ``sim`` settings; what it holds and where is its own.
@@ -26,6 +26,35 @@ class PandaCell:
     panda: Panda
     gripper: Gripper
     sim: SimSettings
+    _steps: int
+    """Physics steps since time 0 (``_start_clock``)."""
+    _substeps: int
+    _period: float
+
+    def _start_clock(self) -> None:
+        """Time 0 of the cell: the steps taken while building it (settling included) do not count."""
+        self._steps, self._substeps, self._period = 0, self.sim.substeps, self.sim.control_period
+
+    def step(self) -> None:
+        """Advance one control period (the executive's ``World``)."""
+        self.physics.step(self._substeps)
+        self._steps += self._substeps
+        self.gripper.restore_collisions()
+
+    @property
+    def time(self) -> float:
+        """Simulated seconds since time 0."""
+        return self._steps * self.sim.time_step
+
+    @property
+    def steps(self) -> int:
+        """Control periods stepped since time 0."""
+        return self._steps // self._substeps
+
+    @property
+    def dt(self) -> float:
+        """One control period (s)."""
+        return self._period
 
     def gripper_pose(self) -> Pose:
         """World pose of the Panda's grasp target (z out of the hand, fingers along y)."""

@@ -101,9 +101,7 @@ class SimWorld(PandaCell):
         except BaseException:
             self.close()
             raise
-        self._steps = 0
-        self._substeps = settings.substeps
-        self._period = settings.control_period
+        self._start_clock()
         self._seats: dict[str, int] = {}
         self._pins: dict[str, tuple[int, ...]] = {}
         log.info("world for %s (seed %d): %d beams, %d pegs in %.3f s", task.name, seed,
@@ -153,28 +151,6 @@ class SimWorld(PandaCell):
                 if depth < -0.001:
                     log.warning("%s: %s and %s start %.1f mm inside one another (check the layout)",
                                 self.task.name, a.name, b.name, -depth * 1000)
-
-    # -- time -----------------------------------------------------------------
-    def step(self) -> None:
-        """Advance one control period."""
-        self.physics.step(self._substeps)
-        self._steps += self._substeps
-        self.gripper.restore_collisions()
-
-    @property
-    def time(self) -> float:
-        """Simulated seconds since the world was built."""
-        return self._steps * self.sim.time_step
-
-    @property
-    def steps(self) -> int:
-        """Control periods stepped since the world was built."""
-        return self._steps // self._substeps
-
-    @property
-    def dt(self) -> float:
-        """One control period (s)."""
-        return self._period
 
     # -- bodies ---------------------------------------------------------------
     @property

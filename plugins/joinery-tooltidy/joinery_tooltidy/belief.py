@@ -112,9 +112,6 @@ class Belief:
                   for t in self.finished.values()]
         return Observation(tuple(sorted(tools, key=lambda t: t.name)))
 
-    def seen_views(self) -> frozenset[str]:
-        return frozenset(self.view_names)
-
     def perceived(self, tools: list[PerceivedTool]) -> None:
         """The workbench's perception is in: its tools replace those not done."""
         self.tools = {t.name: t for t in tools}

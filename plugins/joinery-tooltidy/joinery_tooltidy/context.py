@@ -93,9 +93,10 @@ class TidyContext:
         raise SkillError(f"no pocket named {name} (pockets: {', '.join(p.name for p in self.pockets)})")
 
     # -- fine locations ---------------------------------------------------------------
-    def location_pose(self, name: str) -> Pose:
-        """The gripper's pose at fine location ``name`` as now believed (see the module docstring)."""
-        model = self.model()
+    def location_pose(self, name: str, model: TidyModel | None = None) -> Pose:
+        """The gripper's pose at fine location ``name`` as now believed (see the module docstring);
+        ``model``: the believed model when the caller has it already."""
+        model = model or self.model()
         location = model.locations.get(name)
         if location is None:
             raise SkillError(f"no fine location {name} in the cell as believed (known: {', '.join(model.locations)})")

@@ -20,7 +20,6 @@ from joinery.perception.keypoints import training
 from joinery.perception.keypoints.model import TrainedModel
 from joinery.perception.render import View
 from joinery.skills.api import SkillCall, SkillOutcome, SkillRun
-from joinery.skills.builtin._args import unpack
 from joinery.skills.builtin.arm import Gen, settle, wait
 
 from .context import TidyContext
@@ -76,7 +75,7 @@ class LookF:
     perceiver: PerceiverFactory = default_perceiver
 
     def run(self, context: TidyContext, call: SkillCall) -> SkillRun:
-        _robot, location = unpack(call, "robot", "view")
+        _robot, location = call.unpack("robot", "view")
         views = context.model().views
         if location not in views:
             raise SkillError(f"{call}: {location} is no view location (views: {', '.join(views)})")
@@ -113,7 +112,7 @@ class IdentifyF:
     perceiver: PerceiverFactory = default_perceiver
 
     def run(self, context: TidyContext, call: SkillCall) -> SkillRun:
-        _robot, name = unpack(call, "robot", "tool")
+        _robot, name = call.unpack("robot", "tool")
         belief = context.belief
         tool = belief.tools.get(name)
         if tool is None:

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from joinery.errors import SimulationError, SkillError
+from joinery.errors import SimulationError
 from joinery.se3 import Pose, pose_error
 from joinery.skills.api import SkillCall, SkillOutcome, SkillRun
 from joinery.skills.builtin.arm import PathResult, free_limits, joint_move, line_move, move_to
@@ -63,9 +63,7 @@ class MoveF:
     domains: tuple[str, ...] = DOMAINS
 
     def run(self, context: TidyContext, call: SkillCall) -> SkillRun:
-        if len(call.args) != 2:
-            raise SkillError(f"{call}: expected arguments (robot, location), got {len(call.args)}")
-        location = call.args[1]
+        _robot, location = call.unpack("robot", "location")
         world, held = context.world, context.belief.held
         holding = world.held()
         goal = goal_pose(context, location, held if holding is not None else None)

@@ -25,7 +25,7 @@ from joinery.planners.result import Fluent, State
 from .belief import HANDED, STOWED
 from .context import TidyContext
 from .fluents import grasped_for, handed, seen, stowed, uncertain
-from .model import HOME, ROBOT
+from .model import HOME, ROBOT, TidyModel
 from .planning import TidyPlanning
 
 log = logging.getLogger(__name__)
@@ -46,19 +46,19 @@ def sense_hand(context: TidyContext) -> str | None:
     return lost
 
 
-def robot_location(context: TidyContext) -> str:
+def robot_location(context: TidyContext, model: TidyModel) -> str:
     """Where the robot is: the location its last move ended at while the gripper is within
     ``NEAR`` of it (a pick-up or a look leaves it there), else the fine location nearest the
     measured gripper (gripper poses as now believed) if within ``NEAR``, else ``home``: a plan
     from there starts by moving (every move goes to its goal from wherever the arm is), so no
     look or grasp is planned where the arm is not."""
     here = context.world.gripper_pose().position
-    locations = context.model().locations
+    locations = model.locations
     last = context.belief.at
-    if last in locations and float(np.linalg.norm(context.location_pose(last).position - here)) <= NEAR:
+    if last in locations and float(np.linalg.norm(context.location_pose(last, model).position - here)) <= NEAR:
         return last
     names = list(locations)
-    distances = [float(np.linalg.norm(context.location_pose(n).position - here)) for n in names]
+    distances = [float(np.linalg.norm(context.location_pose(n, model).position - here)) for n in names]
     nearest = int(np.argmin(distances))
     return names[nearest] if distances[nearest] <= NEAR else HOME
 
@@ -68,7 +68,7 @@ def observe(context: TidyContext) -> Start:
     sense_hand(context)
     belief = context.belief
     model = context.model()
-    here = robot_location(context)
+    here = robot_location(context, model)
     state: set[Fluent] = {loc_f(ROBOT, here)} | {seen(v) for v in belief.view_names}
     held = belief.held.tool if belief.held is not None else None
     for tool in model.on_bench:

@@ -32,7 +32,7 @@ from typing import Any
 
 import numpy as np
 
-from joinery.errors import PerceptionError, SimulationError, SkillError
+from joinery.errors import PerceptionError, SimulationError
 from joinery.se3 import Pose
 from joinery.skills.api import SkillCall, SkillOutcome, SkillRun
 from joinery.skills.builtin.arm import (
@@ -118,9 +118,7 @@ class PickUpForF:
     domains: tuple[str, ...] = DOMAINS
 
     def run(self, context: TidyContext, call: SkillCall) -> SkillRun:
-        if len(call.args) != 3:
-            raise SkillError(f"{call}: expected arguments (robot, tool, purpose), got {len(call.args)}")
-        _robot, tool, purpose = call.args
+        _robot, tool, purpose = call.unpack("robot", "tool", "purpose")
         world, belief = context.world, context.belief
         if tool not in belief.tools:
             return SkillOutcome(False, f"{call}: {tool} is not a perceived tool (perceived: "

@@ -63,12 +63,6 @@ HANDLE_SHARE = 0.8
 """Least fraction of the person's held points on the handle for a handover to count."""
 
 
-def _tool_args(call: SkillCall, count: int) -> tuple[str, ...] | SkillOutcome:
-    if len(call.args) != count:
-        return SkillOutcome(False, f"{call}: expected {count} arguments, got {len(call.args)}")
-    return call.args
-
-
 def _tilt(pose: Pose) -> float:
     """Angle (rad) between a frame's z axis and the world's."""
     return math.acos(float(np.clip(pose.axis(2)[2], -1.0, 1.0)))
@@ -117,10 +111,7 @@ class StowF:
     domains: tuple[str, ...] = DOMAINS
 
     def run(self, context: TidyContext, call: SkillCall) -> SkillRun:
-        args = _tool_args(call, 3)
-        if isinstance(args, SkillOutcome):
-            return args
-        _robot, tool, pocket_name = args
+        _robot, tool, pocket_name = call.unpack("robot", "tool", "pocket")
         refused = _not_holding(context, tool, "stow")
         if refused is not None:
             return refused
@@ -214,10 +205,7 @@ class HandOverF:
     domains: tuple[str, ...] = DOMAINS
 
     def run(self, context: TidyContext, call: SkillCall) -> SkillRun:
-        args = _tool_args(call, 2)
-        if isinstance(args, SkillOutcome):
-            return args
-        _robot, tool = args
+        _robot, tool = call.unpack("robot", "tool")
         refused = _not_holding(context, tool, "hand over")
         if refused is not None:
             return refused

@@ -28,7 +28,6 @@ from joinery.skills.sim.settings import SimSettings
 from . import faults
 from .belief import Belief
 from .context import TidyContext, TidySkillSettings
-from .fluents import seen
 from .model import TidyModel
 from .observing import mismatches, observe
 from .placing import HANDLE_SHARE
@@ -119,7 +118,7 @@ class TidyCellTask:
         return mismatches(expected, observed)
 
     def needless(self, action: Action, world: World) -> str | None:
-        if action.name == "look_f" and seen(action.args[1]) in self.observe(world).fine:
+        if action.name == "look_f" and action.args[1] in self._context(world).belief.view_names:
             return "the workbench was already seen from there"
         return None
 

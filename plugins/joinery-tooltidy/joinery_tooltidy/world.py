@@ -118,8 +118,6 @@ class TidyWorld(PandaCell):
         self._vertices: dict[str, np.ndarray] = {}
         self.handed_over: dict[str, float] = {}
         """Tools the person took away, with the share of its grip that was on the handle."""
-        self._steps = 0
-        self._substeps, self._period = sim.substeps, sim.control_period
         try:
             self.physics.load_urdf(TABLE, "plane.urdf", fixed=True)
             self.panda = Panda(self.physics, finger_gap=sim.finger_gap, name=ROBOT)
@@ -133,6 +131,7 @@ class TidyWorld(PandaCell):
                 self._bodies[tool.name] = body
                 self._vertices[tool.name] = instance.mesh.vertices
             self.settle_steps = self.settle()
+            self._start_clock()
         except BaseException:
             self.close()
             raise
@@ -195,25 +194,8 @@ class TidyWorld(PandaCell):
     def step(self) -> None:
         """Advance one control period (the person's hand grasps what both pads touch, also a tool
         the Panda still holds: that is how a handover passes it on)."""
-        self.physics.step(self._substeps)
-        self._steps += self._substeps
+        super().step()
         self.person.update({n: (self._vertices[n], b.frame_in_com) for n, b in self._bodies.items()})
-        self.gripper.restore_collisions()
-
-    @property
-    def time(self) -> float:
-        """Simulated seconds since the world was built (settling not counted)."""
-        return self._steps * self.sim.time_step
-
-    @property
-    def steps(self) -> int:
-        """Control periods stepped since the world was built."""
-        return self._steps // self._substeps
-
-    @property
-    def dt(self) -> float:
-        """One control period (s)."""
-        return self._period
 
     # -- tools ----------------------------------------------------------------
     def _body(self, name: str) -> ObjectBody:
