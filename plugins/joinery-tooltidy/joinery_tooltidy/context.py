@@ -28,6 +28,7 @@ from joinery.skills.context import SkillSettings
 
 from . import board as _board
 from .belief import Belief
+from .geometry import principal_axis
 from .model import HOVER, TidyModel
 from .scene import Pocket
 from .world import TidyWorld, planar
@@ -118,8 +119,8 @@ class TidyContext:
         camera_in_gripper = world.gripper_pose().inverse() @ world.wrist_camera_pose()
         outline = pocket.outline
         centre = (outline.min(axis=0) + outline.max(axis=0)) / 2
-        _, vectors = np.linalg.eigh(np.cov((outline - centre).T))
-        along = vectors[:, 1]
+        angle, _ = principal_axis(outline)
+        along = np.array([math.cos(angle), math.sin(angle)])
         local = (outline - centre) @ np.column_stack([along, [-along[1], along[0]]])
         half = np.abs(local).max(axis=0) + LOOK_MARGIN
         k = D415.scaled(self.tidy.view_scale)

@@ -38,7 +38,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 import open3d as o3d
-from scipy.spatial import ConvexHull, cKDTree
+from scipy.spatial import cKDTree
 
 from joinery.errors import PerceptionError
 from joinery.perception.frames import KeypointFrame, link_frames
@@ -53,6 +53,7 @@ from joinery.perception.segmentation import Segment, Segmentation, TablePlane, s
 
 from . import board as _board
 from .belief import PerceivedTool
+from .geometry import convex_hull, principal_axis
 from .scene import Placement, Pocket
 from .settings import TidySettings
 
@@ -164,11 +165,6 @@ def _rotation(yaw: float) -> np.ndarray:
     return np.array([[c, -s], [s, c]])
 
 
-def _hull(xy: np.ndarray) -> np.ndarray:
-    """Counter-clockwise convex hull (M, 2) of points (N, 2)."""
-    return xy[ConvexHull(xy).vertices]
-
-
 def _boundary(polygon: np.ndarray, step: float = BOUNDARY_STEP) -> np.ndarray:
     """Points every ``step`` along the closed polygon's edges."""
     out = []
@@ -185,14 +181,6 @@ def _outside(polygon: np.ndarray, xy: np.ndarray) -> np.ndarray:
     normals = np.stack([edges[:, 1], -edges[:, 0]], axis=1)
     normals /= np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-12)
     return np.max(xy @ normals.T - np.einsum("ij,ij->i", normals, polygon)[None, :], axis=1)
-
-
-def _principal(xy: np.ndarray) -> tuple[float, float]:
-    """Angle (rad) of the principal axis of points (N, 2) and the ratio of their extents along and across it."""
-    centred = xy - xy.mean(axis=0)
-    values, vectors = np.linalg.eigh(centred.T @ centred / len(xy))
-    axis = vectors[:, 1]
-    return math.atan2(float(axis[1]), float(axis[0])), math.sqrt(values[1] / max(values[0], 1e-12))
 
 
 def _in_frame(outline: np.ndarray, place: Placement) -> np.ndarray:
@@ -228,12 +216,12 @@ def register(footprint: np.ndarray, outline: np.ndarray, yaws: Sequence[float] =
     top-down footprint points (N, 2, world), and the fit's mean residual (m). ICP starts from
     ``yaws`` and, with ``axes``, from the principal axes matched both ways (and across when round);
     without, only from ``yaws`` (a prior that rules out a half-turned fit of a near-symmetric outline)."""
-    data, model = _boundary(_hull(footprint)), _boundary(outline)
+    data, model = _boundary(convex_hull(footprint)), _boundary(outline)
     tree = cKDTree(model)
     starts = list(yaws)
     if axes:
-        data_axis, data_ratio = _principal(data)
-        model_axis, model_ratio = _principal(model)
+        data_axis, data_ratio = principal_axis(data)
+        model_axis, model_ratio = principal_axis(model)
         turns = (0.0, math.pi, math.pi / 2, -math.pi / 2) if min(data_ratio, model_ratio) < ROUND else (0.0, math.pi)
         starts += [data_axis - model_axis + t for t in turns]
     best: tuple[Placement, float] | None = None
@@ -360,7 +348,7 @@ class Perceiver:
                     best = Fit(placement, pocket.name, residual)
         if best is not None:
             return best
-        axis, _ = _principal(footprint)
+        axis, _ = principal_axis(footprint)
         along = footprint @ _rotation(axis)
         centre = (along.min(axis=0) + along.max(axis=0)) / 2 @ _rotation(axis).T
         return Fit(Placement(float(centre[0]), float(centre[1]), axis), None, math.inf)
@@ -370,7 +358,7 @@ class Perceiver:
         """``tool`` identified again from ``views`` (the segment over its footprint): the same
         tool with the new probability, or, when the class changed, perceived anew as that class."""
         measured, cloud = _measure(views, f"second look at {tool.name}")
-        footprint = _hull(tool.points[:, :2])
+        footprint = convex_hull(tool.points[:, :2])
         cloud = cloud.subset(_outside(footprint, cloud.points[:, :2]) <= NEAR)
         if len(cloud.points) < MIN_POINTS:
             raise PerceptionError(f"second look at {tool.name}: the views show only {len(cloud.points)} points "
