@@ -19,7 +19,9 @@ import pytest
 from joinery.errors import PerceptionError
 from joinery.perception import identification
 from joinery.perception.keypoints.training import load_or_train
+from joinery.perception.objects import make_instance
 from joinery.perception.segmentation import match_segments
+from joinery.se3 import Pose
 from joinery.skills.api import SkillCall, drive
 from tests.perception.helpers import TINY
 
@@ -112,6 +114,9 @@ def test_a_look_into_a_pocket_tells_stowed_from_not(tooltidy, models):
         rng = np.random.default_rng(2)
         for name in ("hammer_1", "spoon_1"):
             pocket = world.pockets[name]
+            # the tool's top lying on the workbench (its mesh there: a perception would measure the same)
+            vertices = make_instance(world.tools[name].object_class, world.tools[name].instance).mesh.vertices
+            height = float(world.pose(name).transform(vertices)[:, 2].max())
             put_arm(world, context.location_pose(f"above_{pocket.name}"))
             empty = perceiver.in_pocket([tooltidy.sensing.capture(world, world.wrist_camera(), rng)], pocket)
             assert empty.placement is None
@@ -119,14 +124,21 @@ def test_a_look_into_a_pocket_tells_stowed_from_not(tooltidy, models):
             for _ in range(30):
                 world.step()
             assert world.stowed(name)
-            look = tooltidy.looking.look_into_pocket(context, pocket, lambda _: perceiver)
-            assert look.horizontal < 0.004 and look.yaw < math.radians(2), look
+            look = tooltidy.looking.look_into_pocket(context, pocket, height, lambda _: perceiver)
+            assert look.horizontal < 0.004 and look.yaw < math.radians(2) and look.standing < 0.004, look
             world.set_pose(name, world.pocket_pose(name).shifted(np.array([0.02, 0.0, 0.008])))
             for _ in range(60):
                 world.step()
             assert not world.stowed(name)
-            off = tooltidy.looking.look_into_pocket(context, pocket, lambda _: perceiver)
+            off = tooltidy.looking.look_into_pocket(context, pocket, height, lambda _: perceiver)
             assert off.horizontal > 0.015, off
+            # propped: one end lifted 25 degrees (held there, as a wall would)
+            c, s = math.cos(0.44), math.sin(0.44)
+            propped = world.pocket_pose(name).shifted(np.array([0.0, 0.0, 0.02])) @ Pose.from_rotation(
+                np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]]))
+            world.set_pose(name, propped)
+            up = tooltidy.looking.look_into_pocket(context, pocket, height, lambda _: perceiver)
+            assert up.standing > 0.010, up
             world.set_pose(name, world.pocket_pose(name))
     finally:
         world.close()

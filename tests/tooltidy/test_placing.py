@@ -37,9 +37,9 @@ def true_look(tooltidy, monkeypatch):
     """The look into a pocket reports the true pose (the wrist camera's look from the approach
     height misjudges a long tool: a stowed hammer seen 39 mm off, 14 s of wall time)."""
 
-    def look_into_pocket(context, pocket):
+    def look_into_pocket(context, pocket, height=None):
         error = context.world.stow_error(pocket.tool)
-        return tooltidy.perceiving.PocketLook(tooltidy.scene.Placement(0.0, 0.0, 0.0), error.horizontal, error.yaw, 0)
+        return tooltidy.perceiving.PocketLook(tooltidy.scene.Placement(0.0, 0.0, 0.0), error.offset, error.yaw, 0)
 
     monkeypatch.setattr(tooltidy.looking, "look_into_pocket", look_into_pocket)
 
@@ -93,7 +93,7 @@ def test_a_held_tool_is_stowed_in_its_pocket(tooltidy, context, true_look, name)
     outcome, seconds = _stow(tooltidy, context, name)
     assert outcome.success, outcome.message
     error = world.stow_error(name)
-    assert error.horizontal <= 0.010 and error.yaw <= math.radians(10) and world.stowed(name)
+    assert error.offset <= 0.010 and error.yaw <= math.radians(10) and world.stowed(name)
     assert world.held() is None and context.belief.held is None
     assert context.belief.done == {name: tooltidy.belief.STOWED}
     assert outcome.data["touched_board"] is False and outcome.data["tilt"] < math.radians(2)
@@ -113,6 +113,18 @@ def test_a_tool_released_20_mm_off_its_pocket_is_not_stowed(tooltidy, context): 
     assert outcome.message.startswith(f"{name} is not stowed in pocket_{name}")
     assert outcome.data["horizontal"] > 0.010 and not context.world.stowed(name)
     assert context.belief.done == {} and context.belief.held is None  # let go, not done
+
+
+def test_a_stow_that_starts_beside_its_release_pose_moves_there_first(tooltidy, context, true_look):
+    name = "cup_1"
+    _grasp(tooltidy, context, name, GRASPS[name], "stow")
+    pocket = context.world.pockets[name].name
+    beside = context.location_pose(f"above_{pocket}").shifted(np.array([0.03, -0.02, 0.0]))
+    assert _run(context, arm.line_move(context, beside, arm.free_limits(context))).reached
+    outcome = drive(tooltidy.placing.StowF(), context, SkillCall("stow_f", ("rob", name, pocket)), context.world,
+                    10.0)
+    assert outcome.success, outcome.message
+    assert context.world.stowed(name) and context.belief.done == {name: tooltidy.belief.STOWED}
 
 
 def test_stow_refuses_without_the_tool_in_hand(tooltidy, context):

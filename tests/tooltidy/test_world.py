@@ -62,6 +62,24 @@ def test_a_tool_in_its_pocket_is_stowed_one_beside_it_is_not(tooltidy, cell):
         cell.set_pose(name, cell.workbench_pose(name).shifted(np.array([0.0, 0.0, 0.002])))
 
 
+def test_the_stowed_rule_is_position_yaw_and_rest_not_tilt(tooltidy):
+    error = tooltidy.world.StowError
+    assert error(0.009, math.radians(9), 0.001, 0.01).stowed
+    assert not error(0.011, 0.0, 0.0, 0.0).stowed  # propped on a wall or beside the pocket
+    assert not error(0.0, math.radians(11), 0.0, 0.0).stowed
+    assert not error(0.0, 0.0, 0.01, 0.0).stowed and not error(0.0, 0.0, 0.0, 0.1).stowed  # still moving
+
+
+def test_a_tool_rolled_about_its_x_axis_in_its_pocket_is_stowed(tooltidy, cell):
+    name = sorted(cell.tools)[0]
+    rolled = cell.pocket_pose(name) @ Pose.from_rotation(np.array([[1, 0, 0], [0, math.cos(0.6), -math.sin(0.6)],
+                                                                    [0, math.sin(0.6), math.cos(0.6)]]))
+    cell.set_pose(name, rolled)
+    error = cell.stow_error(name)
+    assert error.offset < 1e-6 and error.yaw < 1e-6 and error.stowed
+    cell.set_pose(name, cell.workbench_pose(name).shifted(np.array([0.0, 0.0, 0.002])))
+
+
 def test_same_seed_twice_same_poses_after_stepping(tooltidy):
     settings = _read(tooltidy, _section("mixed_5"))
     runs = []

@@ -90,7 +90,8 @@ class LookF:
         if missing:
             return SkillOutcome(True, f"view {location} taken ({', '.join(missing)} to go)")
         try:
-            tools = self.perceiver(context).workbench(belief.views, belief.next_name)
+            tools = self.perceiver(context).workbench(belief.views, belief.next_name,
+                                                      [t.object_class for t in belief.finished.values()])
         except PerceptionError as error:
             belief.forget_workbench(f"its views gave nothing: {error}")
             return SkillOutcome(False, f"the workbench could not be perceived: {error}")
@@ -118,7 +119,8 @@ class IdentifyF:
         if tool is None:
             raise SkillError(f"{call}: no perceived tool {name} (tools: {', '.join(belief.tools) or 'none'})")
         view = yield from _look(context)
-        again = replace(self.perceiver(context).second_look([view], tool), uncertain=False)
+        others = [t.object_class for t in [*belief.finished.values(), *belief.tools.values()] if t.name != name]
+        again = replace(self.perceiver(context).second_look([view], tool, others), uncertain=False)
         if again.object_class == tool.object_class:
             belief.tools[name] = again
             return SkillOutcome(True, f"{name} is a {again.object_class} ({again.probability:.2f})")
@@ -129,8 +131,9 @@ class IdentifyF:
                                   f"{tool.object_class}: now {renamed.name}", {"renamed": {name: renamed.name}})
 
 
-def look_into_pocket(context: TidyContext, pocket: Pocket, perceiver: PerceiverFactory = default_perceiver
-                     ) -> PocketLook:
-    """The tool in ``pocket`` as the wrist camera sees it from where the arm is now (above the pocket)."""
+def look_into_pocket(context: TidyContext, pocket: Pocket, height: float | None = None,
+                     perceiver: PerceiverFactory = default_perceiver) -> PocketLook:
+    """The tool in ``pocket`` as the wrist camera sees it from where the arm is now (above the
+    pocket); ``height``: the tool's as perceived on the workbench (``Perceiver.in_pocket``)."""
     view = capture(context.world, context.world.wrist_camera(), context.rng, context.tidy.view_scale)
-    return perceiver(context).in_pocket([view], pocket)
+    return perceiver(context).in_pocket([view], pocket, height)

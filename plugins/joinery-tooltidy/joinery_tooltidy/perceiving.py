@@ -8,8 +8,10 @@ simulation's poses). World frame, metres, radians. ``Perceiver.workbench`` runs,
 2. **Crop** to the workbench (``settings.workbench`` grown by ``WORKBENCH_MARGIN``).
 3. **Segment** the table top (``perception.segmentation.segment_table_top``: RANSAC plane,
    DBSCAN clusters): one segment per tool.
-4. **Identify** each segment (``perception.identification.Identifier``); below the
-   threshold the tool is ``uncertain``.
+4. **Identify** each segment (``perception.identification.Identifier``) under the board's
+   inventory: the segments are matched to the classes of the pockets still to be filled
+   (``assign_classes``), so a workbench never holds more tools of a class than the board has
+   pockets for; below the threshold the tool is ``uncertain``.
 5. **Fuse** its surface: a pSDF volume (``perception.psdf``) integrating each view's
    measured depth on the pixels of the segment only, then extracted as a ``SurfaceCloud``.
 6. **Keypoints**: its class's network detects them in every view that sees at least
@@ -23,7 +25,8 @@ simulation's poses). World frame, metres, radians. ``Perceiver.workbench`` runs,
    gives the placement of the object frame, the pocket and the fit. No pocket of its
    class: the placement is the footprint's principal axis and centre (yaw up to a half turn).
 
-``second_look`` identifies a tool again from new views (the segment over its footprint);
+``second_look`` identifies a tool again from new views (the segment over its footprint), among
+the classes the inventory leaves for it;
 ``in_pocket`` finds the tool lying in a pocket from a view above it (points above the
 known board's surface near the pocket outline) and registers it against the outline.
 """
@@ -33,11 +36,13 @@ from __future__ import annotations
 import logging
 import math
 import time
-from collections.abc import Callable, Sequence
+from collections import Counter
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, replace
 
 import numpy as np
 import open3d as o3d
+from scipy.optimize import linear_sum_assignment
 from scipy.spatial import cKDTree
 
 from joinery.errors import PerceptionError
@@ -49,7 +54,7 @@ from joinery.perception.objects import make_instance
 from joinery.perception.psdf import PsdfVolume
 from joinery.perception.render import View
 from joinery.perception.scan import PerceivedObject, locate_keypoints
-from joinery.perception.segmentation import Segment, Segmentation, TablePlane, segment_table_top
+from joinery.perception.segmentation import Segment, Segmentation, segment_table_top
 
 from . import board as _board
 from .belief import PerceivedTool
@@ -87,13 +92,19 @@ OUT_PERCENTILE = 99.5
 """Percentile of the distances of a pocket look's points outside the outline taken as the tool's overhang."""
 MIN_POINTS = 30
 """Fewest points a footprint needs to be registered."""
+TOP_PERCENTILE = 99.0
+"""Percentile of a tool's point heights taken as its top (the highest few are noise)."""
+LEAST_PROBABILITY = 1e-9
+"""Floor of a class probability in the inventory matching (its cost is minus its logarithm)."""
 
 
 @dataclass(frozen=True)
 class PocketLook:
     """What a look into a pocket found: the tool's estimated placement (None: the pocket looks
-    empty), its horizontal (m) and yaw (rad) error from the pocket's rest pose, the points used and
-    how far (m) they stand out of the pocket's outline (``OUT_PERCENTILE``).
+    empty), its horizontal (m) and yaw (rad) error from the pocket's rest pose, the points used,
+    how far (m) they stand out of the pocket's outline (``OUT_PERCENTILE``) and how much higher (m)
+    their top stands than the tool's would lying in the pocket (``standing``: 0 when the tool's
+    height was not given).
 
     ``horizontal`` is the registration's, or, when larger, ``outside`` plus the clearance: a tool
     standing out of its pocket by d is at least d plus the clearance off its rest (the registration
@@ -105,6 +116,7 @@ class PocketLook:
     yaw: float
     points: int
     outside: float = 0.0
+    standing: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -234,8 +246,32 @@ def register(footprint: np.ndarray, outline: np.ndarray, yaws: Sequence[float] =
     return best
 
 
+def top(points: np.ndarray) -> float:
+    """The height (m, world z; the table is at 0) of the top of a tool's measured points (N, 3)."""
+    return float(np.percentile(points[:, 2], TOP_PERCENTILE))
+
+
 def _yaw_error(a: float, b: float) -> float:
     return abs(math.remainder(a - b, 2 * math.pi))
+
+
+def assign_classes(probabilities: Sequence[dict[str, float]], inventory: Counter[str]) -> list[tuple[str, float]]:
+    """The class of each segment, given every class's probability for it, when the workbench holds
+    at most ``inventory`` tools of each class: the matching of segments to the inventory's tools
+    of greatest joint probability (``scipy.optimize.linear_sum_assignment``). A matched segment
+    gets its probability renormalised over the inventory's classes; a segment left over (more
+    segments than tools) keeps its most probable class, with its probability halved (uncertain)."""
+    slots = sorted(inventory.elements())
+    out = [max(p.items(), key=lambda item: item[1]) for p in probabilities]
+    out = [(c, q / 2) for c, q in out]
+    if not slots or not probabilities:
+        return out
+    cost = np.array([[-math.log(max(p.get(c, 0.0), LEAST_PROBABILITY)) for c in slots] for p in probabilities])
+    for row, column in zip(*linear_sum_assignment(cost), strict=True):
+        p, object_class = probabilities[row], slots[column]
+        within = sum(p.get(c, 0.0) for c in inventory)
+        out[row] = object_class, p.get(object_class, 0.0) / within if within > 0 else 0.0
+    return out
 
 
 # -- the pipeline ----------------------------------------------------------------------------
@@ -267,17 +303,30 @@ class Perceiver:
         cloud = cloud.subset(over)
         return Segmented(tuple(measured), cloud, segment_table_top(cloud.points, sigma=cloud.sigma))
 
-    def workbench(self, views: Sequence[View], names: Callable[[str, set[str]], str]) -> list[PerceivedTool]:
+    def inventory(self, away: Iterable[str] = ()) -> Counter[str]:
+        """The classes of the board's pockets, one per tool, less ``away`` (classes of tools known to
+        be off the workbench: stowed, handed over, or on it already)."""
+        left = Counter(p.object_class for p in self.pockets)
+        left.subtract(away)
+        return +left
+
+    def workbench(self, views: Sequence[View], names: Callable[[str, set[str]], str], away: Iterable[str] = ()
+                  ) -> list[PerceivedTool]:
         """The tools on the workbench seen in ``views``, named by ``names(class, taken)``
-        (``Belief.next_name``); PerceptionError as ``segment`` raises it. A segment that yields no
-        tool (too few pixels, no surface) is left out with a warning."""
+        (``Belief.next_name``), identified under the inventory less ``away`` (``assign_classes``);
+        PerceptionError as ``segment`` raises it. A segment that yields no tool (too few pixels, no
+        surface) is left out with a warning."""
         start = time.perf_counter()
         segmented = self.segment(views)
+        plane = segmented.segmentation.plane
+        segments = segmented.segmentation.segments
+        found = [self.identifier.identify(s, plane.normal.tolist(), plane.offset).probabilities for s in segments]
+        classes = assign_classes(found, self.inventory(away))
         tools: list[PerceivedTool] = []
         taken: set[str] = set()
-        for segment in segmented.segmentation.segments:
+        for segment, (object_class, probability) in zip(segments, classes, strict=True):
             try:
-                tool = self._tool(segment, segmented.segmentation.plane, segmented.cloud, views, segmented.measured,
+                tool = self._tool(segment, object_class, probability, segmented.cloud, views, segmented.measured,
                                   names, taken)
             except PerceptionError as error:  # a segment that yields no tool (a sliver at the crop's edge)
                 log.warning("workbench: a segment of %d points left out: %s", len(segment), error)
@@ -289,17 +338,15 @@ class Perceiver:
                  ", ".join(f"{t.name} {t.probability:.2f}" for t in tools), time.perf_counter() - start)
         return tools
 
-    def _tool(self, segment: Segment, plane: TablePlane, cloud: Cloud, views: Sequence[View],
+    def _tool(self, segment: Segment, object_class: str, probability: float, cloud: Cloud, views: Sequence[View],
               measured: Sequence[Measurement], names: Callable[[str, set[str]], str], taken: set[str]
               ) -> PerceivedTool:
-        """One segment as a perceived tool (steps 4 to 7 of the module docstring)."""
-        found = self.identifier.identify(segment, plane.normal.tolist(), plane.offset)
+        """One segment identified as ``object_class`` as a perceived tool (steps 5 to 7 of the module docstring)."""
         masks = _masks(cloud.subset(segment.indices), views)
-        perceived = self._perceive(found.object_class, segment, views, measured, masks)
-        fit = self.fit(found.object_class, segment.points[:, :2])
-        return PerceivedTool(names(found.object_class, taken), found.object_class, found.probability,
-                             found.probability < self.threshold, fit.placement, fit.pocket, fit.residual, perceived,
-                             segment.points)
+        perceived = self._perceive(object_class, segment, views, measured, masks)
+        fit = self.fit(object_class, segment.points[:, :2])
+        return PerceivedTool(names(object_class, taken), object_class, probability, probability < self.threshold,
+                             fit.placement, fit.pocket, fit.residual, perceived, segment.points)
 
     def _perceive(self, object_class: str, segment: Segment, views: Sequence[View],
                   measured: Sequence[Measurement], masks: list[np.ndarray]) -> PerceivedObject:
@@ -354,9 +401,10 @@ class Perceiver:
         return Fit(Placement(float(centre[0]), float(centre[1]), axis), None, math.inf)
 
     # -- a second look -----------------------------------------------------------------------
-    def second_look(self, views: Sequence[View], tool: PerceivedTool) -> PerceivedTool:
-        """``tool`` identified again from ``views`` (the segment over its footprint): the same
-        tool with the new probability, or, when the class changed, perceived anew as that class."""
+    def second_look(self, views: Sequence[View], tool: PerceivedTool, away: Iterable[str] = ()) -> PerceivedTool:
+        """``tool`` identified again from ``views`` (the segment over its footprint) among the classes
+        the inventory less ``away`` leaves (every class when it leaves none): the same tool with the
+        new probability, or, when the class changed, perceived anew as that class."""
         measured, cloud = _measure(views, f"second look at {tool.name}")
         footprint = convex_hull(tool.points[:, :2])
         cloud = cloud.subset(_outside(footprint, cloud.points[:, :2]) <= NEAR)
@@ -370,17 +418,21 @@ class Perceiver:
                                   f"({tool.placement.x:.3f}, {tool.placement.y:.3f})")
         segment = segmentation.segments[int(np.argmax(inside))]
         found = self.identifier.identify(segment, segmentation.plane.normal.tolist(), segmentation.plane.offset)
-        log.info("second look at %s (%s %.2f): %s %.2f from %d point(s)", tool.name, tool.object_class,
-                 tool.probability, found.object_class, found.probability, len(segment))
-        if found.object_class == tool.object_class:
-            return replace(tool, probability=found.probability, uncertain=found.probability < self.threshold)
-        return self._tool(segment, segmentation.plane, cloud, views, measured, lambda _c, _t: tool.name, set())
+        [(object_class, probability)] = assign_classes([found.probabilities], self.inventory(away))
+        log.info("second look at %s (%s %.2f): %s %.2f from %d point(s) (most probable of all: %s %.2f)", tool.name,
+                 tool.object_class, tool.probability, object_class, probability, len(segment), found.object_class,
+                 found.probability)
+        if object_class == tool.object_class:
+            return replace(tool, probability=probability, uncertain=probability < self.threshold)
+        return self._tool(segment, object_class, probability, cloud, views, measured, lambda _c, _t: tool.name, set())
 
     # -- a look into a pocket ----------------------------------------------------------------
-    def in_pocket(self, views: Sequence[View], pocket: Pocket) -> PocketLook:
+    def in_pocket(self, views: Sequence[View], pocket: Pocket, height: float | None = None) -> PocketLook:
         """The tool lying in ``pocket`` seen from above it: the points standing ``ABOVE`` the known
         board's surface within ``POCKET_MARGIN`` of its outline, their clusters reaching into the
-        outline, registered against the outline (placement None: the pocket looks empty)."""
+        outline, registered against the outline (placement None: the pocket looks empty). With the
+        tool's ``height`` (its ``top`` on the workbench), ``standing`` tells a tool propped on a
+        wall from one lying flat."""
         _, cloud = _measure(views, f"look into {pocket.name}")
         xy = cloud.points[:, :2]
         near = (_outside(pocket.outline, xy) <= POCKET_MARGIN) & (cloud.sigma <= MAX_SIGMA)
@@ -398,10 +450,11 @@ class Perceiver:
         fitted = math.hypot(local.x - rest.x, local.y - rest.y)
         horizontal, yaw = max(fitted, outside + self.settings.clearance if outside > 0 else 0.0), \
             _yaw_error(local.yaw, rest.yaw)
+        standing = 0.0 if height is None else max(0.0, top(cluster) - _board.FLOOR - height)
         log.info("look into %s: %d point(s), %.1f mm (registered %.1f mm, %.1f mm out of it) and %.1f° from rest "
-                 "(fit %.1f mm)", pocket.name, len(cluster), horizontal * 1000, fitted * 1000, outside * 1000,
-                 math.degrees(yaw), residual * 1000)
-        return PocketLook(local, horizontal, yaw, len(cluster), outside)
+                 "(fit %.1f mm), standing %.1f mm high", pocket.name, len(cluster), horizontal * 1000, fitted * 1000,
+                 outside * 1000, math.degrees(yaw), residual * 1000, standing * 1000)
+        return PocketLook(local, horizontal, yaw, len(cluster), outside, standing)
 
     def _board_top(self, xy: np.ndarray) -> np.ndarray:
         """Height (N,) of the known board's top surface under points (N, 2); 0 off the board."""

@@ -35,6 +35,7 @@ from . import looking
 from . import person as _person
 from .context import TidyContext
 from .model import APPROACH
+from .perceiving import top
 from .scene import Placement
 from .world import BOARD, ROBOT, STOW_ANGLE, STOW_POSITION
 
@@ -88,6 +89,14 @@ def _not_holding(context: TidyContext, tool: str, doing: str) -> SkillOutcome | 
     return None
 
 
+def _off_release(context: TidyContext, release: Pose) -> float:
+    """Distance (m) of the held tool's believed frame from its ``release`` pose."""
+    held = context.belief.held
+    assert held is not None
+    believed = context.world.gripper_pose() @ held.gripper_in_tool.inverse()
+    return float(np.linalg.norm(believed.position - release.position))
+
+
 def _retreat(context: TidyContext, distance: float) -> Gen[None]:
     """Back the open hand out along its own axis by ``distance`` (m)."""
     here = commanded_pose(context)
@@ -98,13 +107,16 @@ def _retreat(context: TidyContext, distance: float) -> Gen[None]:
 class StowF:
     """``stow_f(R, T, Q)``: at ``in_Q`` with T in hand, let T drop into pocket Q and check by looking.
 
-    Refused (nothing released) when T is not in hand, its believed frame is not at the
-    release pose or it is tilted beyond ``LEVEL``. Otherwise the fingers open, T settles
+    Refused (nothing released) when T is not in hand, or its believed frame is tilted beyond
+    ``LEVEL``, or is not at the release pose even after a move there (over the pocket, then
+    down: a plan that had the arm at ``in_Q`` while it was elsewhere). Otherwise the fingers open, T settles
     (``TidySkillSettings.settle_time``), the hand backs out along its axis to the approach
     height and the wrist camera looks into the pocket: stowed when T is seen within
-    ``STOW_POSITION`` and ``STOW_ANGLE`` of its pocket pose. Outcome data: ``touched_board``
-    (the Panda touched the board while stowing), ``tilt`` (T's true tilt in hand at
-    release, rad), and the look's ``horizontal`` (m) and ``yaw`` (rad) errors.
+    ``STOW_POSITION`` and ``STOW_ANGLE`` of its pocket pose and standing no more than
+    ``STOW_POSITION`` higher than it stood on the workbench (not propped on a wall). Outcome
+    data: ``touched_board`` (the Panda touched the board while stowing), ``tilt`` (T's true
+    tilt in hand at release, rad), and the look's ``horizontal`` (m), ``yaw`` (rad) and
+    ``standing`` (m) errors.
     """
 
     name: str = "stow_f"
@@ -119,12 +131,19 @@ class StowF:
         started, simulated = time.perf_counter(), world.time
         assert held is not None
         pocket = context.pocket(pocket_name)
-        believed = world.gripper_pose() @ held.gripper_in_tool.inverse()
         release = context.tool_target(pocket, 0.0)
-        off = float(np.linalg.norm(believed.position - release.position))
+        off = _off_release(context, release)
+        if off > AT_POCKET:  # not where the plan has it (a move that ended short): over the pocket, then down
+            log.info("stow_f %s: %.1f mm from its release pose over %s; moving there first", tool, off * 1000,
+                     pocket_name)
+            for height in (APPROACH, 0.0):
+                yield from line_move(context, context.tool_target(pocket, height) @ held.gripper_in_tool,
+                                     free_limits(context))
+            off = _off_release(context, release)
         if off > AT_POCKET:
             return SkillOutcome(False, f"cannot stow {tool}: it is believed {off * 1000:.1f} mm from its release "
                                        f"pose over {pocket_name}")
+        believed = world.gripper_pose() @ held.gripper_in_tool.inverse()
         if _tilt(believed) > LEVEL:
             return SkillOutcome(False, f"cannot stow {tool}: it is tilted {math.degrees(_tilt(believed)):.1f} deg "
                                        f"in hand (at most {math.degrees(LEVEL):.0f})")
@@ -146,17 +165,19 @@ class StowF:
         yield from _watched(_retreat(context, rise / max(-commanded_pose(context).axis(2)[2], 1e-3)), watch)
         yield from _watched(move_to(context, context.pocket_look_pose(pocket)), watch)
         context.belief.at = context.model().above(pocket_name)
-        look = looking.look_into_pocket(context, pocket)
-        data = {"touched_board": touched[0], "tilt": tilt, "horizontal": look.horizontal, "yaw": look.yaw}
+        perceived = context.belief.tools.get(tool)
+        look = looking.look_into_pocket(context, pocket, None if perceived is None else top(perceived.points))
+        data = {"touched_board": touched[0], "tilt": tilt, "horizontal": look.horizontal, "yaw": look.yaw,
+                "standing": look.standing}
         seen = look.placement is not None
-        ok = seen and look.horizontal <= STOW_POSITION and look.yaw <= STOW_ANGLE
+        ok = seen and look.horizontal <= STOW_POSITION and look.yaw <= STOW_ANGLE and look.standing <= STOW_POSITION
         log.info("stow_f %s into %s: %s, %.1f mm / %.1f deg off, tilt %.1f deg, board %s; %.2f s simulated, "
                  "%.2f s wall", tool, pocket_name, "stowed" if ok else "not stowed", look.horizontal * 1000,
                  math.degrees(look.yaw), math.degrees(tilt), "touched" if touched[0] else "clear",
                  world.time - simulated, time.perf_counter() - started)
         if not ok:
-            seen_as = (f"seen {look.horizontal * 1000:.1f} mm and {math.degrees(look.yaw):.1f} deg from its pose"
-                       if seen else "not seen")
+            seen_as = (f"seen {look.horizontal * 1000:.1f} mm and {math.degrees(look.yaw):.1f} deg from its pose, "
+                       f"standing {look.standing * 1000:.1f} mm high" if seen else "not seen")
             _lost_at_pocket(context, tool, look.placement)
             return SkillOutcome(False, f"{tool} is not stowed in {pocket_name}: {seen_as}", data)
         context.belief.finish(tool, _belief.STOWED)

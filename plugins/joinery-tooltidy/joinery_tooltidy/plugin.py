@@ -157,7 +157,7 @@ class TidyCellTask:
             error = cell.stow_error(name)
             share = cell.handed_over.get(name)
             truth[name] = {"class": tool.object_class, "stowed": error.stowed,
-                           "stow_error_mm": round(error.horizontal * 1000, 1),
+                           "stow_error_mm": round(error.offset * 1000, 1),
                            "handed": share is not None and share >= HANDLE_SHARE}
         identified = {}
         for seen_tool in [*belief.finished.values(), *belief.tools.values()]:

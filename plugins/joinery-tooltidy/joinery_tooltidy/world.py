@@ -62,9 +62,9 @@ REST_STEPS = 24
 SETTLE_LIMIT = 3.0
 """Simulated seconds of settling before the build gives up (``SimulationError``)."""
 STOW_POSITION = 0.010
-"""A stowed tool's horizontal distance from its pocket pose, and its height above the pocket floor, at most (m)."""
+"""A stowed tool's distance from its pocket pose at most (m)."""
 STOW_ANGLE = math.radians(10.0)
-"""A stowed tool's yaw error, and the tilt of its z axis, at most (rad)."""
+"""A stowed tool's yaw error at most (rad)."""
 PUT_AWAY = (0.0, 0.9, 0.05)
 """Where (world, m) the person puts handed-over tools: its own bench beside the cell."""
 CAMERA_ON_HAND = Pose.translation_only(0.065, 0.0, 0.03)
@@ -85,21 +85,21 @@ def planar(place: Placement, z: float = 0.0) -> Pose:
 
 @dataclass(frozen=True)
 class StowError:
-    """How far a tool is from resting in its pocket: horizontal distance and height above
-    the pocket pose (m), yaw error and tilt (rad), linear (m/s) and angular (rad/s) speed."""
+    """How far a tool is from resting in its pocket: the distance of its frame from the pocket
+    pose (m), its yaw error (rad), linear (m/s) and angular (rad/s) speed. The tilt is not
+    judged: a tool rolled about its long axis rests in its pocket all the same, and one propped
+    on a wall stands too far off."""
 
-    horizontal: float
-    height: float
+    offset: float
     yaw: float
-    tilt: float
     speed: float
     spin: float
 
     @property
     def stowed(self) -> bool:
         """The issue's rule: within 10 mm and 10° of the pocket pose, and settled."""
-        return (self.horizontal <= STOW_POSITION and abs(self.height) <= STOW_POSITION and self.yaw <= STOW_ANGLE
-                and self.tilt <= STOW_ANGLE and self.speed <= REST_SPEED and self.spin <= REST_SPIN)
+        return (self.offset <= STOW_POSITION and self.yaw <= STOW_ANGLE and self.speed <= REST_SPEED
+                and self.spin <= REST_SPIN)
 
 
 class TidyWorld(PandaCell):
@@ -232,11 +232,9 @@ class TidyWorld(PandaCell):
     def stow_error(self, name: str) -> StowError:
         """How far the tool is from resting in its pocket (see ``StowError``)."""
         now, target = self.pose(name), self.pocket_pose(name)
-        d = now.position - target.position
         yaw = abs((yaw_of(now) - yaw_of(target) + math.pi) % (2 * math.pi) - math.pi)
-        tilt = math.acos(float(np.clip(now.axis(2)[2], -1.0, 1.0)))
         v, w = self.physics.velocity(name)
-        return StowError(float(np.hypot(d[0], d[1])), float(d[2]), yaw, tilt, float(np.linalg.norm(v)),
+        return StowError(float(np.linalg.norm(now.position - target.position)), yaw, float(np.linalg.norm(v)),
                          float(np.linalg.norm(w)))
 
     def stowed(self, name: str) -> bool:
