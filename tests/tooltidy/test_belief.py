@@ -4,6 +4,7 @@ tool's perception moved rigidly to where it was seen again."""
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 
@@ -50,3 +51,15 @@ def test_a_tool_seen_again_is_moved_rigidly_with_its_surface_keypoints_and_frame
     assert np.allclose(moved.perceived.cloud.normals, [0.0, 0.0, 1.0])  # turned about z: normals up still
     distances = np.linalg.norm(tool.points[:, None] - tool.points[None], axis=2)
     assert np.allclose(np.linalg.norm(moved.points[:, None] - moved.points[None], axis=2), distances)
+
+
+def test_each_pocket_keeps_the_lowest_top_its_tool_was_perceived_with(tooltidy):
+    b = tooltidy.belief.Belief()
+    flat = replace(_tool(tooltidy, "brush_1", 0.4, -0.3, 0.0), pocket="pocket_brush_1")
+    b.perceived([flat])
+    assert b.lying == {"pocket_brush_1": tooltidy.belief.top(flat.points)}
+    assert 0.01 < b.lying["pocket_brush_1"] < 0.02
+    on_its_side = replace(flat, points=flat.points + np.array([0.0, 0.0, 0.03]))
+    b.forget_workbench("dropped")
+    b.perceived([on_its_side])
+    assert b.lying["pocket_brush_1"] == tooltidy.belief.top(flat.points)  # still its height lying flat

@@ -72,6 +72,32 @@ def test_a_tool_moved_after_perception_is_missed_three_times_then_given_up(toolt
     assert not context.belief.explored and not context.belief.tools  # the next plan perceives it again
 
 
+def test_a_failed_pick_up_at_its_pocket_looks_into_the_pocket_instead_of_forgetting_the_workbench(
+        tooltidy, cell, tmp_path_factory):
+    """A failed stow's look saw the tool 40 mm beside its pocket; it lies in it: the tries close on
+    nothing (or nudge it), then the look into the pocket finds it, stowed or where it now lies."""
+    name = "screwdriver_1"
+    context = tidy_context(tooltidy, cell, models_directory(tmp_path_factory), [name])
+    cell.set_pose(name, cell.pocket_pose(name))
+    for _ in range(60):
+        cell.step()
+    assert cell.stowed(name)
+    belief, rest = context.belief, cell.pockets[name].rest
+    beside = tooltidy.scene.Placement(rest.x, rest.y + 0.04, rest.yaw)
+    belief.tools[name] = tooltidy.belief.relocated(belief.tools[name], beside, tooltidy.board.FLOOR)
+    moved = drive(tooltidy.moving.MoveF(), context, SkillCall("move_f", ("rob", "above_board")), cell, 20.0)
+    assert moved.success, moved.message
+    outcome = drive(tooltidy.picking.PickUpForF(), context, SkillCall("pick_up_for_f", ("rob", name, "stow")), cell,
+                    60.0)
+    assert not outcome.success and cell.held() is None
+    assert belief.explored and belief.at == f"above_pocket_{name}"  # looked into the pocket, the workbench kept
+    if belief.done:
+        assert belief.done == {name: tooltidy.belief.STOWED} and cell.stowed(name), outcome.message
+    else:  # the tries nudged it out: the belief has it where the look saw it
+        seen, truth = belief.tools[name].placement, cell.pose(name).position
+        assert np.hypot(seen.x - truth[0], seen.y - truth[1]) < 0.03, (seen, truth)  # propped on a wall: 2 cm
+
+
 def test_a_tool_not_perceived_is_refused_a_malformed_call_raises(tooltidy, cell, tmp_path_factory):
     context = tidy_context(tooltidy, cell, models_directory(tmp_path_factory), ["hammer_1"])
     skill = tooltidy.picking.PickUpForF()

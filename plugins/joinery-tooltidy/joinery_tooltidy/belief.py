@@ -33,6 +33,13 @@ from .world import planar
 log = logging.getLogger(__name__)
 
 STOWED, HANDED = "stowed", "handed"
+TOP_PERCENTILE = 99.0
+"""Percentile of a tool's point heights taken as its top (the highest few are noise)."""
+
+
+def top(points: np.ndarray) -> float:
+    """The height (m, world z; the table is at 0) of the top of a tool's measured points (N, 3)."""
+    return float(np.percentile(points[:, 2], TOP_PERCENTILE))
 
 
 @dataclass(frozen=True)
@@ -101,6 +108,9 @@ class Belief:
     """The fine location the last move (or stow) ended at (None: not known; the observer takes the nearest)."""
     explored: bool = False
     """The workbench was perceived and nothing has been lost since."""
+    lying: dict[str, float] = field(default_factory=dict)
+    """The lowest top (m) a tool fitted to each pocket was perceived with, by pocket: its height lying
+    flat, as the pocket is cut (a tool that fell on its side stands higher)."""
 
     def observation(self) -> Observation | None:
         """The tools as the planner sees them (None: the workbench is unexplored)."""
@@ -116,6 +126,9 @@ class Belief:
         """The workbench's perception is in: its tools replace those not done."""
         self.tools = {t.name: t for t in tools}
         self.explored = True
+        for tool in tools:
+            if tool.pocket is not None:
+                self.lying[tool.pocket] = min(self.lying.get(tool.pocket, np.inf), top(tool.points))
         log.info("belief: perceived %s", ", ".join(f"{t.name} ({t.probability:.2f})" for t in tools) or "no tool")
 
     def forget_workbench(self, why: str) -> None:

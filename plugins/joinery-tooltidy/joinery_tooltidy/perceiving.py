@@ -57,7 +57,7 @@ from joinery.perception.scan import PerceivedObject, locate_keypoints
 from joinery.perception.segmentation import Segment, Segmentation, segment_table_top
 
 from . import board as _board
-from .belief import PerceivedTool
+from .belief import PerceivedTool, top
 from .geometry import convex_hull, principal_axis
 from .scene import Placement, Pocket
 from .settings import TidySettings
@@ -92,8 +92,6 @@ OUT_PERCENTILE = 99.5
 """Percentile of the distances of a pocket look's points outside the outline taken as the tool's overhang."""
 MIN_POINTS = 30
 """Fewest points a footprint needs to be registered."""
-TOP_PERCENTILE = 99.0
-"""Percentile of a tool's point heights taken as its top (the highest few are noise)."""
 LEAST_PROBABILITY = 1e-9
 """Floor of a class probability in the inventory matching (its cost is minus its logarithm)."""
 
@@ -244,11 +242,6 @@ def register(footprint: np.ndarray, outline: np.ndarray, yaws: Sequence[float] =
             best = Placement(float(position[0]), float(position[1]), math.remainder(yaw, 2 * math.pi)), residual
     assert best is not None
     return best
-
-
-def top(points: np.ndarray) -> float:
-    """The height (m, world z; the table is at 0) of the top of a tool's measured points (N, 3)."""
-    return float(np.percentile(points[:, 2], TOP_PERCENTILE))
 
 
 def _yaw_error(a: float, b: float) -> float:

@@ -16,7 +16,9 @@ skipped (``grasps.reachable``: pregrasp, grasp and lifted poses), at most ``TRIE
    checked: it holds T and its fingers are not shut.
 
 When no candidate works (none reachable, every try missed) the belief forgets the workbench:
-the next plan perceives the tool again (a try may have nudged it) before picking it up.
+the next plan perceives the tool again (a try may have nudged it) before picking it up. A tool
+believed at its own pocket (a failed stow's look saw it beside it) is looked for in the pocket
+instead (``placing.look_for``): seen stowed there, it is done; seen elsewhere, it is there.
 
 On success the belief records the grasp in hand (``HeldGrasp``: the gripper in the tool's
 perceived frame, ``world.planar(placement)``). The outcome's data: the grasp task, score,
@@ -27,6 +29,7 @@ finger, (n, 3) lists in the tool's perceived frame, m) for the task-suitability 
 from __future__ import annotations
 
 import logging
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -47,10 +50,12 @@ from joinery.skills.builtin.arm import (
 )
 from joinery.skills.sim.panda import FINGERS
 
-from .belief import HeldGrasp
+from . import placing
+from .belief import STOWED, HeldGrasp, PerceivedTool
 from .context import TidyContext
 from .grasps import PandaGrasp, panda_grasps, reachable
 from .moving import DOMAINS
+from .scene import Pocket
 from .world import ROBOT, planar
 
 log = logging.getLogger(__name__)
@@ -61,6 +66,8 @@ SHUT = 0.001
 """A finger gap below this (m) holds nothing."""
 CONTACT = 0.002
 """Finger surface this close (m) to the tool counts as touching it."""
+AT_POCKET = 0.05
+"""A tool believed this close (m) to its pocket's rest pose is at its pocket (after a failed stow)."""
 
 
 def finger_contacts(context: TidyContext, tool: str, frame: Pose) -> list[np.ndarray]:
@@ -108,6 +115,15 @@ def _lift(context: TidyContext, height: float) -> Gen[str | None]:
     except SimulationError as exc:
         return f"{line.message}; {exc}"
     return None
+
+
+def _pocket_around(context: TidyContext, tool: PerceivedTool) -> Pocket | None:
+    """The tool's pocket when the tool is believed within ``AT_POCKET`` of its rest pose, else None."""
+    if tool.pocket is None:
+        return None
+    pocket = context.pocket(tool.pocket)
+    near = math.hypot(tool.placement.x - pocket.rest.x, tool.placement.y - pocket.rest.y) <= AT_POCKET
+    return pocket if near else None
 
 
 @dataclass(frozen=True)
@@ -164,8 +180,16 @@ class PickUpForF:
             return SkillOutcome(True, f"holding {tool} for {purpose} ({task} grasp {grasp.rank}, score "
                                       f"{grasp.score:.3f}, try {len(failures) + 1}, fingers at {gap * 1000:.1f} mm)",
                                 data)
-        # no grasp worked on this perception of the tool (a try may have nudged it): perceive it again
-        belief.forget_workbench(f"no grasp of {tool} worked")
+        pocket = _pocket_around(context, perceived)
+        if pocket is not None:  # seen beside its pocket after a stow; the tries found nothing to hold: look again
+            look = yield from placing.look_for(context, tool, pocket)
+            if placing.seen_stowed(look):
+                belief.finish(tool, STOWED)
+                return SkillOutcome(False, f"{call}: nothing to hold; {tool} is seen stowed in {pocket.name} "
+                                           f"({look.horizontal * 1000:.1f} mm, {math.degrees(look.yaw):.1f} deg)", data)
+            placing.lost_at_pocket(context, tool, look.placement)
+        else:  # no grasp worked on this perception of the tool (a try may have nudged it): perceive it again
+            belief.forget_workbench(f"no grasp of {tool} worked")
         if not choice.grasps:
             return SkillOutcome(False, f"{call}: none of the {choice.found} {task} grasps synthesis found "
                                        "approaches from above", data)

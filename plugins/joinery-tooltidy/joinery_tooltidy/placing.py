@@ -35,8 +35,8 @@ from . import looking
 from . import person as _person
 from .context import TidyContext
 from .model import APPROACH
-from .perceiving import top
-from .scene import Placement
+from .perceiving import PocketLook
+from .scene import Placement, Pocket
 from .world import BOARD, ROBOT, STOW_ANGLE, STOW_POSITION
 
 log = logging.getLogger(__name__)
@@ -163,14 +163,10 @@ class StowF:
         approach = context.tool_target(pocket, APPROACH) @ held.gripper_in_tool
         rise = float(approach.position[2] - commanded_pose(context).position[2])
         yield from _watched(_retreat(context, rise / max(-commanded_pose(context).axis(2)[2], 1e-3)), watch)
-        yield from _watched(move_to(context, context.pocket_look_pose(pocket)), watch)
-        context.belief.at = context.model().above(pocket_name)
-        perceived = context.belief.tools.get(tool)
-        look = looking.look_into_pocket(context, pocket, None if perceived is None else top(perceived.points))
+        look = yield from _watched(look_for(context, tool, pocket), watch)
         data = {"touched_board": touched[0], "tilt": tilt, "horizontal": look.horizontal, "yaw": look.yaw,
                 "standing": look.standing}
-        seen = look.placement is not None
-        ok = seen and look.horizontal <= STOW_POSITION and look.yaw <= STOW_ANGLE and look.standing <= STOW_POSITION
+        seen, ok = look.placement is not None, seen_stowed(look)
         log.info("stow_f %s into %s: %s, %.1f mm / %.1f deg off, tilt %.1f deg, board %s; %.2f s simulated, "
                  "%.2f s wall", tool, pocket_name, "stowed" if ok else "not stowed", look.horizontal * 1000,
                  math.degrees(look.yaw), math.degrees(tilt), "touched" if touched[0] else "clear",
@@ -178,14 +174,33 @@ class StowF:
         if not ok:
             seen_as = (f"seen {look.horizontal * 1000:.1f} mm and {math.degrees(look.yaw):.1f} deg from its pose, "
                        f"standing {look.standing * 1000:.1f} mm high" if seen else "not seen")
-            _lost_at_pocket(context, tool, look.placement)
+            lost_at_pocket(context, tool, look.placement)
             return SkillOutcome(False, f"{tool} is not stowed in {pocket_name}: {seen_as}", data)
         context.belief.finish(tool, _belief.STOWED)
         return SkillOutcome(True, f"{tool} stowed in {pocket_name} ({look.horizontal * 1000:.1f} mm, "
                                   f"{math.degrees(look.yaw):.1f} deg)", data)
 
 
-def _lost_at_pocket(context: TidyContext, tool: str, seen_at: Placement | None) -> None:
+def look_for(context: TidyContext, tool: str, pocket: Pocket) -> Gen[PocketLook]:
+    """Move the wrist camera over ``pocket`` (``TidyContext.pocket_look_pose``) and look for
+    ``tool`` in it, against its height lying flat (``Belief.lying``, or as now perceived)."""
+    yield from move_to(context, context.pocket_look_pose(pocket))
+    belief = context.belief
+    belief.at = context.model().above(pocket.name)
+    perceived = belief.tools.get(tool)
+    now = math.inf if perceived is None else _belief.top(perceived.points)
+    height = min(belief.lying.get(pocket.name, math.inf), now)
+    return looking.look_into_pocket(context, pocket, height if height < math.inf else None)
+
+
+def seen_stowed(look: PocketLook) -> bool:
+    """Whether a look into a pocket saw its tool stowed: within ``STOW_POSITION`` and ``STOW_ANGLE``
+    of the pocket pose, standing no more than ``STOW_POSITION`` higher than on the workbench."""
+    return (look.placement is not None and look.horizontal <= STOW_POSITION and look.yaw <= STOW_ANGLE
+            and look.standing <= STOW_POSITION)
+
+
+def lost_at_pocket(context: TidyContext, tool: str, seen_at: Placement | None) -> None:
     """After a failed stow: the belief has ``tool`` where the look into its pocket saw it, to be
     picked up again from there; not seen there, the workbench is forgotten (perceived again)."""
     belief = context.belief
