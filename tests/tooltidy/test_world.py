@@ -80,6 +80,20 @@ def test_a_tool_rolled_about_its_x_axis_in_its_pocket_is_stowed(tooltidy, cell):
     cell.set_pose(name, cell.workbench_pose(name).shifted(np.array([0.0, 0.0, 0.002])))
 
 
+def test_a_rolled_handle_that_chatters_in_its_pocket_has_settled_a_sliding_tool_has_not(tooltidy):
+    with tooltidy.world.TidyWorld(_read(tooltidy, _section("tidy_4"), "tidy_4.yaml"), seed=0) as world:
+        name = "screwdriver_1"
+        c, s = math.cos(0.6), math.sin(0.6)  # this roll leaves its contacts chattering (spin ~0.1 rad/s)
+        world.set_pose(name, world.pocket_pose(name).shifted(np.array([0.0, 0.0, 0.005])) @ Pose.from_rotation(
+            np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])))
+        for _ in range(120):
+            world.step()
+        error = world.settled_stow_errors()[name]
+        assert error.stowed and error.speed < 0.001 and error.spin < 0.01, error
+        world.set_pose(name, world.pocket_pose(name).shifted(np.array([0.0, 0.0, 0.05])))  # falling in
+        assert not world.settled_stow_errors(0.1)[name].stowed
+
+
 def test_same_seed_twice_same_poses_after_stepping(tooltidy):
     settings = _read(tooltidy, _section("mixed_5"))
     runs = []

@@ -153,8 +153,9 @@ class TidyCellTask:
         cell = cast(TidyWorld, world)
         belief = self.context.belief if self.context is not None else Belief()
         truth: dict[str, dict[str, Any]] = {}
+        errors = cell.settled_stow_errors()
         for name, tool in cell.tools.items():
-            error = cell.stow_error(name)
+            error = errors[name]
             share = cell.handed_over.get(name)
             truth[name] = {"class": tool.object_class, "stowed": error.stowed,
                            "stow_error_mm": round(error.offset * 1000, 1),

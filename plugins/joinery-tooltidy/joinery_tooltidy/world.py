@@ -27,7 +27,7 @@ from __future__ import annotations
 import logging
 import math
 import time as _time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -35,7 +35,7 @@ from joinery.errors import SimulationError
 from joinery.perception.camera import D415, Camera, Intrinsics
 from joinery.perception.grasping.bodies import ObjectBody, create_object
 from joinery.perception.objects import make_instance
-from joinery.se3 import Pose
+from joinery.se3 import Pose, pose_error
 from joinery.skills.sim.cell import PandaCell
 from joinery.skills.sim.gripper import GRASP_TOLERANCE, Gripper
 from joinery.skills.sim.panda import HAND_LINK, Panda
@@ -59,6 +59,8 @@ REST_SPIN = 0.02
 """... and angular speed (rad/s)."""
 REST_STEPS = 24
 """Physics steps every tool must stay at rest for the world to count as settled."""
+SETTLE_WINDOW = 0.5
+"""Simulated seconds over which the audit measures whether a tool has settled."""
 SETTLE_LIMIT = 3.0
 """Simulated seconds of settling before the build gives up (``SimulationError``)."""
 STOW_POSITION = 0.010
@@ -240,6 +242,22 @@ class TidyWorld(PandaCell):
     def stowed(self, name: str) -> bool:
         """Whether the tool rests in its pocket: within 10 mm and 10° of its pocket pose, settled."""
         return self.stow_error(name).stowed
+
+    def settled_stow_errors(self, seconds: float = SETTLE_WINDOW) -> dict[str, StowError]:
+        """Every tool's ``StowError`` after stepping ``seconds``, its speed and spin the mean over
+        that window (how far its frame moved, how far it turned, per second): a round handle's
+        contact chatter (instantaneous spin of 0.1 rad/s while it stays put) is no motion."""
+        before = {name: self.pose(name) for name in self.tools}
+        steps = max(1, round(seconds / self.dt))
+        for _ in range(steps):
+            self.step()
+        window = steps * self.dt
+        out = {}
+        for name, then in before.items():
+            error = self.stow_error(name)
+            moved, turned = pose_error(self.pose(name), then)
+            out[name] = replace(error, speed=moved / window, spin=turned / window)
+        return out
 
     # -- the person -----------------------------------------------------------
     def person_holds(self) -> Hold | None:
