@@ -5,6 +5,7 @@ judged by the wrist camera's look into it, or handed to the person, who takes it
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -15,9 +16,12 @@ from joinery.skills.api import SkillCall, drive
 from joinery.skills.builtin import arm
 from joinery.skills.sim.panda import ARM
 
+from .test_belief import _tool
 from .test_settings import _read, _section
 
 DOWN = np.array([0.0, 0.0, -1.0])
+HANDLE_X = -0.08
+"""Along a hammer's handle (object frame, m): a grasp there leaves no 6 cm of it free."""
 GRASPS = {  # the gripper in the tool's object frame: from above, at mid-height
     "hammer_1": Pose.from_axes(np.array([1.0, 0.0, 0.0]), DOWN, np.array([-0.06, 0.0, 0.012])),  # the handle
     "screwdriver_1": Pose.from_axes(np.array([1.0, 0.0, 0.0]), DOWN, np.array([-0.08, 0.0, 0.016])),  # the handle
@@ -149,10 +153,31 @@ def test_a_hammer_held_by_its_head_is_handed_over_by_its_handle(tooltidy, contex
 
 
 def test_a_screwdriver_held_by_its_handle_is_not_handed_over(tooltidy, context):
+    """Not perceived where it was picked up (the belief has no such tool): it stays in hand."""
     world, name = context.world, "screwdriver_1"
     _grasp(tooltidy, context, name, GRASPS[name], "handover")
     _to(context, "handover")
     outcome = drive(tooltidy.placing.HandOverF(), context, SkillCall("hand_over_f", ("rob", name)), world, 10.0)
     assert not outcome.success
-    assert outcome.message == f"cannot hand over {name}: the handle is covered by the robot's fingers"
+    assert outcome.message == (f"cannot hand over {name}: the handle is covered by the robot's fingers; kept in hand: "
+                               "where it was picked up is not known")
     assert world.held() == name and world.person_holds() is None and context.belief.held.tool == name
+
+
+def test_a_tool_whose_handle_the_fingers_cover_is_put_back_to_be_grasped_another_way(tooltidy, context):
+    world, name = context.world, "hammer_1"
+    lying = world.pose(name)
+    place = tooltidy.scene.Placement(float(lying.position[0]), float(lying.position[1]), tooltidy.world.yaw_of(lying))
+    context.belief.tools[name] = replace(_tool(tooltidy, name, place.x, place.y, place.yaw), pocket=f"pocket_{name}")
+    _grasp(tooltidy, context, name, Pose.from_axes(np.array([0.0, 1.0, 0.0]), DOWN, np.array([HANDLE_X, 0.0, 0.013])),
+           "handover")
+    grasp = context.belief.held.gripper_in_tool
+    _to(context, "handover")
+    outcome = drive(tooltidy.placing.HandOverF(), context, SkillCall("hand_over_f", ("rob", name)), world, 20.0)
+    assert not outcome.success and outcome.message.endswith("put back where it was picked up, to be grasped another "
+                                                            "way"), outcome.message
+    assert world.held() is None and context.belief.held is None and world.handed_over == {}
+    assert context.belief.covering == {name: [grasp]}
+    now = world.pose(name)
+    assert np.hypot(*(now.position[:2] - lying.position[:2])) < 0.01  # back where it lay
+    assert abs(math.remainder(tooltidy.world.yaw_of(now) - place.yaw, 2 * math.pi)) < math.radians(5)

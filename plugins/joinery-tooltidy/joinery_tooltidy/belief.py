@@ -108,6 +108,9 @@ class Belief:
     """The fine location the last move (or stow) ended at (None: not known; the observer takes the nearest)."""
     explored: bool = False
     """The workbench was perceived and nothing has been lost since."""
+    covering: dict[str, list[Pose]] = field(default_factory=dict)
+    """Grasps (the gripper in the tool's perceived frame) that left too little of a tool's handle
+    free for the person, by tool: a pick-up for a handover avoids them."""
     lying: dict[str, float] = field(default_factory=dict)
     """The lowest top (m) a tool fitted to each pocket was perceived with, by pocket: its height lying
     flat, as the pocket is cut (a tool that fell on its side stands higher)."""

@@ -25,7 +25,7 @@ import numpy as np
 from joinery.errors import SimulationError
 from joinery.se3 import Pose, pose_error
 from joinery.skills.api import SkillCall, SkillOutcome, SkillRun
-from joinery.skills.builtin.arm import PathResult, free_limits, joint_move, line_move, move_to
+from joinery.skills.builtin.arm import Gen, PathResult, free_limits, joint_move, line_move, move_to
 
 from .belief import HeldGrasp
 from .context import TidyContext
@@ -55,6 +55,17 @@ def goal_pose(context: TidyContext, location: str, held: HeldGrasp | None) -> Po
     return levelled(Pose.from_rotation(context.world.gripper_pose().rotation_matrix, goal.position), held)
 
 
+def carry(context: TidyContext, goal: Pose) -> Gen[PathResult]:
+    """The gripper, a tool in hand, to ``goal`` by a Cartesian line; where the line meets the arm's
+    limits, the rest by a joint motion (``SimulationError`` when that is out of reach too)."""
+    result = yield from line_move(context, goal, free_limits(context))
+    if not result.reached:
+        log.info("carry: %s; the rest by a joint motion", result.message)
+        yield from joint_move(context, goal)
+        result = PathResult(True)
+    return result
+
+
 @dataclass(frozen=True)
 class MoveF:
     """``move_f(R, L)``: the gripper to fine location L (a held tool kept level)."""
@@ -72,11 +83,7 @@ class MoveF:
             if holding is None:
                 result = yield from move_to(context, goal)
             else:
-                result = yield from line_move(context, goal, free_limits(context))
-                if not result.reached:  # the line meets the arm's limits: the rest by a joint motion
-                    log.info("move_f %s: %s; the rest by a joint motion", location, result.message)
-                    yield from joint_move(context, goal)
-                    result = PathResult(True)
+                result = yield from carry(context, goal)
         except SimulationError as exc:
             return SkillOutcome(False, f"cannot move to {location}: {exc}")
         d, a = pose_error(world.gripper_pose(), goal)

@@ -19,6 +19,8 @@ When no candidate works (none reachable, every try missed) the belief forgets th
 the next plan perceives the tool again (a try may have nudged it) before picking it up. A tool
 believed at its own pocket (a failed stow's look saw it beside it) is looked for in the pocket
 instead (``placing.look_for``): seen stowed there, it is done; seen elsewhere, it is there.
+A pick-up for a handover skips the candidates near a grasp that covered the tool's handle
+before (``Belief.covering``).
 
 On success the belief records the grasp in hand (``HeldGrasp``: the gripper in the tool's
 perceived frame, ``world.planar(placement)``). The outcome's data: the grasp task, score,
@@ -66,6 +68,8 @@ SHUT = 0.001
 """A finger gap below this (m) holds nothing."""
 CONTACT = 0.002
 """Finger surface this close (m) to the tool counts as touching it."""
+COVERING = 0.03
+"""A handover candidate this close (m) to a grasp that covered the tool's handle is not tried."""
 AT_POCKET = 0.05
 """A tool believed this close (m) to its pocket's rest pose is at its pocket (after a failed stow)."""
 
@@ -117,6 +121,11 @@ def _lift(context: TidyContext, height: float) -> Gen[str | None]:
     return None
 
 
+def _near_any(gripper_in_tool: Pose, grasps: list[Pose]) -> bool:
+    """Whether a grasp (the gripper in the tool's frame) lies within ``COVERING`` of any of ``grasps``."""
+    return any(np.linalg.norm(gripper_in_tool.position - g.position) <= COVERING for g in grasps)
+
+
 def _pocket_around(context: TidyContext, tool: PerceivedTool) -> Pocket | None:
     """The tool's pocket when the tool is believed within ``AT_POCKET`` of its rest pose, else None."""
     if tool.pocket is None:
@@ -152,9 +161,14 @@ class PickUpForF:
         failures: list[str] = []
         unreachable = 0
         start = world.time
+        covering = belief.covering.get(tool, []) if purpose == "handover" else []
+        avoided = 0
         for candidate in choice.grasps:
             if len(failures) >= TRIES:
                 break
+            if _near_any(frame.inverse() @ candidate.pose, covering):
+                avoided += 1
+                continue
             grasp = reachable(world.panda, candidate, context.tidy.lift)
             if grasp is None:
                 unreachable += 1
@@ -195,4 +209,5 @@ class PickUpForF:
                                        "approaches from above", data)
         tried = f": {'; '.join(failures)}" if failures else ""
         return SkillOutcome(False, f"{call}: no grasp of {len(choice.grasps)} {task} candidates worked "
-                                   f"({unreachable} out of reach, {len(failures)} tried{tried})", data)
+                                   f"({avoided} avoided, {unreachable} out of reach, {len(failures)} tried{tried})",
+                            data)

@@ -22,6 +22,7 @@ from typing import TypeVar
 
 import numpy as np
 
+from joinery.errors import SimulationError
 from joinery.perception.grasping.regions import region_mask
 from joinery.perception.objects import make_instance
 from joinery.se3 import Pose
@@ -35,9 +36,10 @@ from . import looking
 from . import person as _person
 from .context import TidyContext
 from .model import APPROACH
+from .moving import carry
 from .perceiving import PocketLook
 from .scene import Placement, Pocket
-from .world import BOARD, ROBOT, STOW_ANGLE, STOW_POSITION
+from .world import BOARD, ROBOT, STOW_ANGLE, STOW_POSITION, planar
 
 log = logging.getLogger(__name__)
 
@@ -62,6 +64,8 @@ PERSON_TIMEOUT = 1.0
 """Longest (simulated s) the person's hand may take to close on a presented tool."""
 HANDLE_SHARE = 0.8
 """Least fraction of the person's held points on the handle for a handover to count."""
+PUT_BACK = 0.005
+"""Height (m) above its grasp on the workbench at which a tool is let go when put back."""
 
 
 def _tilt(pose: Pose) -> float:
@@ -225,13 +229,38 @@ def _free_handle(context: TidyContext, tool: str, handle: np.ndarray) -> np.ndar
     return handle[np.linalg.norm(offsets, axis=2).min(axis=1, initial=np.inf) > FINGER_CLEARANCE]
 
 
+def _put_back(context: TidyContext, tool: str) -> Gen[str]:
+    """Put the held ``tool`` back where it was picked up (its grasp there, ``PUT_BACK`` higher),
+    let go and back out; the belief keeps the grasp in ``Belief.covering`` so the next pick-up
+    grasps it another way. What was done, in words."""
+    world, belief = context.world, context.belief
+    held, perceived = belief.held, belief.tools.get(tool)
+    assert held is not None
+    if perceived is None:
+        return "kept in hand: where it was picked up is not known"
+    down = planar(perceived.placement) @ held.gripper_in_tool
+    try:
+        yield from carry(context, down.shifted(np.array([0.0, 0.0, context.tidy.lift])))
+        yield from line_move(context, down.shifted(np.array([0.0, 0.0, PUT_BACK])), free_limits(context))
+    except SimulationError as exc:
+        return f"kept in hand: where it was picked up is out of reach ({exc})"
+    world.release()
+    belief.held, belief.at = None, None
+    belief.covering.setdefault(tool, []).append(held.gripper_in_tool)
+    yield from open_fingers(context, world.panda.finger_width() + OPENING)
+    yield from _retreat(context, context.tidy.approach)
+    log.info("hand_over_f %s: the grasp covered the handle; put back on the workbench", tool)
+    return "put back where it was picked up, to be grasped another way"
+
+
 @dataclass(frozen=True)
 class HandOverF:
     """``hand_over_f(R, T)``: at ``handover`` with T in hand, give T to the person.
 
     The person takes T by a free part of its handle (the ``HANDLE_TASK`` region of the true
-    instance, less what lies within ``FINGER_CLEARANCE`` of the robot's finger pads): fails
-    when no free stretch is ``person.ROOM`` long. The person's hand goes around the longest
+    instance, less what lies within ``FINGER_CLEARANCE`` of the robot's finger pads): when no
+    free stretch is ``person.ROOM`` long, T is put back where it was picked up (``_put_back``)
+    and the skill fails, so the plan picks it up again with another grasp. The person's hand goes around the longest
     (``person.free_stretch``, ``person.grip_pose``) and closes; once it holds T the robot lets go and backs out.
     Handed over when the person holds T with at least ``HANDLE_SHARE`` of the held points
     on the handle. Outcome data: ``handle_fraction`` (of the person's held points).
@@ -256,7 +285,8 @@ class HandOverF:
         free = _free_handle(context, true, handle)
         stretch = _person.free_stretch(handle, free) if len(free) else None
         if stretch is None or stretch.length < _person.ROOM:
-            return SkillOutcome(False, f"cannot hand over {tool}: the handle is covered by the robot's fingers",
+            put = yield from _put_back(context, tool)
+            return SkillOutcome(False, f"cannot hand over {tool}: the handle is covered by the robot's fingers; {put}",
                                 {"handle_fraction": 0.0})
         hand = world.person
         hand.move_to(_person.grip_pose(world.pose(true), stretch, world.gripper_pose().axis(2)))
