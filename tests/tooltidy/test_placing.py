@@ -181,3 +181,27 @@ def test_a_tool_whose_handle_the_fingers_cover_is_put_back_to_be_grasped_another
     now = world.pose(name)
     assert np.hypot(*(now.position[:2] - lying.position[:2])) < 0.01  # back where it lay
     assert abs(math.remainder(tooltidy.world.yaw_of(now) - place.yaw, 2 * math.pi)) < math.radians(5)
+
+
+def test_a_stowed_neighbour_knocked_out_of_its_pocket_is_taken_back_from_the_done_tools(tooltidy, context, true_look):
+    world, belief = context.world, context.belief
+    pockets = {p.tool: p for p in context.pockets}
+    here = pockets["hammer_1"]
+    name = min((n for n in pockets if n != "hammer_1"),
+               key=lambda n: np.hypot(pockets[n].rest.x - here.rest.x, pockets[n].rest.y - here.rest.y))
+    rest = pockets[name].rest
+    assert np.hypot(rest.x - here.rest.x, rest.y - here.rest.y) <= tooltidy.placing.NEIGHBOURS
+    world.set_pose(name, world.pocket_pose(name))
+    for _ in range(30):
+        world.step()
+    belief.finished[name] = replace(_tool(tooltidy, name, rest.x, rest.y, rest.yaw), pocket=pockets[name].name)
+    belief.done[name] = tooltidy.belief.STOWED
+    assert _run(context, tooltidy.placing._check_neighbours(context, here)) == []  # still stowed
+    assert belief.done == {name: tooltidy.belief.STOWED}
+    world.set_pose(name, world.pocket_pose(name).shifted(np.array([0.0, 0.03, 0.01])))  # knocked half out
+    for _ in range(60):
+        world.step()
+    assert not world.stowed(name)
+    assert _run(context, tooltidy.placing._check_neighbours(context, here)) == [name]
+    assert belief.done == {} and name in belief.tools and name not in belief.finished
+    assert belief.at == f"above_{here.name}"  # back over the pocket it stowed into, where the plan has it

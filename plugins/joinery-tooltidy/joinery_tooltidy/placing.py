@@ -18,7 +18,7 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TypeVar
+from typing import Any, TypeVar
 
 import numpy as np
 
@@ -64,6 +64,8 @@ PERSON_TIMEOUT = 1.0
 """Longest (simulated s) the person's hand may take to close on a presented tool."""
 HANDLE_SHARE = 0.8
 """Least fraction of the person's held points on the handle for a handover to count."""
+NEIGHBOURS = 0.15
+"""After a stow, the stowed tools in pockets this close (m, between rest poses) are looked at again."""
 PUT_BACK = 0.005
 """Height (m) above its grasp on the workbench at which a tool is let go when put back."""
 
@@ -120,7 +122,8 @@ class StowF:
     ``STOW_POSITION`` higher than it stood on the workbench (not propped on a wall). Outcome
     data: ``touched_board`` (the Panda touched the board while stowing), ``tilt`` (T's true
     tilt in hand at release, rad), and the look's ``horizontal`` (m), ``yaw`` (rad) and
-    ``standing`` (m) errors.
+    ``standing`` (m) errors, and ``knocked``: the neighbouring stowed tools a look after the
+    stow no longer saw stowed (taken back from the done tools, so the plan stows them again).
     """
 
     name: str = "stow_f"
@@ -168,8 +171,8 @@ class StowF:
         rise = float(approach.position[2] - commanded_pose(context).position[2])
         yield from _watched(_retreat(context, rise / max(-commanded_pose(context).axis(2)[2], 1e-3)), watch)
         look = yield from _watched(look_for(context, tool, pocket), watch)
-        data = {"touched_board": touched[0], "tilt": tilt, "horizontal": look.horizontal, "yaw": look.yaw,
-                "standing": look.standing}
+        data: dict[str, Any] = {"touched_board": touched[0], "tilt": tilt, "horizontal": look.horizontal,
+                                "yaw": look.yaw, "standing": look.standing}
         seen, ok = look.placement is not None, seen_stowed(look)
         log.info("stow_f %s into %s: %s, %.1f mm / %.1f deg off, tilt %.1f deg, board %s; %.2f s simulated, "
                  "%.2f s wall", tool, pocket_name, "stowed" if ok else "not stowed", look.horizontal * 1000,
@@ -181,8 +184,40 @@ class StowF:
             lost_at_pocket(context, tool, look.placement)
             return SkillOutcome(False, f"{tool} is not stowed in {pocket_name}: {seen_as}", data)
         context.belief.finish(tool, _belief.STOWED)
+        knocked = yield from _check_neighbours(context, pocket)
+        data["knocked"] = knocked
+        also = f"; knocked out of their pockets: {', '.join(knocked)}" if knocked else ""
         return SkillOutcome(True, f"{tool} stowed in {pocket_name} ({look.horizontal * 1000:.1f} mm, "
-                                  f"{math.degrees(look.yaw):.1f} deg)", data)
+                                  f"{math.degrees(look.yaw):.1f} deg){also}", data)
+
+
+def _check_neighbours(context: TidyContext, pocket: Pocket) -> Gen[list[str]]:
+    """Look into the pockets within ``NEIGHBOURS`` of ``pocket`` whose tools are stowed (a tool
+    carried in may have knocked them); each not seen stowed any more is taken back from the done
+    tools (``lost_at_pocket``), so the plan stows it again. The arm ends over ``pocket`` again,
+    where the plan has it. The tools knocked out, by name."""
+    belief, knocked, looked = context.belief, [], False
+    for name, how in list(belief.done.items()):
+        seen = belief.finished.get(name)
+        if how != _belief.STOWED or seen is None or seen.pocket is None or seen.pocket == pocket.name:
+            continue
+        neighbour = context.pocket(seen.pocket)
+        if math.hypot(neighbour.rest.x - pocket.rest.x, neighbour.rest.y - pocket.rest.y) > NEIGHBOURS:
+            continue
+        look = yield from look_for(context, name, neighbour)
+        looked = True
+        if seen_stowed(look):
+            continue
+        log.info("stow_f: %s is no longer stowed in %s (seen %.1f mm, %.1f deg, standing %.1f mm)", name,
+                 neighbour.name, look.horizontal * 1000, math.degrees(look.yaw), look.standing * 1000)
+        del belief.done[name]
+        belief.tools[name] = belief.finished.pop(name)
+        lost_at_pocket(context, name, look.placement)
+        knocked.append(name)
+    if looked:
+        yield from move_to(context, context.pocket_look_pose(pocket))
+        belief.at = context.model().above(pocket.name)
+    return knocked
 
 
 def look_for(context: TidyContext, tool: str, pocket: Pocket) -> Gen[PocketLook]:
