@@ -70,7 +70,7 @@ CONTACT = 0.002
 """Finger surface this close (m) to the tool counts as touching it."""
 COVERING = 0.03
 """A handover candidate this close (m) to a grasp that covered the tool's handle is not tried."""
-AT_POCKET = 0.05
+BESIDE_POCKET = 0.05
 """A tool believed this close (m) to its pocket's rest pose is at its pocket (after a failed stow)."""
 
 
@@ -127,11 +127,11 @@ def _near_any(gripper_in_tool: Pose, grasps: list[Pose]) -> bool:
 
 
 def _pocket_around(context: TidyContext, tool: PerceivedTool) -> Pocket | None:
-    """The tool's pocket when the tool is believed within ``AT_POCKET`` of its rest pose, else None."""
+    """The tool's pocket when the tool is believed within ``BESIDE_POCKET`` of its rest pose, else None."""
     if tool.pocket is None:
         return None
     pocket = context.pocket(tool.pocket)
-    near = math.hypot(tool.placement.x - pocket.rest.x, tool.placement.y - pocket.rest.y) <= AT_POCKET
+    near = math.hypot(tool.placement.x - pocket.rest.x, tool.placement.y - pocket.rest.y) <= BESIDE_POCKET
     return pocket if near else None
 
 
