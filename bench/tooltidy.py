@@ -16,7 +16,12 @@ what the robot believed:
 - ``task_suitable_fraction``: of the grasps carried to their purpose, those that suited it
   (stow: the fingers never touched the board and the tool hung level within 10 degrees;
   handover: the person's grip on the handle);
-- ``baseline_handover_fraction``; ``faulty_complete_fraction`` (every request met in truth);
+- ``baseline_handover_fraction``: handovers met in truth with the baseline grasp; since a
+  grasp that covers the handle is put back and grasped again, the baseline gets there too,
+  later: ``handover_grasp_suited_fraction`` and ``baseline_handover_grasp_suited_fraction``
+  compare the grasps presented to the person (held by the handle), the thesis's H1 per grasp
+  within whole tasks;
+- ``faulty_complete_fraction`` (every request met in truth);
   ``replans_median`` (faulty runs); ``sim_seconds_per_tool``, ``wall_seconds_per_tool``
   (task-grasp runs, per requested tool).
 
@@ -120,6 +125,9 @@ def report(runs: list[dict[str, Any]]) -> dict[str, Any]:
         "task_suitable_fraction": _fraction(sum(r["suited"] for r in task), sum(r["carried"] for r in task)),
         "baseline_handover_fraction": _fraction(sum(r["audit"]["handovers_done"] for r in baseline_hand),
                                                 sum(r["handovers_total"] for r in baseline_hand)),
+        "handover_grasp_suited_fraction": _fraction(sum(r["suited"] for r in hand), sum(r["carried"] for r in hand)),
+        "baseline_handover_grasp_suited_fraction": _fraction(sum(r["suited"] for r in baseline_hand),
+                                                             sum(r["carried"] for r in baseline_hand)),
         "baseline_stowed_fraction": _fraction(sum(r["audit"]["tools_stowed"] for r in baseline_stow),
                                               sum(r["tools_total"] for r in baseline_stow)),
         "faulty_complete_fraction": _fraction(sum(_met(r) for r in faulty), len(faulty)),
