@@ -26,6 +26,7 @@ from joinery.perception.render import View
 from joinery.perception.scan import PerceivedObject
 from joinery.se3 import Pose
 
+from . import board as _board
 from .model import Observation, ObservedTool
 from .scene import Placement
 from .world import planar
@@ -149,6 +150,21 @@ class Belief:
             self.finished[tool] = self.tools.pop(tool)
         if self.held is not None and self.held.tool == tool:
             self.held = None
+
+    def reopen(self, tool: str) -> None:
+        """``tool``, stowed, is found out of its pocket: it is a tool to tidy again."""
+        del self.done[tool]
+        self.tools[tool] = self.finished.pop(tool)
+
+    def lost_at_pocket(self, tool: str, seen_at: Placement | None) -> None:
+        """After a look into ``tool``'s pocket that did not see it stowed: the tool is where the look
+        saw it (lying at the pocket floor's height ``board.FLOOR``), to be picked up from there; not
+        seen there, the workbench is forgotten (perceived again)."""
+        if seen_at is None or tool not in self.tools:
+            self.tools.pop(tool, None)
+            self.forget_workbench(f"{tool} was not seen in or at its pocket")
+            return
+        self.tools[tool] = relocated(self.tools[tool], seen_at, _board.FLOOR)
 
     def next_name(self, object_class: str, taken: set[str]) -> str:
         """A fresh name for a tool of ``object_class`` (``hammer_2`` when ``hammer_1`` is done or taken)."""

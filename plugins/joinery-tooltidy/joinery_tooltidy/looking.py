@@ -1,4 +1,5 @@
-"""The looking skills: ``look_f(R, V)`` and ``identify_f(R, T)``, and the stow check's look into a pocket.
+"""The looking skills: ``look_f(R, V)`` and ``identify_f(R, T)``, and the look into a pocket that
+stows and pick-ups check by (``look_for``, judged by ``seen_stowed``).
 
 They see the cell only through the wrist camera (``sensing.capture``) and turn views into
 belief with the ``perceiving.Perceiver``. The perceiver a skill uses comes from its
@@ -10,6 +11,7 @@ networks, ``joinery.perception.identification.load_or_train`` and
 from __future__ import annotations
 
 import logging
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 from functools import cache
@@ -20,12 +22,14 @@ from joinery.perception.keypoints import training
 from joinery.perception.keypoints.model import TrainedModel
 from joinery.perception.render import View
 from joinery.skills.api import SkillCall, SkillOutcome, SkillRun
-from joinery.skills.builtin.arm import Gen, settle, wait
+from joinery.skills.builtin.arm import Gen, move_to, settle, wait
 
+from .belief import top
 from .context import TidyContext
 from .perceiving import Perceiver, PocketLook
 from .scene import Pocket
 from .sensing import capture
+from .world import STOW_ANGLE, STOW_POSITION
 
 log = logging.getLogger(__name__)
 
@@ -137,3 +141,28 @@ def look_into_pocket(context: TidyContext, pocket: Pocket, height: float | None 
     pocket); ``height``: the tool's as perceived on the workbench (``Perceiver.in_pocket``)."""
     view = capture(context.world, context.world.wrist_camera(), context.rng, context.tidy.view_scale)
     return perceiver(context).in_pocket([view], pocket, height)
+
+
+def over_pocket(context: TidyContext, pocket: Pocket) -> Gen[None]:
+    """The arm to the look pose over ``pocket`` (``TidyContext.pocket_look_pose``); the belief has it
+    at the pocket's ``above`` location."""
+    yield from move_to(context, context.pocket_look_pose(pocket))
+    context.belief.at = context.model().above(pocket.name)
+
+
+def look_for(context: TidyContext, tool: str, pocket: Pocket) -> Gen[PocketLook]:
+    """Over ``pocket``, look for ``tool`` in it, against its height lying flat (``Belief.lying``, or
+    as now perceived)."""
+    yield from over_pocket(context, pocket)
+    belief = context.belief
+    perceived = belief.tools.get(tool)
+    now = math.inf if perceived is None else top(perceived.points)
+    height = min(belief.lying.get(pocket.name, math.inf), now)
+    return look_into_pocket(context, pocket, height if height < math.inf else None)
+
+
+def seen_stowed(look: PocketLook) -> bool:
+    """Whether a look into a pocket saw its tool stowed: within ``STOW_POSITION`` and ``STOW_ANGLE``
+    of the pocket pose, standing no more than ``STOW_POSITION`` higher than on the workbench."""
+    return (look.placement is not None and look.horizontal <= STOW_POSITION and look.yaw <= STOW_ANGLE
+            and look.standing <= STOW_POSITION)

@@ -255,8 +255,7 @@ def assign_classes(probabilities: Sequence[dict[str, float]], inventory: Counter
     gets its probability renormalised over the inventory's classes; a segment left over (more
     segments than tools) keeps its most probable class, with its probability halved (uncertain)."""
     slots = sorted(inventory.elements())
-    out = [max(p.items(), key=lambda item: item[1]) for p in probabilities]
-    out = [(c, q / 2) for c, q in out]
+    out = [(c, q / 2) for c, q in (max(p.items(), key=lambda item: item[1]) for p in probabilities)]
     if not slots or not probabilities:
         return out
     cost = np.array([[-math.log(max(p.get(c, 0.0), LEAST_PROBABILITY)) for c in slots] for p in probabilities])

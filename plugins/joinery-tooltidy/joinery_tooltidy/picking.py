@@ -18,7 +18,7 @@ skipped (``grasps.reachable``: pregrasp, grasp and lifted poses), at most ``TRIE
 When no candidate works (none reachable, every try missed) the belief forgets the workbench:
 the next plan perceives the tool again (a try may have nudged it) before picking it up. A tool
 believed at its own pocket (a failed stow's look saw it beside it) is looked for in the pocket
-instead (``placing.look_for``): seen stowed there, it is done; seen elsewhere, it is there.
+instead (``looking.look_for``): seen stowed there, it is done; seen elsewhere, it is there.
 A pick-up for a handover skips the candidates near a grasp that covered the tool's handle
 before (``Belief.covering``).
 
@@ -52,7 +52,7 @@ from joinery.skills.builtin.arm import (
 )
 from joinery.skills.sim.panda import FINGERS
 
-from . import placing
+from . import looking
 from .belief import STOWED, HeldGrasp, PerceivedTool
 from .context import TidyContext
 from .grasps import PandaGrasp, panda_grasps, reachable
@@ -196,12 +196,12 @@ class PickUpForF:
                                 data)
         pocket = _pocket_around(context, perceived)
         if pocket is not None:  # seen beside its pocket after a stow; the tries found nothing to hold: look again
-            look = yield from placing.look_for(context, tool, pocket)
-            if placing.seen_stowed(look):
+            look = yield from looking.look_for(context, tool, pocket)
+            if looking.seen_stowed(look):
                 belief.finish(tool, STOWED)
                 return SkillOutcome(False, f"{call}: nothing to hold; {tool} is seen stowed in {pocket.name} "
                                            f"({look.horizontal * 1000:.1f} mm, {math.degrees(look.yaw):.1f} deg)", data)
-            placing.lost_at_pocket(context, tool, look.placement)
+            belief.lost_at_pocket(tool, look.placement)
         else:  # no grasp worked on this perception of the tool (a try may have nudged it): perceive it again
             belief.forget_workbench(f"no grasp of {tool} worked")
         if not choice.grasps:

@@ -27,19 +27,17 @@ from joinery.perception.grasping.regions import region_mask
 from joinery.perception.objects import make_instance
 from joinery.se3 import Pose
 from joinery.skills.api import SkillCall, SkillOutcome, SkillRun
-from joinery.skills.builtin.arm import Gen, commanded_pose, free_limits, line_move, move_to, open_fingers, wait
+from joinery.skills.builtin.arm import Gen, commanded_pose, free_limits, line_move, open_fingers, wait
 from joinery.skills.sim.panda import FINGERS
 
 from . import belief as _belief
-from . import board as _board
 from . import looking
 from . import person as _person
 from .context import TidyContext
 from .model import APPROACH
 from .moving import carry
-from .perceiving import PocketLook
-from .scene import Placement, Pocket
-from .world import BOARD, ROBOT, STOW_ANGLE, STOW_POSITION, planar
+from .scene import Pocket
+from .world import BOARD, ROBOT, planar
 
 log = logging.getLogger(__name__)
 
@@ -95,12 +93,11 @@ def _not_holding(context: TidyContext, tool: str, doing: str) -> SkillOutcome | 
     return None
 
 
-def _off_release(context: TidyContext, release: Pose) -> float:
-    """Distance (m) of the held tool's believed frame from its ``release`` pose."""
+def _believed_tool(context: TidyContext) -> Pose:
+    """The held tool's frame as believed: where the grasp in hand puts it from the gripper's pose."""
     held = context.belief.held
     assert held is not None
-    believed = context.world.gripper_pose() @ held.gripper_in_tool.inverse()
-    return float(np.linalg.norm(believed.position - release.position))
+    return context.world.gripper_pose() @ held.gripper_in_tool.inverse()
 
 
 def _retreat(context: TidyContext, distance: float) -> Gen[None]:
@@ -138,19 +135,20 @@ class StowF:
         started, simulated = time.perf_counter(), world.time
         assert held is not None
         pocket = context.pocket(pocket_name)
-        release = context.tool_target(pocket, 0.0)
-        off = _off_release(context, release)
+        release = context.tool_target(pocket, 0.0).position
+        believed = _believed_tool(context)
+        off = float(np.linalg.norm(believed.position - release))
         if off > AT_POCKET:  # not where the plan has it (a move that ended short): over the pocket, then down
             log.info("stow_f %s: %.1f mm from its release pose over %s; moving there first", tool, off * 1000,
                      pocket_name)
             for height in (APPROACH, 0.0):
                 yield from line_move(context, context.tool_target(pocket, height) @ held.gripper_in_tool,
                                      free_limits(context))
-            off = _off_release(context, release)
+            believed = _believed_tool(context)
+            off = float(np.linalg.norm(believed.position - release))
         if off > AT_POCKET:
             return SkillOutcome(False, f"cannot stow {tool}: it is believed {off * 1000:.1f} mm from its release "
                                        f"pose over {pocket_name}")
-        believed = world.gripper_pose() @ held.gripper_in_tool.inverse()
         if _tilt(believed) > LEVEL:
             return SkillOutcome(False, f"cannot stow {tool}: it is tilted {math.degrees(_tilt(believed)):.1f} deg "
                                        f"in hand (at most {math.degrees(LEVEL):.0f})")
@@ -170,10 +168,10 @@ class StowF:
         approach = context.tool_target(pocket, APPROACH) @ held.gripper_in_tool
         rise = float(approach.position[2] - commanded_pose(context).position[2])
         yield from _watched(_retreat(context, rise / max(-commanded_pose(context).axis(2)[2], 1e-3)), watch)
-        look = yield from _watched(look_for(context, tool, pocket), watch)
+        look = yield from _watched(looking.look_for(context, tool, pocket), watch)
         data: dict[str, Any] = {"touched_board": touched[0], "tilt": tilt, "horizontal": look.horizontal,
                                 "yaw": look.yaw, "standing": look.standing}
-        seen, ok = look.placement is not None, seen_stowed(look)
+        seen, ok = look.placement is not None, looking.seen_stowed(look)
         log.info("stow_f %s into %s: %s, %.1f mm / %.1f deg off, tilt %.1f deg, board %s; %.2f s simulated, "
                  "%.2f s wall", tool, pocket_name, "stowed" if ok else "not stowed", look.horizontal * 1000,
                  math.degrees(look.yaw), math.degrees(tilt), "touched" if touched[0] else "clear",
@@ -181,7 +179,7 @@ class StowF:
         if not ok:
             seen_as = (f"seen {look.horizontal * 1000:.1f} mm and {math.degrees(look.yaw):.1f} deg from its pose, "
                        f"standing {look.standing * 1000:.1f} mm high" if seen else "not seen")
-            lost_at_pocket(context, tool, look.placement)
+            context.belief.lost_at_pocket(tool, look.placement)
             return SkillOutcome(False, f"{tool} is not stowed in {pocket_name}: {seen_as}", data)
         context.belief.finish(tool, _belief.STOWED)
         knocked = yield from _check_neighbours(context, pocket)
@@ -194,8 +192,8 @@ class StowF:
 def _check_neighbours(context: TidyContext, pocket: Pocket) -> Gen[list[str]]:
     """Look into the pockets within ``NEIGHBOURS`` of ``pocket`` whose tools are stowed (a tool
     carried in may have knocked them); each not seen stowed any more is taken back from the done
-    tools (``lost_at_pocket``), so the plan stows it again. The arm ends over ``pocket`` again,
-    where the plan has it. The tools knocked out, by name."""
+    tools (``Belief.reopen``, ``Belief.lost_at_pocket``), so the plan stows it again. The arm ends
+    over ``pocket`` again, where the plan has it. The tools knocked out, by name."""
     belief, knocked, looked = context.belief, [], False
     for name, how in list(belief.done.items()):
         seen = belief.finished.get(name)
@@ -204,50 +202,18 @@ def _check_neighbours(context: TidyContext, pocket: Pocket) -> Gen[list[str]]:
         neighbour = context.pocket(seen.pocket)
         if math.hypot(neighbour.rest.x - pocket.rest.x, neighbour.rest.y - pocket.rest.y) > NEIGHBOURS:
             continue
-        look = yield from look_for(context, name, neighbour)
+        look = yield from looking.look_for(context, name, neighbour)
         looked = True
-        if seen_stowed(look):
+        if looking.seen_stowed(look):
             continue
         log.info("stow_f: %s is no longer stowed in %s (seen %.1f mm, %.1f deg, standing %.1f mm)", name,
                  neighbour.name, look.horizontal * 1000, math.degrees(look.yaw), look.standing * 1000)
-        del belief.done[name]
-        belief.tools[name] = belief.finished.pop(name)
-        lost_at_pocket(context, name, look.placement)
+        belief.reopen(name)
+        belief.lost_at_pocket(name, look.placement)
         knocked.append(name)
     if looked:
-        yield from move_to(context, context.pocket_look_pose(pocket))
-        belief.at = context.model().above(pocket.name)
+        yield from looking.over_pocket(context, pocket)
     return knocked
-
-
-def look_for(context: TidyContext, tool: str, pocket: Pocket) -> Gen[PocketLook]:
-    """Move the wrist camera over ``pocket`` (``TidyContext.pocket_look_pose``) and look for
-    ``tool`` in it, against its height lying flat (``Belief.lying``, or as now perceived)."""
-    yield from move_to(context, context.pocket_look_pose(pocket))
-    belief = context.belief
-    belief.at = context.model().above(pocket.name)
-    perceived = belief.tools.get(tool)
-    now = math.inf if perceived is None else _belief.top(perceived.points)
-    height = min(belief.lying.get(pocket.name, math.inf), now)
-    return looking.look_into_pocket(context, pocket, height if height < math.inf else None)
-
-
-def seen_stowed(look: PocketLook) -> bool:
-    """Whether a look into a pocket saw its tool stowed: within ``STOW_POSITION`` and ``STOW_ANGLE``
-    of the pocket pose, standing no more than ``STOW_POSITION`` higher than on the workbench."""
-    return (look.placement is not None and look.horizontal <= STOW_POSITION and look.yaw <= STOW_ANGLE
-            and look.standing <= STOW_POSITION)
-
-
-def lost_at_pocket(context: TidyContext, tool: str, seen_at: Placement | None) -> None:
-    """After a failed stow: the belief has ``tool`` where the look into its pocket saw it, to be
-    picked up again from there; not seen there, the workbench is forgotten (perceived again)."""
-    belief = context.belief
-    if seen_at is None or tool not in belief.tools:
-        belief.tools.pop(tool, None)
-        belief.forget_workbench(f"{tool} was not seen in or at its pocket")
-        return
-    belief.tools[tool] = _belief.relocated(belief.tools[tool], seen_at, _board.FLOOR)
 
 
 def _free_handle(context: TidyContext, tool: str, handle: np.ndarray) -> np.ndarray:
