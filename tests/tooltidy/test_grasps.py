@@ -151,6 +151,18 @@ def test_a_tool_out_of_reach_has_no_reachable_grasp(tooltidy, cell, tmp_path_fac
     assert all(grasps.reachable(cell.panda, g) is None for g in choice.grasps[:4])
 
 
+def test_a_grasp_is_reachable_only_when_the_poses_it_must_carry_the_tool_to_are(tooltidy, cell, tmp_path_factory):
+    """The look-ahead past the pick-up: ``then`` names where the held tool goes next."""
+    grasps = tooltidy.grasps
+    perceived = perceived_tool(tooltidy, cell, "hammer_1", models_directory(tmp_path_factory))
+    choice = grasps.panda_grasps(perceived.perceived, "stability", seed=0)
+    grasp = next(g for g in choice.grasps if grasps.reachable(cell.panda, g, 0.1) is not None)
+    near = grasps.reachable(cell.panda, grasp, 0.1, lambda pose: [pose.shifted(np.array([0.0, 0.1, 0.2]))])
+    assert near is not None
+    far = grasps.reachable(cell.panda, grasp, 0.1, lambda pose: [pose.shifted(np.array([0.9, 0.0, 0.0]))])
+    assert far is None
+
+
 @pytest.mark.skipif(not all(has_default_model(c) for c in ("screwdriver", "hammer")),
                     reason="the default keypoint models of the screwdriver and the hammer are not trained yet")
 def test_the_handover_grasp_lies_in_the_handover_region_more_often_than_the_baseline(tooltidy, cell,

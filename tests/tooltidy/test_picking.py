@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from joinery.errors import SkillError
-from joinery.se3 import pose_error
+from joinery.se3 import Pose, pose_error
 from joinery.skills.api import SkillCall, drive
 
 from .test_grasps import models_directory, tidy_context
@@ -68,6 +68,32 @@ def test_a_pick_up_for_a_handover_avoids_a_grasp_that_covered_the_handle(tooltid
     assert again.success, again.message
     moved = np.linalg.norm(context.belief.held.gripper_in_tool.position - covered.position)
     assert moved > tooltidy.picking.COVERING, moved
+
+
+def test_a_pick_up_for_a_stow_takes_a_grasp_that_reaches_the_pocket(tooltidy, cell, tmp_path_factory):
+    name = "hammer_1"
+    context = tidy_context(tooltidy, cell, models_directory(tmp_path_factory), [name])
+    outcome = _pick(tooltidy, context, name, "stow")
+    assert outcome.success, outcome.message
+    pocket = context.belief.tools[name].pocket
+    model = context.model()
+    seed = cell.panda.q()
+    for location in (model.above(pocket), model.approach(pocket), model.target(pocket)):
+        seed = cell.panda.ik_checked(context.location_pose(location, model), seed=seed)
+
+
+def test_candidates_near_a_covering_grasp_come_last_farthest_first(tooltidy):
+    picking, grasps = tooltidy.picking, tooltidy.grasps
+    frame = Pose.translation_only(0.4, -0.2, 0.0)
+
+    def candidate(x: float, rank: int):
+        pose = Pose.translation_only(0.4 + x, -0.2, 0.05)
+        return grasps.PandaGrasp(pose, pose, 0.02, 0.04, 1.0 - rank / 10, rank, None)
+
+    candidates = [candidate(x, rank) for rank, x in enumerate((0.0, 0.02, 0.10, 0.01, 0.05))]
+    order, near = picking._avoiding(candidates, frame, [Pose.translation_only(0.0, 0.0, 0.05)])
+    assert near == 3 and [c.rank for c in order] == [2, 4, 1, 3, 0]
+    assert picking._avoiding(candidates, frame, []) == (candidates, 0)
 
 
 def test_a_tool_out_of_reach_fails_cleanly(tooltidy, cell, tmp_path_factory):

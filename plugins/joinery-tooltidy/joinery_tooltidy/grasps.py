@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import logging
 import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from functools import cache
 
@@ -126,11 +127,14 @@ def panda_grasps(perceived: PerceivedObject, task: str, seed: int = 0, back: flo
     return GraspChoice(task, tuple(kept), len(plan.candidates), plan.seconds)
 
 
-def reachable(panda: Panda, grasp: PandaGrasp, lift: float = 0.0) -> PandaGrasp | None:
+def reachable(panda: Panda, grasp: PandaGrasp, lift: float = 0.0,
+              then: Callable[[Pose], Sequence[Pose]] | None = None) -> PandaGrasp | None:
     """The grasp (or the same grasp turned half a turn) whose pregrasp, grasp and lifted poses
     (``lift`` m straight up) the arm reaches (``panda.ik_checked``; the grasp from the pregrasp's
-    joints without a large jump), the turn nearer the arm's joints first; None when neither is.
-    Poses farther than ``REACH`` from the shoulder are out of reach without solving."""
+    joints without a large jump), and then the gripper poses ``then(grasp pose)`` the held tool
+    must be brought to (a stow's release poses: the look-ahead), the turn nearer the arm's joints
+    first; None when neither is. Poses farther than ``REACH`` from the shoulder are out of reach
+    without solving."""
     if max(float(np.linalg.norm(p.position - SHOULDER)) for p in (grasp.pose, grasp.approach)) > REACH:
         return None
     lifted = np.array([0.0, 0.0, lift])
@@ -139,8 +143,9 @@ def reachable(panda: Panda, grasp: PandaGrasp, lift: float = 0.0) -> PandaGrasp 
         try:
             at_approach = panda.ik_checked(option.approach)
             at_grasp = panda.ik_checked(option.pose, seed=at_approach)
-            if lift > 0:
-                panda.ik_checked(option.pose.shifted(lifted), seed=at_grasp)
+            seed = panda.ik_checked(option.pose.shifted(lifted), seed=at_grasp) if lift > 0 else at_grasp
+            for later in then(option.pose) if then is not None else ():
+                seed = panda.ik_checked(later, seed=seed)
         except SimulationError:
             continue
         if float(np.max(np.abs(at_grasp - at_approach))) < 1.0:

@@ -5,7 +5,9 @@ The grasp is planned on the belief only: tool T as perceived (``PerceivedTool.pe
 and the grasp task of the purpose (``TidyContext.grasp_task``: ``stability`` for a stow,
 ``handover`` for a handover, ``baseline`` in baseline runs), with the Panda hand
 (``grasps.panda_grasps``). Candidates are tried best first; one the arm cannot reach is
-skipped (``grasps.reachable``: pregrasp, grasp and lifted poses), at most ``TRIES`` are executed:
+skipped (``grasps.reachable``: pregrasp, grasp and lifted poses, and for a stow the poses over
+the tool's pocket the grasp will carry it to: the look-ahead reaches past the pick-up), at most
+``TRIES`` are executed:
 
 1. open the fingers to the grasp's approach gap, joint motion to the pregrasp
    (``TidySkillSettings.approach`` back along the gripper's axis), a line in;
@@ -19,8 +21,8 @@ When no candidate works (none reachable, every try missed) the belief forgets th
 the next plan perceives the tool again (a try may have nudged it) before picking it up. A tool
 believed at its own pocket (a failed stow's look saw it beside it) is looked for in the pocket
 instead (``looking.look_for``): seen stowed there, it is done; seen elsewhere, it is there.
-A pick-up for a handover skips the candidates near a grasp that covered the tool's handle
-before (``Belief.covering``).
+A pick-up for a handover tries the candidates near a grasp that covered the tool's handle
+before (``Belief.covering``) last, farthest first.
 
 On success the belief records the grasp in hand (``HeldGrasp``: the gripper in the tool's
 perceived frame, ``world.planar(placement)``). The outcome's data: the grasp task, score,
@@ -32,6 +34,7 @@ from __future__ import annotations
 
 import logging
 import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -56,6 +59,7 @@ from . import looking
 from .belief import STOWED, HeldGrasp, PerceivedTool
 from .context import TidyContext
 from .grasps import PandaGrasp, panda_grasps, reachable
+from .model import APPROACH, HOVER
 from .moving import DOMAINS
 from .scene import Pocket
 from .world import ROBOT, planar
@@ -121,9 +125,27 @@ def _lift(context: TidyContext, height: float) -> Gen[str | None]:
     return None
 
 
-def _near_any(gripper_in_tool: Pose, grasps: list[Pose]) -> bool:
-    """Whether a grasp (the gripper in the tool's frame) lies within ``COVERING`` of any of ``grasps``."""
-    return any(np.linalg.norm(gripper_in_tool.position - g.position) <= COVERING for g in grasps)
+def _avoiding(candidates: Sequence[PandaGrasp], frame: Pose, covering: list[Pose]) -> tuple[list[PandaGrasp], int]:
+    """The candidates in the order to try them: those farther than ``COVERING`` from every grasp in
+    ``covering`` (the gripper in the tool's ``frame``) best first, then the others farthest first (so
+    a tool whose every candidate covered its handle once is still grasped, as differently as it can
+    be); and how many were near one."""
+    if not covering:
+        return list(candidates), 0
+    distance = [min(float(np.linalg.norm((frame.inverse() @ c.pose).position - g.position)) for g in covering)
+                for c in candidates]
+    clear = [c for c, d in zip(candidates, distance, strict=True) if d > COVERING]
+    near = [c for d, _, c in sorted(((-d, i, c) for i, (c, d) in enumerate(zip(candidates, distance, strict=True))
+                                     if d <= COVERING), key=lambda item: item[:2])]
+    return clear + near, len(near)
+
+
+def _release_poses(context: TidyContext, pocket_name: str, frame: Pose) -> Callable[[Pose], list[Pose]]:
+    """For a stow into ``pocket_name``: the gripper poses at the pocket's ``above``, ``approach`` and
+    release heights that a grasp (a gripper pose, the tool perceived at ``frame``) brings the tool to."""
+    pocket = context.pocket(pocket_name)
+    targets = [context.tool_target(pocket, height) for height in (HOVER, APPROACH, 0.0)]
+    return lambda gripper: [target @ frame.inverse() @ gripper for target in targets]
 
 
 def _pocket_around(context: TidyContext, tool: PerceivedTool) -> Pocket | None:
@@ -162,14 +184,12 @@ class PickUpForF:
         unreachable = 0
         start = world.time
         covering = belief.covering.get(tool, []) if purpose == "handover" else []
-        avoided = 0
-        for candidate in choice.grasps:
+        order, avoided = _avoiding(choice.grasps, frame, covering)
+        then = _release_poses(context, perceived.pocket, frame) if purpose == "stow" and perceived.pocket else None
+        for candidate in order:
             if len(failures) >= TRIES:
                 break
-            if _near_any(frame.inverse() @ candidate.pose, covering):
-                avoided += 1
-                continue
-            grasp = reachable(world.panda, candidate, context.tidy.lift)
+            grasp = reachable(world.panda, candidate, context.tidy.lift, then)
             if grasp is None:
                 unreachable += 1
                 continue
@@ -209,5 +229,5 @@ class PickUpForF:
                                        "approaches from above", data)
         tried = f": {'; '.join(failures)}" if failures else ""
         return SkillOutcome(False, f"{call}: no grasp of {len(choice.grasps)} {task} candidates worked "
-                                   f"({avoided} avoided, {unreachable} out of reach, {len(failures)} tried{tried})",
-                            data)
+                                   f"({avoided} near a covering grasp, {unreachable} out of reach, "
+                                   f"{len(failures)} tried{tried})", data)
