@@ -184,8 +184,10 @@ def _voxels(points: np.ndarray, size: float) -> tuple[np.ndarray, np.ndarray]:
     return inverse, centres
 
 
-def _segment(cloud: np.ndarray, indices: np.ndarray, plane: TablePlane, normals: np.ndarray | None,
-             sigma: np.ndarray | None) -> Segment:
+def segment_of(cloud: np.ndarray, indices: np.ndarray, plane: TablePlane, normals: np.ndarray | None = None,
+               sigma: np.ndarray | None = None) -> Segment:
+    """The segment of the points ``indices`` of ``cloud`` (N, 3) standing on ``plane`` (their
+    normals and σ taken from the whole cloud's, where given)."""
     points = cloud[indices]
     box = o3d.geometry.OrientedBoundingBox.create_from_points(o3d.utility.Vector3dVector(points))
     return Segment(indices, points, None if normals is None else np.asarray(normals)[indices],
@@ -220,7 +222,7 @@ def segment_table_top(points: np.ndarray, normals: np.ndarray | None = None, sig
             if members.sum() < settings.min_voxels or extent.max() < settings.min_extent:
                 dropped += 1
                 continue
-            segments.append(_segment(cloud, above[members[voxel_of]], plane, normals, sigma))
+            segments.append(segment_of(cloud, above[members[voxel_of]], plane, normals, sigma))
     segments.sort(key=lambda s: (float(s.centroid[0]), float(s.centroid[1])))
     log.info("segmentation: %d points, table %d inliers (normal %s), %d above it, %d segments "
              "(%d clusters too small), %.2f s", len(cloud), plane.inliers, np.round(plane.normal, 3).tolist(),

@@ -144,6 +144,42 @@ def test_a_look_into_a_pocket_tells_stowed_from_not(tooltidy, models):
         world.close()
 
 
+def _knock_out(tooltidy, world, name: str) -> None:
+    """Drop ``name`` onto the board beside its pocket (half over the walls and the next pocket), settled."""
+    world.set_pose(name, world.pocket_pose(name).shifted(np.array([0.0, 0.045, 0.03])))
+    for _ in range(240):
+        world.step()
+    assert not world.stowed(name)
+
+
+def test_a_look_over_the_board_finds_a_tool_out_of_its_pocket_and_not_the_stowed_ones(tooltidy, models):
+    world, context = cell(tooltidy)
+    try:
+        perceiver = _perceiver(tooltidy, models, world, context)
+        world.set_pose("hammer_1", world.pocket_pose("hammer_1"))
+        _knock_out(tooltidy, world, "spoon_1")
+        views = []
+        for position in tooltidy.model.view_positions(world.settings.board):
+            put_arm(world, tooltidy.context.looking_down(position.position))
+            views.append(tooltidy.sensing.capture(world, world.wrist_camera(), np.random.default_rng(3)))
+        hammer_pocket = world.pockets["hammer_1"].name
+        away = ["hammer", "screwdriver", "brush"]  # stowed, and the two on the workbench
+        [found] = perceiver.on_board(views, [hammer_pocket], context.belief.next_name, set(), away)
+        assert found.object_class == "spoon" and found.pocket == world.pockets["spoon_1"].name
+        d, yaw = _errors(tooltidy, world, "spoon_1", found.placement)
+        assert d < 0.01 and yaw < math.radians(8), (d, math.degrees(yaw))
+        board = tooltidy.board
+        assert board.FLOOR <= found.base <= board.FLOOR + board.DEPTH
+        # the stowed hammer's pocket not left out: it is seen too, where it rests in its pocket
+        both = perceiver.on_board(views, [], context.belief.next_name, set(), ["screwdriver", "brush"])
+        assert sorted(t.object_class for t in both) == ["hammer", "spoon"]
+        hammer = next(t for t in both if t.object_class == "hammer")
+        assert _errors(tooltidy, world, "hammer_1", hammer.placement)[0] < 0.005
+        assert abs(hammer.base - board.FLOOR) < 0.004
+    finally:
+        world.close()
+
+
 def test_no_view_or_nothing_to_see_is_refused(tooltidy, models):
     world, context = cell(tooltidy)
     try:
@@ -188,13 +224,30 @@ def test_look_f_perceives_the_workbench_and_identify_f_renames_a_misidentified_t
         assert outcome.success and outcome.data["renamed"] == {"cup_1": "hammer_1"}, outcome
         assert "cup_1" not in belief.tools and belief.tools["hammer_1"].object_class == "hammer"
         assert not belief.tools["hammer_1"].uncertain
-        # every tool in its pocket: the workbench looks empty
+        # a tool out of its pocket, the others stowed as the belief has them: the look over the board finds it
         for name in world.tools:
             world.set_pose(name, world.pocket_pose(name))
+            belief.finish(name, tooltidy.belief.STOWED)
+        _knock_out(tooltidy, world, "screwdriver_1")
+        belief.reopen("screwdriver_1")
         belief.forget_workbench("test")
         for location in context.model().views:
             put_arm(world, context.location_pose(location))
-            last = drive(look, context, SkillCall("look_f", ("rob", location)), world, 10.0)
-        assert not last.success and last.message == "the workbench looks empty"
+            last = drive(look, context, SkillCall("look_f", ("rob", location)), world, 30.0)
+        assert last.success and last.data["on_board"] == ["screwdriver_1"] and not last.data["tools"], last
+        assert not last.data["stowed"] and sorted(belief.tools) == ["screwdriver_1"]  # looked into its pocket: out
+        last_view = context.model().views[-1]
+        assert belief.at == last_view and np.linalg.norm(
+            world.gripper_pose().position - context.location_pose(last_view).position) < 0.005
+        # every tool in its pocket, none believed done: the board shows them, each looked into its pocket: stowed
+        world.set_pose("screwdriver_1", world.pocket_pose("screwdriver_1"))
+        belief.done.clear()
+        belief.finished.clear()
+        belief.forget_workbench("test")
+        for location in context.model().views:
+            put_arm(world, context.location_pose(location))
+            last = drive(look, context, SkillCall("look_f", ("rob", location)), world, 60.0)
+        assert last.success and sorted(last.data["stowed"]) == sorted(world.tools), last
+        assert sorted(belief.done) == sorted(world.tools) and not belief.tools
     finally:
         world.close()

@@ -53,7 +53,8 @@ class PerceivedTool:
     ``pocket``: the pocket whose outline fits it best (None: none of its class);
     ``fit``: the registration's residual (m); ``perceived``: the three-level
     representation (surface cloud, keypoints, frames; world frame, as seen);
-    ``points``: the segment's measured points (N, 3).
+    ``points``: the segment's measured points (N, 3); ``base``: the height (m) of its object
+    frame, what it lies on (0 on the workbench, the board's surface on it).
     """
 
     name: str
@@ -65,18 +66,29 @@ class PerceivedTool:
     fit: float
     perceived: PerceivedObject
     points: np.ndarray
+    base: float = 0.0
+
+    @property
+    def frame(self) -> Pose:
+        """The estimated object frame (world)."""
+        return planar(self.placement, self.base)
+
+    @property
+    def lying_height(self) -> float:
+        """How high (m) the tool stands above what it lies on (``top`` less ``base``)."""
+        return top(self.points) - self.base
 
 
 def relocated(tool: PerceivedTool, placement: Placement, height: float = 0.0) -> PerceivedTool:
     """``tool`` as seen again at ``placement`` (its object frame raised by ``height``, m): its
     perception moved rigidly there (surface, keypoints, frames, points)."""
-    move = planar(placement, height) @ planar(tool.placement).inverse()
+    move = planar(placement, height) @ tool.frame.inverse()
     m = move.matrix()
     seen = tool.perceived
     cloud = SurfaceCloud(move.transform(seen.cloud.points), seen.cloud.normals @ m[:3, :3].T, seen.cloud.sigma)
     frames = tuple(replace(f, pose=m @ f.pose) for f in seen.frames)
     perceived = replace(seen, cloud=cloud, keypoints=move.transform(seen.keypoints), frames=frames)
-    return replace(tool, placement=placement, perceived=perceived, points=move.transform(tool.points))
+    return replace(tool, placement=placement, perceived=perceived, points=move.transform(tool.points), base=height)
 
 
 @dataclass(frozen=True)
@@ -113,8 +125,8 @@ class Belief:
     """Grasps (the gripper in the tool's perceived frame) that left too little of a tool's handle
     free for the person, by tool: a pick-up for a handover avoids them."""
     lying: dict[str, float] = field(default_factory=dict)
-    """The lowest top (m) a tool fitted to each pocket was perceived with, by pocket: its height lying
-    flat, as the pocket is cut (a tool that fell on its side stands higher)."""
+    """The lowest height (m, ``PerceivedTool.lying_height``) a tool fitted to each pocket was perceived
+    with, by pocket: its height lying flat, as the pocket is cut (a tool that fell on its side stands higher)."""
 
     def observation(self) -> Observation | None:
         """The tools as the planner sees them (None: the workbench is unexplored)."""
@@ -132,7 +144,7 @@ class Belief:
         self.explored = True
         for tool in tools:
             if tool.pocket is not None:
-                self.lying[tool.pocket] = min(self.lying.get(tool.pocket, np.inf), top(tool.points))
+                self.lying[tool.pocket] = min(self.lying.get(tool.pocket, np.inf), tool.lying_height)
         log.info("belief: perceived %s", ", ".join(f"{t.name} ({t.probability:.2f})" for t in tools) or "no tool")
 
     def forget_workbench(self, why: str) -> None:

@@ -108,7 +108,7 @@ class TidyContext:
         if location.area == "board" and name != "above_board" and held is not None:
             pocket = next(p for p in self.pockets if name.endswith(p.name))
             return self.tool_target(pocket, float(position[2])) @ held.gripper_in_tool
-        return Pose.from_axes(np.array([1.0, 0.0, 0.0]), DOWN, position)
+        return looking_down(position)
 
     def pocket_look_pose(self, pocket: Pocket) -> Pose:
         """The gripper pose from which the wrist camera, looking straight down, has all of ``pocket``
@@ -134,6 +134,11 @@ class TidyContext:
         rest = planar(pocket.rest, _board.FLOOR)
         lift = height if height > 0 else _board.DEPTH + self.tidy.release_height
         return rest.shifted(np.array([0.0, 0.0, lift]))
+
+
+def looking_down(position: np.ndarray) -> Pose:
+    """The gripper at ``position`` pointing down, its x along the world's (the wrist camera looks down)."""
+    return Pose.from_axes(np.array([1.0, 0.0, 0.0]), DOWN, position)
 
 
 def yaw_difference(a: float, b: float) -> float:

@@ -24,8 +24,9 @@ from joinery.perception.render import View
 from joinery.skills.api import SkillCall, SkillOutcome, SkillRun
 from joinery.skills.builtin.arm import Gen, move_to, settle, wait
 
-from .belief import top
-from .context import TidyContext
+from .belief import STOWED, PerceivedTool
+from .context import TidyContext, looking_down
+from .model import view_positions
 from .perceiving import Perceiver, PocketLook
 from .scene import Pocket
 from .sensing import capture
@@ -34,6 +35,9 @@ from .world import STOW_ANGLE, STOW_POSITION
 log = logging.getLogger(__name__)
 
 DOMAINS = ("tooltidy",)
+BESIDE_POCKET = 0.05
+"""A tool believed this close (m) to its pocket's rest pose is at its pocket: a look into the pocket
+judges whether it is stowed after all (a pick-up that found nothing to hold, a look over the board)."""
 STILL = 0.1
 """Simulated seconds the camera is held still after the arm settled, before a view is taken."""
 
@@ -72,7 +76,11 @@ def _look(context: TidyContext) -> Gen[View]:
 @dataclass(frozen=True)
 class LookF:
     """``look_f(R, V)``: a view of the workbench from view location V (where ``move_f`` brought the
-    arm); after the last of the model's views, the workbench is perceived and the belief takes its tools."""
+    arm); after the last of the model's views, the workbench is perceived and the belief takes its
+    tools. When they and the done tools leave a pocket of the board unaccounted for, the board is
+    looked over too (``look_over_board``) and the tools found lying on it join them; one found at its
+    own pocket is looked for in it, and is done when seen stowed there (``stowed_among``). The arm
+    ends at V again."""
 
     name: str = "look_f"
     domains: tuple[str, ...] = DOMAINS
@@ -93,17 +101,72 @@ class LookF:
         missing = [v for v in views if v not in belief.view_names]
         if missing:
             return SkillOutcome(True, f"view {location} taken ({', '.join(missing)} to go)")
+        perceiver = self.perceiver(context)
+        away = [t.object_class for t in belief.finished.values()]
         try:
-            tools = self.perceiver(context).workbench(belief.views, belief.next_name,
-                                                      [t.object_class for t in belief.finished.values()])
+            tools = perceiver.workbench(belief.views, belief.next_name, away)
         except PerceptionError as error:
             belief.forget_workbench(f"its views gave nothing: {error}")
             return SkillOutcome(False, f"the workbench could not be perceived: {error}")
-        belief.perceived(tools)
-        if not tools:
+        away += [t.object_class for t in tools]
+        board: list[PerceivedTool] = []
+        stowed: list[str] = []
+        if perceiver.inventory(away):  # a tool of the board is neither done nor on the workbench
+            board = yield from look_over_board(context, perceiver, {t.name for t in tools}, away)
+        belief.perceived(tools + board)
+        if board:
+            stowed = yield from stowed_among(context, board)
+            for name in stowed:
+                belief.finish(name, STOWED)
+            yield from move_to(context, context.location_pose(location))  # where the plan has the arm
+            belief.at = location
+        if not tools and not board:
             return SkillOutcome(False, "the workbench looks empty")
         seen = ", ".join(f"{t.name} ({t.probability:.2f}{', uncertain' if t.uncertain else ''})" for t in tools)
-        return SkillOutcome(True, f"seen on the workbench: {seen}", {"tools": [t.name for t in tools]})
+        found = "; on the board: " + ", ".join(t.name for t in board) if board else ""
+        also = f" (stowed: {', '.join(stowed)})" if stowed else ""
+        return SkillOutcome(True, f"seen on the workbench: {seen or 'nothing'}{found}{also}",
+                            {"tools": [t.name for t in tools], "on_board": [t.name for t in board], "stowed": stowed})
+
+
+def look_over_board(context: TidyContext, perceiver: Perceiver, taken: set[str], away: list[str]
+                    ) -> Gen[list[PerceivedTool]]:
+    """A view from each of the board's view poses (``model.view_positions``) and the tools the
+    perceiver finds lying on the board out of the stowed pockets (``Perceiver.on_board``): a tool
+    knocked out of its pocket, or dropped beside it. The belief no longer knows the arm's location
+    (``LookF`` brings it back to its view)."""
+    belief = context.belief
+    views = []
+    for position in view_positions(context.world.settings.board):
+        yield from move_to(context, looking_down(position.position))
+        views.append((yield from _look(context)))
+    belief.at = None
+    stowed = [t.pocket for name, t in belief.finished.items() if belief.done.get(name) == STOWED and t.pocket]
+    try:
+        return perceiver.on_board(views, stowed, belief.next_name, set(taken), away, belief.lying)
+    except PerceptionError as error:
+        log.warning("look over the board: %s", error)
+        return []
+
+
+def pocket_around(context: TidyContext, tool: PerceivedTool) -> Pocket | None:
+    """The tool's pocket when the tool is believed within ``BESIDE_POCKET`` of its rest pose, else None."""
+    if tool.pocket is None:
+        return None
+    pocket = context.pocket(tool.pocket)
+    near = math.hypot(tool.placement.x - pocket.rest.x, tool.placement.y - pocket.rest.y) <= BESIDE_POCKET
+    return pocket if near else None
+
+
+def stowed_among(context: TidyContext, tools: list[PerceivedTool]) -> Gen[list[str]]:
+    """Of ``tools`` (found on the board), those a look into their pocket (``look_for``) sees stowed,
+    looked for when believed at their pocket (``pocket_around``); by name."""
+    stowed = []
+    for tool in tools:
+        pocket = pocket_around(context, tool)
+        if pocket is not None and seen_stowed((yield from look_for(context, tool.name, pocket))):
+            stowed.append(tool.name)
+    return stowed
 
 
 @dataclass(frozen=True)
@@ -156,7 +219,7 @@ def look_for(context: TidyContext, tool: str, pocket: Pocket) -> Gen[PocketLook]
     yield from over_pocket(context, pocket)
     belief = context.belief
     perceived = belief.tools.get(tool)
-    now = math.inf if perceived is None else top(perceived.points)
+    now = math.inf if perceived is None else perceived.lying_height
     height = min(belief.lying.get(pocket.name, math.inf), now)
     return look_into_pocket(context, pocket, height if height < math.inf else None)
 

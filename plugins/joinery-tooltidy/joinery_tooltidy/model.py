@@ -26,7 +26,7 @@ from functools import cached_property
 from joinery.se3 import Pose
 
 from .scene import Placement, Pocket
-from .settings import TidySettings
+from .settings import Area, TidySettings
 
 ROBOT = "rob"
 HOME, WORKBENCH, BOARD, PERSON = "home", "workbench", "board", "person"
@@ -37,6 +37,12 @@ VIEW_HEIGHT = 0.50
 HOVER = 0.25
 APPROACH = 0.10
 HOME_POSE = (0.30, 0.0, 0.50)
+
+
+def view_positions(area: Area) -> tuple[Pose, ...]:
+    """Where the wrist camera looks down at ``area`` from: ``VIEWS`` points along its x at ``VIEW_HEIGHT``."""
+    (cx, cy), (w, _) = area.centre, area.size
+    return tuple(Pose.translation_only(cx + (k - (VIEWS - 1) / 2) * w / VIEWS, cy, VIEW_HEIGHT) for k in range(VIEWS))
 
 
 @dataclass(frozen=True)
@@ -179,11 +185,9 @@ class TidyModel:
     @cached_property
     def locations(self) -> dict[str, Location]:
         s = self.settings
-        (cx, cy), (w, _) = s.workbench.centre, s.workbench.size
         (bx, by) = s.board.centre
         out = [Location(HOME, HOME, Pose.translation_only(*HOME_POSE))]
-        out += [Location(v, WORKBENCH, Pose.translation_only(cx + (k - (VIEWS - 1) / 2) * w / VIEWS, cy, VIEW_HEIGHT))
-                for k, v in enumerate(self.views)]
+        out += [Location(v, WORKBENCH, pose) for v, pose in zip(self.views, view_positions(s.workbench), strict=True)]
         out += [Location(self.above(BOARD), BOARD, Pose.translation_only(bx, by, VIEW_HEIGHT)),
                 Location("handover", PERSON, Pose.translation_only(*s.handover_zone))]
         for tool in self.on_bench:

@@ -28,7 +28,9 @@ simulation's poses). World frame, metres, radians. ``Perceiver.workbench`` runs,
 ``second_look`` identifies a tool again from new views (the segment over its footprint), among
 the classes the inventory leaves for it;
 ``in_pocket`` finds the tool lying in a pocket from a view above it (points above the
-known board's surface near the pocket outline) and registers it against the outline.
+known board's surface near the pocket outline) and registers it against the outline;
+``on_board`` finds the tools lying on the board out of the stowed pockets (a tool knocked out
+of its pocket, or dropped beside it).
 """
 
 from __future__ import annotations
@@ -54,18 +56,18 @@ from joinery.perception.objects import make_instance
 from joinery.perception.psdf import PsdfVolume
 from joinery.perception.render import View
 from joinery.perception.scan import PerceivedObject, locate_keypoints
-from joinery.perception.segmentation import Segment, Segmentation, segment_table_top
+from joinery.perception.segmentation import Segment, Segmentation, TablePlane, segment_of, segment_table_top
 
 from . import board as _board
 from .belief import PerceivedTool, top
 from .geometry import convex_hull, principal_axis
 from .scene import Placement, Pocket
-from .settings import TidySettings
+from .settings import Area, TidySettings
 
 log = logging.getLogger(__name__)
 
 WORKBENCH_MARGIN = 0.05
-"""Points this far (m) outside the workbench area still count (a tool at its edge, the table round it)."""
+"""Points this far (m) outside the workbench (or the board) still count (a tool at its edge, the table round it)."""
 MIN_PIXELS = 60
 """A view shows a tool when at least this many of its pixels are the tool's segment."""
 BOUNDARY_STEP = 0.001
@@ -80,6 +82,10 @@ POCKET_MARGIN = 0.025
 ABOVE = 0.0025
 """Least height (m) above the known board's surface of a tool's point in a pocket (the segmentation's
 ``min_height``); a point with σ must stand 3 σ up too."""
+STOWED_MARGIN = 0.004
+"""A look over the board leaves out the points this close (m) to a stowed pocket's outline (its tool)."""
+SIDE = 0.01
+"""Points this close (m) outside the tray and below its top are its outer faces (mixed pixels at a slant)."""
 MAX_SIGMA = 0.002
 """Points measured worse than this (m; mixed pixels across the walls' edges) are left out of a pocket look."""
 EDGE = 0.002
@@ -167,6 +173,12 @@ def _measure(views: Sequence[View], what: str) -> tuple[list[Measurement], Cloud
         pixel.append(keep)
     return measured, Cloud(np.concatenate(points), np.concatenate(sigma).astype(float), np.concatenate(number),
                             np.concatenate(pixel))
+
+
+def _over(area: Area, xy: np.ndarray, margin: float = WORKBENCH_MARGIN) -> np.ndarray:
+    """Which points (N, 2) lie over ``area`` grown by ``margin`` (m)."""
+    (cx, cy), (w, d) = area.centre, area.size
+    return (np.abs(xy[:, 0] - cx) <= w / 2 + margin) & (np.abs(xy[:, 1] - cy) <= d / 2 + margin)
 
 
 # -- plane geometry ----------------------------------------------------------------------
@@ -286,12 +298,10 @@ class Perceiver:
         """Measure the views, keep the points over the workbench and segment them (steps 1 to 3);
         PerceptionError when there is no view, no depth, no point over the workbench or no table."""
         measured, cloud = _measure(views, "workbench perception")
-        (cx, cy), (w, d) = self.settings.workbench.centre, self.settings.workbench.size
-        xy = cloud.points[:, :2]
-        over = (np.abs(xy[:, 0] - cx) <= w / 2 + WORKBENCH_MARGIN) & (np.abs(xy[:, 1] - cy) <= d / 2 + WORKBENCH_MARGIN)
+        over = _over(self.settings.workbench, cloud.points[:, :2])
         if not over.any():
             raise PerceptionError(f"workbench perception: none of the {len(cloud.points)} measured points of "
-                                  f"{len(views)} view(s) lies over the workbench at ({cx}, {cy})")
+                                  f"{len(views)} view(s) lies over the workbench at {self.settings.workbench.centre}")
         cloud = cloud.subset(over)
         return Segmented(tuple(measured), cloud, segment_table_top(cloud.points, sigma=cloud.sigma))
 
@@ -448,6 +458,60 @@ class Perceiver:
                  outside * 1000, math.degrees(yaw), residual * 1000, standing * 1000)
         return PocketLook(local, horizontal, yaw, len(cluster), outside, standing)
 
+    # -- a look over the board -------------------------------------------------------------
+    def on_board(self, views: Sequence[View], stowed: Sequence[str], names: Callable[[str, set[str]], str],
+                 taken: set[str], away: Iterable[str] = (), lying: dict[str, float] | None = None
+                 ) -> list[PerceivedTool]:
+        """The tools lying on the board out of the pockets ``stowed`` (whose tools are believed in
+        them) seen in ``views``: the points standing ``ABOVE`` the known board's surface over the
+        board (grown by ``WORKBENCH_MARGIN``), less those within ``STOWED_MARGIN`` of a stowed
+        pocket's outline, in clusters (``_clusters``, the largest as many as the inventory less
+        ``away`` leaves tools); each identified under that inventory and perceived as on the
+        workbench (steps 5 to 7). What a tool lies on
+        (``PerceivedTool.base``: the pocket floor or the walls' top) is its top less its height
+        lying flat (``lying``, by pocket, as ``Belief.lying``) where known, else the board's
+        surface under most of it. Named by ``names(class, taken)``, ``taken`` grown by each."""
+        start = time.perf_counter()
+        measured, cloud = _measure(views, "look over the board")
+        xy = cloud.points[:, :2]
+        keep = _over(self.settings.board, xy) & (cloud.sigma <= MAX_SIGMA)
+        for name in stowed:
+            keep &= _outside(self._pocket(name).outline, xy) > STOWED_MARGIN
+        cloud = cloud.subset(keep)
+        board, xy = self.settings.board, cloud.points[:, :2]
+        surface = self._board_top(xy)
+        side = _over(board, xy, SIDE) & ~_over(board, xy, 0.0)
+        surface[side] = _board.FLOOR + _board.DEPTH  # the tray's outer faces, seen at a slant
+        above = np.flatnonzero(cloud.points[:, 2] > surface + np.maximum(ABOVE, 3 * cloud.sigma))
+        missing = self.inventory(away)
+        clusters = sorted((above[members] for members in _clusters(cloud.points[above])), key=len, reverse=True)
+        clusters = clusters[:missing.total()]  # the board can hide no more tools than are missing; specks are small
+        segments, found = [], []
+        for indices in clusters:
+            plane = TablePlane(np.array([0.0, 0.0, 1.0]), -float(np.median(surface[indices])), 0)
+            segments.append(segment_of(cloud.points, indices, plane, sigma=cloud.sigma))
+            found.append(self.identifier.identify(segments[-1], plane.normal.tolist(), plane.offset).probabilities)
+        tools: list[PerceivedTool] = []
+        for segment, (object_class, probability) in zip(segments, assign_classes(found, missing), strict=True):
+            try:
+                tool = self._tool(segment, object_class, probability, cloud, views, measured, names, taken)
+            except PerceptionError as error:
+                log.warning("board: a cluster of %d points left out: %s", len(segment), error)
+                continue
+            flat = (lying or {}).get(tool.pocket or "")
+            under = float(np.median(surface[segment.indices]))
+            base = under if flat is None else float(np.clip(top(tool.points) - flat, _board.FLOOR,
+                                                            _board.FLOOR + _board.DEPTH))
+            taken.add(tool.name)
+            tools.append(replace(tool, base=base))
+        log.info("board: %d view(s), %d points above it out of %d stowed pocket(s), %d tool(s) (%s), %.2f s",
+                 len(views), len(above), len(stowed), len(tools),
+                 ", ".join(f"{t.name} {t.probability:.2f}" for t in tools), time.perf_counter() - start)
+        return tools
+
+    def _pocket(self, name: str) -> Pocket:
+        return next(p for p in self.pockets if p.name == name)
+
     def _board_top(self, xy: np.ndarray) -> np.ndarray:
         """Height (N,) of the known board's top surface under points (N, 2); 0 off the board."""
         top = np.zeros(len(xy))
@@ -468,15 +532,21 @@ def _masks(cloud: Cloud, views: Sequence[View]) -> list[np.ndarray]:
     return out
 
 
-def _inside_clusters(points: np.ndarray, outline: np.ndarray) -> np.ndarray:
-    """The points of every DBSCAN cluster of at least ``POCKET_CLUSTER`` points with a point inside
-    ``outline`` (a cup's handle may be a cluster of its own; specks at the walls' edges are not)."""
+def _clusters(points: np.ndarray) -> list[np.ndarray]:
+    """The DBSCAN clusters of at least ``POCKET_CLUSTER`` points (each a mask (N,)): tools seen above
+    the board, not the specks at its walls' edges."""
     if len(points) < POCKET_CLUSTER:
-        return points[:0]
+        return []
     labels = np.asarray(o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points)).cluster_dbscan(CLUSTER_EPS, 4))
+    masks = [labels == label for label in range(int(labels.max()) + 1)]
+    return [m for m in masks if m.sum() >= POCKET_CLUSTER]
+
+
+def _inside_clusters(points: np.ndarray, outline: np.ndarray) -> np.ndarray:
+    """The points of every cluster (``_clusters``) with a point inside ``outline`` (a cup's handle
+    may be a cluster of its own)."""
     keep = np.zeros(len(points), dtype=bool)
-    for label in range(int(labels.max()) + 1):
-        members = labels == label
-        if members.sum() >= POCKET_CLUSTER and bool(np.any(_outside(outline, points[members, :2]) <= 0)):
+    for members in _clusters(points):
+        if bool(np.any(_outside(outline, points[members, :2]) <= 0)):
             keep |= members
     return points[keep]

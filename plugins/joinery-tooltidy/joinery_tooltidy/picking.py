@@ -25,7 +25,7 @@ A pick-up for a handover tries the candidates near a grasp that covered the tool
 before (``Belief.covering``) last, farthest first.
 
 On success the belief records the grasp in hand (``HeldGrasp``: the gripper in the tool's
-perceived frame, ``world.planar(placement)``). The outcome's data: the grasp task, score,
+perceived frame, ``PerceivedTool.frame``). The outcome's data: the grasp task, score,
 rank among the plan's candidates, tries, planning seconds and the finger contacts (per
 finger, (n, 3) lists in the tool's perceived frame, m) for the task-suitability figure.
 """
@@ -56,13 +56,12 @@ from joinery.skills.builtin.arm import (
 from joinery.skills.sim.panda import FINGERS
 
 from . import looking
-from .belief import STOWED, HeldGrasp, PerceivedTool
+from .belief import STOWED, HeldGrasp
 from .context import TidyContext
 from .grasps import PandaGrasp, panda_grasps, reachable
 from .model import APPROACH, HOVER
 from .moving import DOMAINS
-from .scene import Pocket
-from .world import ROBOT, planar
+from .world import ROBOT
 
 log = logging.getLogger(__name__)
 
@@ -74,8 +73,6 @@ CONTACT = 0.002
 """Finger surface this close (m) to the tool counts as touching it."""
 COVERING = 0.03
 """A handover candidate this close (m) to a grasp that covered the tool's handle is not tried."""
-BESIDE_POCKET = 0.05
-"""A tool believed this close (m) to its pocket's rest pose is at its pocket (after a failed stow)."""
 
 
 def finger_contacts(context: TidyContext, tool: str, frame: Pose) -> list[np.ndarray]:
@@ -148,15 +145,6 @@ def _release_poses(context: TidyContext, pocket_name: str, frame: Pose) -> Calla
     return lambda gripper: [target @ frame.inverse() @ gripper for target in targets]
 
 
-def _pocket_around(context: TidyContext, tool: PerceivedTool) -> Pocket | None:
-    """The tool's pocket when the tool is believed within ``BESIDE_POCKET`` of its rest pose, else None."""
-    if tool.pocket is None:
-        return None
-    pocket = context.pocket(tool.pocket)
-    near = math.hypot(tool.placement.x - pocket.rest.x, tool.placement.y - pocket.rest.y) <= BESIDE_POCKET
-    return pocket if near else None
-
-
 @dataclass(frozen=True)
 class PickUpForF:
     """``pick_up_for_f(R, T, U)``: grasp tool T with the grasp purpose U asks for, and lift it."""
@@ -178,7 +166,7 @@ class PickUpForF:
             choice = panda_grasps(perceived.perceived, task, int(context.rng.integers(2**31)), context.tidy.approach)
         except PerceptionError as exc:
             return SkillOutcome(False, f"{call}: no grasp planned ({exc})")
-        frame = planar(perceived.placement)
+        frame = perceived.frame
         data: dict[str, Any] = {"task": task, "candidates": len(choice.grasps), "planning_seconds": choice.seconds}
         failures: list[str] = []
         unreachable = 0
@@ -214,7 +202,7 @@ class PickUpForF:
             return SkillOutcome(True, f"holding {tool} for {purpose} ({task} grasp {grasp.rank}, score "
                                       f"{grasp.score:.3f}, try {len(failures) + 1}, fingers at {gap * 1000:.1f} mm)",
                                 data)
-        pocket = _pocket_around(context, perceived)
+        pocket = looking.pocket_around(context, perceived)
         if pocket is not None:  # seen beside its pocket after a stow; the tries found nothing to hold: look again
             look = yield from looking.look_for(context, tool, pocket)
             if looking.seen_stowed(look):

@@ -37,7 +37,7 @@ from .context import TidyContext
 from .model import APPROACH
 from .moving import carry
 from .scene import Pocket
-from .world import BOARD, ROBOT, planar
+from .world import BOARD, ROBOT, tilt_of
 
 log = logging.getLogger(__name__)
 
@@ -66,11 +66,6 @@ NEIGHBOURS = 0.15
 """After a stow, the stowed tools in pockets this close (m, between rest poses) are looked at again."""
 PUT_BACK = 0.005
 """Height (m) above its grasp on the workbench at which a tool is let go when put back."""
-
-
-def _tilt(pose: Pose) -> float:
-    """Angle (rad) between a frame's z axis and the world's."""
-    return math.acos(float(np.clip(pose.axis(2)[2], -1.0, 1.0)))
 
 
 def _watched(steps: Gen[T], watch: Callable[[], None]) -> Gen[T]:
@@ -149,8 +144,8 @@ class StowF:
         if off > AT_POCKET:
             return SkillOutcome(False, f"cannot stow {tool}: it is believed {off * 1000:.1f} mm from its release "
                                        f"pose over {pocket_name}")
-        if _tilt(believed) > LEVEL:
-            return SkillOutcome(False, f"cannot stow {tool}: it is tilted {math.degrees(_tilt(believed)):.1f} deg "
+        if tilt_of(believed) > LEVEL:
+            return SkillOutcome(False, f"cannot stow {tool}: it is tilted {math.degrees(tilt_of(believed)):.1f} deg "
                                        f"in hand (at most {math.degrees(LEVEL):.0f})")
         touched = [bool(world.physics.contacts(ROBOT, BOARD))]
 
@@ -159,7 +154,7 @@ class StowF:
 
         true = world.held()
         assert true is not None
-        tilt = _tilt(world.pose(true))
+        tilt = tilt_of(world.pose(true))
         world.release()
         context.belief.held = None
         width = world.panda.finger_width()
@@ -239,7 +234,7 @@ def _put_back(context: TidyContext, tool: str) -> Gen[str]:
     assert held is not None
     if perceived is None:
         return "kept in hand: where it was picked up is not known"
-    down = planar(perceived.placement) @ held.gripper_in_tool
+    down = perceived.frame @ held.gripper_in_tool
     try:
         yield from carry(context, down.shifted(np.array([0.0, 0.0, context.tidy.lift])))
         yield from line_move(context, down.shifted(np.array([0.0, 0.0, PUT_BACK])), free_limits(context))

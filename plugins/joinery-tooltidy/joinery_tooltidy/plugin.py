@@ -9,6 +9,7 @@ the first round perceives the workbench, the next plans with what was perceived.
 
 from __future__ import annotations
 
+import math
 from collections import Counter
 from collections.abc import Callable, Mapping
 from pathlib import Path
@@ -158,7 +159,9 @@ class TidyCellTask:
             error = errors[name]
             share = cell.handed_over.get(name)
             truth[name] = {"class": tool.object_class, "stowed": error.stowed,
-                           "stow_error_mm": round(error.offset * 1000, 1),
+                           "stow_error_mm": round(error.offset * 1000, 1), "stow_rise_mm": round(error.rise * 1000, 1),
+                           "stow_yaw_deg": round(math.degrees(error.yaw), 1),
+                           "tilt_deg": round(math.degrees(error.tilt), 1),
                            "handed": share is not None and share >= HANDLE_SHARE}
         identified = {}
         for seen_tool in [*belief.finished.values(), *belief.tools.values()]:

@@ -79,6 +79,11 @@ def yaw_of(pose: Pose) -> float:
     return math.atan2(float(x[1]), float(x[0]))
 
 
+def tilt_of(pose: Pose) -> float:
+    """Angle (rad) between a frame's z axis and the world's."""
+    return math.acos(float(np.clip(pose.axis(2)[2], -1.0, 1.0)))
+
+
 def planar(place: Placement, z: float = 0.0) -> Pose:
     """The pose of a ``Placement`` at height ``z`` (m)."""
     c, s = math.cos(place.yaw), math.sin(place.yaw)
@@ -88,7 +93,8 @@ def planar(place: Placement, z: float = 0.0) -> Pose:
 @dataclass(frozen=True)
 class StowError:
     """How far a tool is from resting in its pocket: the distance of its frame from the pocket
-    pose (m), its yaw error (rad), linear (m/s) and angular (rad/s) speed. The tilt is not
+    pose (m), its yaw error (rad), linear (m/s) and angular (rad/s) speed; and, to explain it,
+    how much higher its frame stands (``rise``, m) and its tilt (rad). The tilt is not
     judged: a tool rolled about its long axis rests in its pocket all the same, and one propped
     on a wall stands too far off."""
 
@@ -96,6 +102,8 @@ class StowError:
     yaw: float
     speed: float
     spin: float
+    rise: float
+    tilt: float
 
     @property
     def stowed(self) -> bool:
@@ -237,7 +245,7 @@ class TidyWorld(PandaCell):
         yaw = abs((yaw_of(now) - yaw_of(target) + math.pi) % (2 * math.pi) - math.pi)
         v, w = self.physics.velocity(name)
         return StowError(float(np.linalg.norm(now.position - target.position)), yaw, float(np.linalg.norm(v)),
-                         float(np.linalg.norm(w)))
+                         float(np.linalg.norm(w)), float(now.position[2] - target.position[2]), tilt_of(now))
 
     def stowed(self, name: str) -> bool:
         """Whether the tool rests in its pocket: within 10 mm and 10° of its pocket pose, settled."""
