@@ -131,6 +131,22 @@ def test_a_stow_that_starts_beside_its_release_pose_moves_there_first(tooltidy, 
     assert context.world.stowed(name) and context.belief.done == {name: tooltidy.belief.STOWED}
 
 
+def test_a_tool_held_up_by_its_pocket_over_its_release_pose_is_let_go_there(tooltidy, context, true_look):
+    """The grasp in hand believed 20 mm lower on the tool than it is: the tool meets the pocket floor
+    before the believed frame reaches its release pose; right over the pocket, it is let go there."""
+    name = "hammer_1"
+    _grasp(tooltidy, context, name, GRASPS[name], "stow")
+    held = context.belief.held
+    context.belief.held = tooltidy.belief.HeldGrasp(name, held.purpose, held.task,
+                                                   Pose.translation_only(0.0, 0.0, -0.02) @ held.gripper_in_tool)
+    pocket = context.world.pockets[name].name
+    _to(context, f"approach_{pocket}")
+    outcome = drive(tooltidy.placing.StowF(), context, SkillCall("stow_f", ("rob", name, pocket)), context.world,
+                    10.0)
+    assert outcome.success, outcome.message
+    assert context.world.held() is None and context.world.stowed(name)
+
+
 def test_stow_refuses_without_the_tool_in_hand(tooltidy, context):
     outcome = drive(tooltidy.placing.StowF(), context, SkillCall("stow_f", ("rob", "cup_1", "pocket_cup_1")),
                     context.world, 1.0)

@@ -4,11 +4,17 @@ is unsatisfiable with a reason."""
 
 from __future__ import annotations
 
+from dataclasses import replace
+
+import numpy as np
 import pytest
 
 from joinery.planners.pipeline import PlanOptions, plan_task
 from joinery.planners.result import PlanStatus
+from joinery.se3 import Pose
 
+from .test_belief import _tool
+from .test_sensing import cell, put_arm
 from .test_settings import _read, _section
 
 
@@ -89,3 +95,24 @@ def test_replay_refuses_a_bad_step(tooltidy):
     assert system.check(start, Action(1, "stow", ("rob", "spoon_1", "pocket_spoon_1"))) == \
         "not holding spoon_1 to stow it"
     assert system.check(start, Action(1, "pick_up", ("rob", "spoon_1"))) is not None
+
+
+def test_a_robot_holding_a_tool_where_another_tool_is_stowed_is_not_observed_in_that_pocket(tooltidy):
+    """The planner rightly rejects two tools in one pocket: the observer never puts the held tool there
+    (after a carry that stopped short near another pocket)."""
+    world, context = cell(tooltidy)
+    try:
+        belief = context.belief
+        belief.perceived([replace(_tool(tooltidy, name, p.x, p.y, p.yaw), pocket=world.pockets[name].name)
+                          for name, p in zip(world.tools, world.scene.poses, strict=True)])
+        held, stowed = list(world.tools)[:2]
+        belief.finish(stowed, tooltidy.belief.STOWED)
+        grasp = Pose.from_axes(np.array([1.0, 0.0, 0.0]), np.array([0.0, 0.0, -1.0]), np.array([0.0, 0.0, 0.02]))
+        belief.held = tooltidy.belief.HeldGrasp(held, "stow", "stability", grasp)
+        model = context.model()
+        occupied = model.target(world.pockets[stowed].name)
+        put_arm(world, context.location_pose(occupied, model))
+        where = tooltidy.observing.robot_location(context, model)
+        assert where != occupied and where == model.approach(world.pockets[stowed].name)
+    finally:
+        world.close()

@@ -51,13 +51,16 @@ def robot_location(context: TidyContext, model: TidyModel) -> str:
     ``NEAR`` of it (a pick-up or a look leaves it there), else the fine location nearest the
     measured gripper (gripper poses as now believed) if within ``NEAR``, else ``home``: a plan
     from there starts by moving (every move goes to its goal from wherever the arm is), so no
-    look or grasp is planned where the arm is not."""
+    look or grasp is planned where the arm is not. With a tool in hand the robot is never in
+    another pocket than the tool's own (a state the planner rightly rejects: two tools in one pocket)."""
     here = context.world.gripper_pose().position
-    locations = model.locations
+    held = context.belief.held
+    own = model.own_pocket.get(held.tool) if held is not None else None
+    others = {model.target(p.name) for p in model.pockets if p.name != own} if held is not None else set()
+    names = [n for n in model.locations if n not in others]
     last = context.belief.at
-    if last in locations and float(np.linalg.norm(context.location_pose(last, model).position - here)) <= NEAR:
+    if last in names and float(np.linalg.norm(context.location_pose(last, model).position - here)) <= NEAR:
         return last
-    names = list(locations)
     distances = [float(np.linalg.norm(context.location_pose(n, model).position - here)) for n in names]
     nearest = int(np.argmin(distances))
     return names[nearest] if distances[nearest] <= NEAR else HOME

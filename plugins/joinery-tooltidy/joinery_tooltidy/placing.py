@@ -64,6 +64,9 @@ HANDLE_SHARE = 0.8
 """Least fraction of the person's held points on the handle for a handover to count."""
 NEIGHBOURS = 0.15
 """After a stow, the stowed tools in pockets this close (m, between rest poses) are looked at again."""
+BLOCKED = 0.03
+"""A held tool over its pocket (within ``AT_POCKET`` horizontally) that the arm cannot lower to its
+release pose, held up by at most this much (m), is let go there: the look into the pocket judges it."""
 PUT_BACK = 0.005
 """Height (m) above its grasp on the workbench at which a tool is let go when put back."""
 
@@ -107,7 +110,9 @@ class StowF:
 
     Refused (nothing released) when T is not in hand, or its believed frame is tilted beyond
     ``LEVEL``, or is not at the release pose even after a move there (over the pocket, then
-    down: a plan that had the arm at ``in_Q`` while it was elsewhere). Otherwise the fingers open, T settles
+    down: a plan that had the arm at ``in_Q`` while it was elsewhere), unless it is right over
+    the pocket and only held up (``BLOCKED``: a tool that sits in the fingers otherwise than
+    believed meets the walls): then it is let go there and the look judges it. Otherwise the fingers open, T settles
     (``TidySkillSettings.settle_time``), the hand backs out along its axis to the approach
     height and the wrist camera looks into the pocket: stowed when T is seen within
     ``STOW_POSITION`` and ``STOW_ANGLE`` of its pocket pose and standing no more than
@@ -141,7 +146,13 @@ class StowF:
                                      free_limits(context))
             believed = _believed_tool(context)
             off = float(np.linalg.norm(believed.position - release))
-        if off > AT_POCKET:
+        held_up = float(believed.position[2] - release[2])
+        blocked = (off > AT_POCKET and math.hypot(*(believed.position - release)[:2]) <= AT_POCKET
+                   and held_up <= BLOCKED)
+        if blocked:  # over its pocket, held up on the walls (a tool off in hand): let go, the look judges it
+            log.info("stow_f %s: held up %.1f mm above its release pose over %s; letting go there", tool,
+                     held_up * 1000, pocket_name)
+        elif off > AT_POCKET:
             return SkillOutcome(False, f"cannot stow {tool}: it is believed {off * 1000:.1f} mm from its release "
                                        f"pose over {pocket_name}")
         if tilt_of(believed) > LEVEL:
