@@ -53,7 +53,7 @@ def test_a_tool_is_picked_up_for_either_purpose(tooltidy, cell, tmp_path_factory
     assert 0 < data["planning_seconds"] and 0 < data["seconds"] < 30
 
 
-def test_a_pick_up_for_a_handover_avoids_a_grasp_that_covered_the_handle(tooltidy, cell, tmp_path_factory):
+def test_a_pick_up_for_a_handover_avoids_a_grasp_rejected_for_covering_the_handle(tooltidy, cell, tmp_path_factory):
     name = "hammer_1"
     context = tidy_context(tooltidy, cell, models_directory(tmp_path_factory), [name])
     lying = cell.pose(name)
@@ -63,7 +63,7 @@ def test_a_pick_up_for_a_handover_avoids_a_grasp_that_covered_the_handle(tooltid
     cell.release()
     context.belief.held = None
     cell.set_pose(name, lying)
-    context.belief.covering[name] = [covered]
+    context.belief.rejected[(name, "handover")] = [covered]
     again = _pick(tooltidy, context, name, "handover")
     assert again.success, again.message
     moved = np.linalg.norm(context.belief.held.gripper_in_tool.position - covered.position)
@@ -82,7 +82,7 @@ def test_a_pick_up_for_a_stow_takes_a_grasp_that_reaches_the_pocket(tooltidy, ce
         seed = cell.panda.ik_checked(context.location_pose(location, model), seed=seed)
 
 
-def test_candidates_near_a_covering_grasp_come_last_farthest_first(tooltidy):
+def test_candidates_near_a_rejected_grasp_come_last_farthest_first(tooltidy):
     picking, grasps = tooltidy.picking, tooltidy.grasps
     frame = Pose.translation_only(0.4, -0.2, 0.0)
 

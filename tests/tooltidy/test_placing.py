@@ -147,6 +147,27 @@ def test_a_tool_held_up_by_its_pocket_over_its_release_pose_is_let_go_there(tool
     assert context.world.held() is None and context.world.stowed(name)
 
 
+def test_a_tool_held_far_off_its_release_pose_is_put_back_and_its_grasp_rejected(tooltidy, context):
+    """The grasp in hand believed 50 mm lower on the tool than it is: the pocket floor holds the tool
+    off its release pose by more than ``BLOCKED``; it is put back where it lay, to be grasped another way."""
+    name = "hammer_1"
+    world = context.world
+    lying = world.pose(name)
+    context.belief.tools[name] = replace(_tool(tooltidy, name, float(lying.position[0]), float(lying.position[1]),
+                                               tooltidy.world.yaw_of(lying)), pocket=f"pocket_{name}")
+    _grasp(tooltidy, context, name, GRASPS[name], "stow")
+    held = context.belief.held
+    believed = Pose.translation_only(0.0, 0.0, -0.05) @ held.gripper_in_tool
+    context.belief.held = tooltidy.belief.HeldGrasp(name, held.purpose, held.task, believed)
+    pocket = world.pockets[name].name
+    _to(context, f"approach_{pocket}")
+    outcome = drive(tooltidy.placing.StowF(), context, SkillCall("stow_f", ("rob", name, pocket)), world, 20.0)
+    assert not outcome.success and outcome.message.endswith("to be grasped another way"), outcome.message
+    assert world.held() is None and context.belief.held is None and not context.belief.done
+    assert context.belief.rejected == {(name, "stow"): [believed]}
+    assert np.hypot(*(world.pose(name).position[:2] - lying.position[:2])) < 0.02  # back where it lay
+
+
 def test_stow_refuses_without_the_tool_in_hand(tooltidy, context):
     outcome = drive(tooltidy.placing.StowF(), context, SkillCall("stow_f", ("rob", "cup_1", "pocket_cup_1")),
                     context.world, 1.0)
@@ -193,7 +214,7 @@ def test_a_tool_whose_handle_the_fingers_cover_is_put_back_to_be_grasped_another
     assert not outcome.success and outcome.message.endswith("put back where it was picked up, to be grasped another "
                                                             "way"), outcome.message
     assert world.held() is None and context.belief.held is None and world.handed_over == {}
-    assert context.belief.covering == {name: [grasp]}
+    assert context.belief.rejected == {(name, "handover"): [grasp]}
     now = world.pose(name)
     assert np.hypot(*(now.position[:2] - lying.position[:2])) < 0.01  # back where it lay
     assert abs(math.remainder(tooltidy.world.yaw_of(now) - place.yaw, 2 * math.pi)) < math.radians(5)

@@ -121,9 +121,10 @@ class Belief:
     """The fine location the last move (or stow) ended at (None: not known; the observer takes the nearest)."""
     explored: bool = False
     """The workbench was perceived and nothing has been lost since."""
-    covering: dict[str, list[Pose]] = field(default_factory=dict)
-    """Grasps (the gripper in the tool's perceived frame) that left too little of a tool's handle
-    free for the person, by tool: a pick-up for a handover avoids them."""
+    rejected: dict[tuple[str, str], list[Pose]] = field(default_factory=dict)
+    """Grasps (the gripper in the tool's perceived frame) that did not serve their purpose, by tool
+    and purpose: one that left too little of the handle free for the person, one with which the arm
+    could not bring the tool to its release pose. A pick-up for that purpose tries them last."""
     lying: dict[str, float] = field(default_factory=dict)
     """The lowest height (m, ``PerceivedTool.lying_height``) a tool fitted to each pocket was perceived
     with, by pocket: its height lying flat, as the pocket is cut (a tool that fell on its side stands higher)."""
@@ -162,6 +163,11 @@ class Belief:
             self.finished[tool] = self.tools.pop(tool)
         if self.held is not None and self.held.tool == tool:
             self.held = None
+
+    def reject(self, held: HeldGrasp) -> None:
+        """The grasp in hand did not serve its purpose (``rejected``); the hand is empty now."""
+        self.rejected.setdefault((held.tool, held.purpose), []).append(held.gripper_in_tool)
+        self.held, self.at = None, None
 
     def reopen(self, tool: str) -> None:
         """``tool``, stowed, is found out of its pocket: it is a tool to tidy again."""

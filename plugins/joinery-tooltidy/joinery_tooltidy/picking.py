@@ -21,8 +21,8 @@ When no candidate works (none reachable, every try missed) the belief forgets th
 the next plan perceives the tool again (a try may have nudged it) before picking it up. A tool
 believed at its own pocket (a failed stow's look saw it beside it) is looked for in the pocket
 instead (``looking.look_for``): seen stowed there, it is done; seen elsewhere, it is there.
-A pick-up for a handover tries the candidates near a grasp that covered the tool's handle
-before (``Belief.covering``) last, farthest first.
+The candidates near a grasp that did not serve the purpose before (``Belief.rejected``: it
+covered the handle, or could not bring the tool to its release pose) are tried last, farthest first.
 
 On success the belief records the grasp in hand (``HeldGrasp``: the gripper in the tool's
 perceived frame, ``PerceivedTool.frame``). The outcome's data: the grasp task, score,
@@ -72,7 +72,7 @@ SHUT = 0.001
 CONTACT = 0.002
 """Finger surface this close (m) to the tool counts as touching it."""
 COVERING = 0.03
-"""A handover candidate this close (m) to a grasp that covered the tool's handle is not tried."""
+"""A candidate this close (m) to a rejected grasp is near it (tried last)."""
 
 
 def finger_contacts(context: TidyContext, tool: str, frame: Pose) -> list[np.ndarray]:
@@ -122,14 +122,14 @@ def _lift(context: TidyContext, height: float) -> Gen[str | None]:
     return None
 
 
-def _avoiding(candidates: Sequence[PandaGrasp], frame: Pose, covering: list[Pose]) -> tuple[list[PandaGrasp], int]:
+def _avoiding(candidates: Sequence[PandaGrasp], frame: Pose, rejected: list[Pose]) -> tuple[list[PandaGrasp], int]:
     """The candidates in the order to try them: those farther than ``COVERING`` from every grasp in
-    ``covering`` (the gripper in the tool's ``frame``) best first, then the others farthest first (so
-    a tool whose every candidate covered its handle once is still grasped, as differently as it can
+    ``rejected`` (the gripper in the tool's ``frame``) best first, then the others farthest first (so
+    a tool whose every candidate was near a rejected grasp is still grasped, as differently as it can
     be); and how many were near one."""
-    if not covering:
+    if not rejected:
         return list(candidates), 0
-    distance = [min(float(np.linalg.norm((frame.inverse() @ c.pose).position - g.position)) for g in covering)
+    distance = [min(float(np.linalg.norm((frame.inverse() @ c.pose).position - g.position)) for g in rejected)
                 for c in candidates]
     clear = [c for c, d in zip(candidates, distance, strict=True) if d > COVERING]
     near = [c for d, _, c in sorted(((-d, i, c) for i, (c, d) in enumerate(zip(candidates, distance, strict=True))
@@ -171,8 +171,7 @@ class PickUpForF:
         failures: list[str] = []
         unreachable = 0
         start = world.time
-        covering = belief.covering.get(tool, []) if purpose == "handover" else []
-        order, avoided = _avoiding(choice.grasps, frame, covering)
+        order, avoided = _avoiding(choice.grasps, frame, belief.rejected.get((tool, purpose), []))
         then = _release_poses(context, perceived.pocket, frame) if purpose == "stow" and perceived.pocket else None
         for candidate in order:
             if len(failures) >= TRIES:
@@ -217,5 +216,5 @@ class PickUpForF:
                                        "approaches from above", data)
         tried = f": {'; '.join(failures)}" if failures else ""
         return SkillOutcome(False, f"{call}: no grasp of {len(choice.grasps)} {task} candidates worked "
-                                   f"({avoided} near a covering grasp, {unreachable} out of reach, "
+                                   f"({avoided} near a rejected grasp, {unreachable} out of reach, "
                                    f"{len(failures)} tried{tried})", data)

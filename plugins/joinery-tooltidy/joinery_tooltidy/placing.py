@@ -65,8 +65,8 @@ HANDLE_SHARE = 0.8
 NEIGHBOURS = 0.15
 """After a stow, the stowed tools in pockets this close (m, between rest poses) are looked at again."""
 BLOCKED = 0.03
-"""A held tool over its pocket (within ``AT_POCKET`` horizontally) that the arm cannot lower to its
-release pose, held up by at most this much (m), is let go there: the look into the pocket judges it."""
+"""A held tool that the arm brings no nearer than this (m) to its release pose (the walls hold it off)
+is let go there, and the look into the pocket judges it; one farther off is put back."""
 PUT_BACK = 0.005
 """Height (m) above its grasp on the workbench at which a tool is let go when put back."""
 
@@ -109,10 +109,11 @@ class StowF:
     """``stow_f(R, T, Q)``: at ``in_Q`` with T in hand, let T drop into pocket Q and check by looking.
 
     Refused (nothing released) when T is not in hand, or its believed frame is tilted beyond
-    ``LEVEL``, or is not at the release pose even after a move there (over the pocket, then
-    down: a plan that had the arm at ``in_Q`` while it was elsewhere), unless it is right over
-    the pocket and only held up (``BLOCKED``: a tool that sits in the fingers otherwise than
-    believed meets the walls): then it is let go there and the look judges it. Otherwise the fingers open, T settles
+    ``LEVEL``. A tool not at its release pose is moved there first (over the pocket, then down:
+    a plan that had the arm at ``in_Q`` while it was elsewhere); still within ``BLOCKED`` of it
+    (a tool that sits in the fingers otherwise than believed meets the walls), it is let go
+    there and the look judges it; farther, it is put back where it was picked up and the grasp
+    rejected (``_put_back``), so the next pick-up grasps it another way. Otherwise the fingers open, T settles
     (``TidySkillSettings.settle_time``), the hand backs out along its axis to the approach
     height and the wrist camera looks into the pocket: stowed when T is seen within
     ``STOW_POSITION`` and ``STOW_ANGLE`` of its pocket pose and standing no more than
@@ -146,15 +147,13 @@ class StowF:
                                      free_limits(context))
             believed = _believed_tool(context)
             off = float(np.linalg.norm(believed.position - release))
-        held_up = float(believed.position[2] - release[2])
-        blocked = (off > AT_POCKET and math.hypot(*(believed.position - release)[:2]) <= AT_POCKET
-                   and held_up <= BLOCKED)
-        if blocked:  # over its pocket, held up on the walls (a tool off in hand): let go, the look judges it
-            log.info("stow_f %s: held up %.1f mm above its release pose over %s; letting go there", tool,
-                     held_up * 1000, pocket_name)
+        if AT_POCKET < off <= BLOCKED:  # held off by the walls (a tool off in hand): let go, the look judges it
+            log.info("stow_f %s: held %.1f mm from its release pose over %s; letting go there", tool, off * 1000,
+                     pocket_name)
         elif off > AT_POCKET:
-            return SkillOutcome(False, f"cannot stow {tool}: it is believed {off * 1000:.1f} mm from its release "
-                                       f"pose over {pocket_name}")
+            where = f"it is believed {off * 1000:.1f} mm from its release pose over {pocket_name}"
+            put = yield from _put_back(context, tool, f"the grasp could not bring it to its release pose ({where})")
+            return SkillOutcome(False, f"cannot stow {tool}: {where}; {put}")
         if tilt_of(believed) > LEVEL:
             return SkillOutcome(False, f"cannot stow {tool}: it is tilted {math.degrees(tilt_of(believed)):.1f} deg "
                                        f"in hand (at most {math.degrees(LEVEL):.0f})")
@@ -236,10 +235,10 @@ def _free_handle(context: TidyContext, tool: str, handle: np.ndarray) -> np.ndar
     return handle[np.linalg.norm(offsets, axis=2).min(axis=1, initial=np.inf) > FINGER_CLEARANCE]
 
 
-def _put_back(context: TidyContext, tool: str) -> Gen[str]:
+def _put_back(context: TidyContext, tool: str, why: str) -> Gen[str]:
     """Put the held ``tool`` back where it was picked up (its grasp there, ``PUT_BACK`` higher),
-    let go and back out; the belief keeps the grasp in ``Belief.covering`` so the next pick-up
-    grasps it another way. What was done, in words."""
+    let go and back out; the belief rejects the grasp (``Belief.reject``) so the next pick-up for
+    the purpose grasps it another way. ``why``: the grasp's failing, for the log. What was done, in words."""
     world, belief = context.world, context.belief
     held, perceived = belief.held, belief.tools.get(tool)
     assert held is not None
@@ -252,11 +251,10 @@ def _put_back(context: TidyContext, tool: str) -> Gen[str]:
     except SimulationError as exc:
         return f"kept in hand: where it was picked up is out of reach ({exc})"
     world.release()
-    belief.held, belief.at = None, None
-    belief.covering.setdefault(tool, []).append(held.gripper_in_tool)
+    belief.reject(held)
     yield from open_fingers(context, world.panda.finger_width() + OPENING)
     yield from _retreat(context, context.tidy.approach)
-    log.info("hand_over_f %s: the grasp covered the handle; put back on the workbench", tool)
+    log.info("%s: %s; put back where it was picked up", tool, why)
     return "put back where it was picked up, to be grasped another way"
 
 
@@ -292,7 +290,7 @@ class HandOverF:
         free = _free_handle(context, true, handle)
         stretch = _person.free_stretch(handle, free) if len(free) else None
         if stretch is None or stretch.length < _person.ROOM:
-            put = yield from _put_back(context, tool)
+            put = yield from _put_back(context, tool, "the grasp covered the handle")
             return SkillOutcome(False, f"cannot hand over {tool}: the handle is covered by the robot's fingers; {put}",
                                 {"handle_fraction": 0.0})
         hand = world.person

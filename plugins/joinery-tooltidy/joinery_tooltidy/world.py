@@ -102,8 +102,8 @@ class StowError:
     yaw: float
     speed: float
     spin: float
-    rise: float
-    tilt: float
+    rise: float = 0.0
+    tilt: float = 0.0
 
     @property
     def stowed(self) -> bool:
