@@ -144,7 +144,7 @@ def test_a_look_into_a_pocket_tells_stowed_from_not(tooltidy, models):
         world.close()
 
 
-def _knock_out(tooltidy, world, name: str) -> None:
+def _knock_out(world, name: str) -> None:
     """Drop ``name`` onto the board beside its pocket (half over the walls and the next pocket), settled."""
     world.set_pose(name, world.pocket_pose(name).shifted(np.array([0.0, 0.045, 0.03])))
     for _ in range(240):
@@ -157,7 +157,7 @@ def test_a_look_over_the_board_finds_a_tool_out_of_its_pocket_and_not_the_stowed
     try:
         perceiver = _perceiver(tooltidy, models, world, context)
         world.set_pose("hammer_1", world.pocket_pose("hammer_1"))
-        _knock_out(tooltidy, world, "spoon_1")
+        _knock_out(world, "spoon_1")
         views = []
         for position in tooltidy.model.view_positions(world.settings.board):
             put_arm(world, tooltidy.context.looking_down(position.position))
@@ -228,7 +228,7 @@ def test_look_f_perceives_the_workbench_and_identify_f_renames_a_misidentified_t
         for name in world.tools:
             world.set_pose(name, world.pocket_pose(name))
             belief.finish(name, tooltidy.belief.STOWED)
-        _knock_out(tooltidy, world, "screwdriver_1")
+        _knock_out(world, "screwdriver_1")
         belief.reopen("screwdriver_1")
         belief.forget_workbench("test")
         for location in context.model().views:

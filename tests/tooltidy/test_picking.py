@@ -4,6 +4,8 @@ belief; an out-of-reach tool and a tool no longer where it was perceived fail cl
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -80,6 +82,23 @@ def test_a_pick_up_for_a_stow_takes_a_grasp_that_reaches_the_pocket(tooltidy, ce
     seed = cell.panda.q()
     for location in (model.above(pocket), model.approach(pocket), model.target(pocket)):
         seed = cell.panda.ik_checked(context.location_pose(location, model), seed=seed)
+
+
+def test_a_pick_up_for_a_stow_into_a_pocket_out_of_reach_tries_no_grasp(tooltidy, cell, tmp_path_factory):
+    """The look-ahead: every grasp of the tool reaches it, none can bring it to its (moved) pocket."""
+    name = "hammer_1"
+    context = tidy_context(tooltidy, cell, models_directory(tmp_path_factory), [name])
+    pocket = context.belief.tools[name].pocket
+    far = tooltidy.scene.Placement(1.5, 0.0, 0.0)
+    context.pockets = tuple(replace(p, rest=far) if p.name == pocket else p for p in context.pockets)
+    outcome = _pick(tooltidy, context, name, "stow")
+    assert not outcome.success and "0 tried" in outcome.message, outcome.message
+    assert cell.held() is None
+    # the failed pick-up forgot the workbench; perceived again, the same tool is picked up for a handover
+    again = tidy_context(tooltidy, cell, models_directory(tmp_path_factory), [name])
+    again.pockets = context.pockets
+    handover = _pick(tooltidy, again, name, "handover")
+    assert handover.success, handover.message
 
 
 def test_candidates_near_a_rejected_grasp_come_last_farthest_first(tooltidy):

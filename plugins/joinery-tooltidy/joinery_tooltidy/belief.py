@@ -164,6 +164,11 @@ class Belief:
         if self.held is not None and self.held.tool == tool:
             self.held = None
 
+    def stowed_pockets(self) -> dict[str, str]:
+        """The pocket of each tool believed stowed (one fitted to a pocket), by tool."""
+        return {name: seen.pocket for name, seen in self.finished.items()
+                if self.done.get(name) == STOWED and seen.pocket is not None}
+
     def reject(self, held: HeldGrasp) -> None:
         """The grasp in hand did not serve its purpose (``rejected``); the hand is empty now."""
         self.rejected.setdefault((held.tool, held.purpose), []).append(held.gripper_in_tool)

@@ -141,7 +141,7 @@ def look_over_board(context: TidyContext, perceiver: Perceiver, taken: set[str],
         yield from move_to(context, looking_down(position.position))
         views.append((yield from _look(context)))
     belief.at = None
-    stowed = [t.pocket for name, t in belief.finished.items() if belief.done.get(name) == STOWED and t.pocket]
+    stowed = list(belief.stowed_pockets().values())
     try:
         return perceiver.on_board(views, stowed, belief.next_name, set(taken), away, belief.lying)
     except PerceptionError as error:

@@ -324,21 +324,29 @@ class Perceiver:
         segments = segmented.segmentation.segments
         found = [self.identifier.identify(s, plane.normal.tolist(), plane.offset).probabilities for s in segments]
         classes = assign_classes(found, self.inventory(away))
-        tools: list[PerceivedTool] = []
-        taken: set[str] = set()
-        for segment, (object_class, probability) in zip(segments, classes, strict=True):
-            try:
-                tool = self._tool(segment, object_class, probability, segmented.cloud, views, segmented.measured,
-                                  names, taken)
-            except PerceptionError as error:  # a segment that yields no tool (a sliver at the crop's edge)
-                log.warning("workbench: a segment of %d points left out: %s", len(segment), error)
-                continue
-            taken.add(tool.name)
-            tools.append(tool)
+        tools = [tool for _, tool in self._tools(segments, classes, segmented.cloud, views, segmented.measured,
+                                                 names, set())]
         log.info("workbench: %d view(s), %d points over it, %d tool(s) (%s), %.2f s", len(views),
                  len(segmented.cloud.points), len(tools),
                  ", ".join(f"{t.name} {t.probability:.2f}" for t in tools), time.perf_counter() - start)
         return tools
+
+    def _tools(self, segments: Sequence[Segment], classes: Sequence[tuple[str, float]], cloud: Cloud,
+               views: Sequence[View], measured: Sequence[Measurement], names: Callable[[str, set[str]], str],
+               taken: set[str]) -> list[tuple[int, PerceivedTool]]:
+        """Each segment with its class as a perceived tool (``_tool``), with the segment's index, named
+        by ``names(class, taken)``, ``taken`` grown by each; a segment that yields no tool (too few
+        pixels, no surface: a sliver at the crop's edge) is left out with a warning."""
+        out = []
+        for i, (segment, (object_class, probability)) in enumerate(zip(segments, classes, strict=True)):
+            try:
+                tool = self._tool(segment, object_class, probability, cloud, views, measured, names, taken)
+            except PerceptionError as error:
+                log.warning("a %s segment of %d points left out: %s", object_class, len(segment), error)
+                continue
+            taken.add(tool.name)
+            out.append((i, tool))
+        return out
 
     def _tool(self, segment: Segment, object_class: str, probability: float, cloud: Cloud, views: Sequence[View],
               measured: Sequence[Measurement], names: Callable[[str, set[str]], str], taken: set[str]
@@ -486,23 +494,16 @@ class Perceiver:
         missing = self.inventory(away)
         clusters = sorted((above[members] for members in _clusters(cloud.points[above])), key=len, reverse=True)
         clusters = clusters[:missing.total()]  # the board can hide no more tools than are missing; specks are small
-        segments, found = [], []
-        for indices in clusters:
-            plane = TablePlane(np.array([0.0, 0.0, 1.0]), -float(np.median(surface[indices])), 0)
-            segments.append(segment_of(cloud.points, indices, plane, sigma=cloud.sigma))
-            found.append(self.identifier.identify(segments[-1], plane.normal.tolist(), plane.offset).probabilities)
-        tools: list[PerceivedTool] = []
-        for segment, (object_class, probability) in zip(segments, assign_classes(found, missing), strict=True):
-            try:
-                tool = self._tool(segment, object_class, probability, cloud, views, measured, names, taken)
-            except PerceptionError as error:
-                log.warning("board: a cluster of %d points left out: %s", len(segment), error)
-                continue
+        planes = [TablePlane(np.array([0.0, 0.0, 1.0]), -float(np.median(surface[c])), 0) for c in clusters]
+        pairs = list(zip(clusters, planes, strict=True))
+        segments = [segment_of(cloud.points, indices, plane, sigma=cloud.sigma) for indices, plane in pairs]
+        found = [self.identifier.identify(segment, plane.normal.tolist(), plane.offset).probabilities
+                 for segment, plane in zip(segments, planes, strict=True)]
+        tools = []
+        for i, tool in self._tools(segments, assign_classes(found, missing), cloud, views, measured, names, taken):
             flat = (lying or {}).get(tool.pocket or "")
-            under = float(np.median(surface[segment.indices]))
-            base = under if flat is None else float(np.clip(top(tool.points) - flat, _board.FLOOR,
-                                                            _board.FLOOR + _board.DEPTH))
-            taken.add(tool.name)
+            base = -planes[i].offset if flat is None else float(np.clip(top(tool.points) - flat, _board.FLOOR,
+                                                                        _board.FLOOR + _board.DEPTH))
             tools.append(replace(tool, base=base))
         log.info("board: %d view(s), %d points above it out of %d stowed pocket(s), %d tool(s) (%s), %.2f s",
                  len(views), len(above), len(stowed), len(tools),

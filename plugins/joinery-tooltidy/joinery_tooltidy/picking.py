@@ -129,12 +129,12 @@ def _avoiding(candidates: Sequence[PandaGrasp], frame: Pose, rejected: list[Pose
     be); and how many were near one."""
     if not rejected:
         return list(candidates), 0
-    distance = [min(float(np.linalg.norm((frame.inverse() @ c.pose).position - g.position)) for g in rejected)
+    to_tool = frame.inverse()
+    distance = [min(float(np.linalg.norm((to_tool @ c.pose).position - g.position)) for g in rejected)
                 for c in candidates]
     clear = [c for c, d in zip(candidates, distance, strict=True) if d > COVERING]
-    near = [c for d, _, c in sorted(((-d, i, c) for i, (c, d) in enumerate(zip(candidates, distance, strict=True))
-                                     if d <= COVERING), key=lambda item: item[:2])]
-    return clear + near, len(near)
+    near = sorted((i for i, d in enumerate(distance) if d <= COVERING), key=lambda i: -distance[i])  # stable
+    return clear + [candidates[i] for i in near], len(near)
 
 
 def _release_poses(context: TidyContext, pocket_name: str, frame: Pose) -> Callable[[Pose], list[Pose]]:

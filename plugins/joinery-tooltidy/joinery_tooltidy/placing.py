@@ -200,11 +200,10 @@ def _check_neighbours(context: TidyContext, pocket: Pocket) -> Gen[list[str]]:
     tools (``Belief.reopen``, ``Belief.lost_at_pocket``), so the plan stows it again. The arm ends
     over ``pocket`` again, where the plan has it. The tools knocked out, by name."""
     belief, knocked, looked = context.belief, [], False
-    for name, how in list(belief.done.items()):
-        seen = belief.finished.get(name)
-        if how != _belief.STOWED or seen is None or seen.pocket is None or seen.pocket == pocket.name:
+    for name, pocket_name in belief.stowed_pockets().items():
+        if pocket_name == pocket.name:
             continue
-        neighbour = context.pocket(seen.pocket)
+        neighbour = context.pocket(pocket_name)
         if math.hypot(neighbour.rest.x - pocket.rest.x, neighbour.rest.y - pocket.rest.y) > NEIGHBOURS:
             continue
         look = yield from looking.look_for(context, name, neighbour)
