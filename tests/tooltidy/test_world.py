@@ -8,6 +8,7 @@ import math
 import numpy as np
 import pytest
 
+from joinery.perception.objects import make_instance
 from joinery.se3 import Pose
 
 from .test_settings import _read, _section
@@ -70,13 +71,18 @@ def test_the_stowed_rule_is_position_yaw_and_rest_not_tilt(tooltidy):
     assert not error(0.0, 0.0, 0.01, 0.0).stowed and not error(0.0, 0.0, 0.0, 0.1).stowed  # still moving
 
 
-def test_a_tool_rolled_about_its_x_axis_in_its_pocket_is_stowed(tooltidy, cell):
-    name = sorted(cell.tools)[0]
-    rolled = cell.pocket_pose(name) @ Pose.from_rotation(np.array([[1, 0, 0], [0, math.cos(0.6), -math.sin(0.6)],
-                                                                    [0, math.sin(0.6), math.cos(0.6)]]))
-    cell.set_pose(name, rolled)
+def test_a_tool_lying_upside_down_in_its_pocket_is_stowed_by_its_centre(tooltidy, cell):
+    name = "screwdriver_1"
+    vertices = make_instance(cell.tools[name].object_class, cell.tools[name].instance).mesh.vertices
+    centre = Pose.translation_only(*((vertices.min(axis=0) + vertices.max(axis=0)) / 2))
+    upside_down = cell.pocket_pose(name) @ centre @ Pose.from_rotation(np.diag([1.0, -1.0, -1.0])) @ centre.inverse()
+    cell.set_pose(name, upside_down.shifted(np.array([0.0, 0.0, 0.002])))
+    for _ in range(120):
+        cell.step()
     error = cell.stow_error(name)
-    assert error.offset < 1e-6 and error.yaw < 1e-6 and error.stowed
+    height = float(np.ptp(vertices[:, 2]))
+    assert error.stowed and error.offset < 0.004 and error.tilt > math.radians(170), error
+    assert abs(error.origin - height) < 0.004, (error.origin, height)  # its frame's origin stands its height up
     cell.set_pose(name, cell.workbench_pose(name).shifted(np.array([0.0, 0.0, 0.002])))
 
 

@@ -92,9 +92,11 @@ def planar(place: Placement, z: float = 0.0) -> Pose:
 
 @dataclass(frozen=True)
 class StowError:
-    """How far a tool is from resting in its pocket: the distance of its frame from the pocket
-    pose (m), its yaw error (rad), linear (m/s) and angular (rad/s) speed; and, to explain it,
-    how much higher its frame stands (``rise``, m) and its tilt (rad). The tilt is not
+    """How far a tool is from resting in its pocket: the distance of its centre (the middle of its
+    bounding box) from where the pocket pose puts it (m), its yaw error (rad), linear (m/s) and
+    angular (rad/s) speed; and, to explain it, how much higher its centre stands (``rise``, m),
+    its tilt (rad) and the distance of its object frame's origin (``origin``, m: the lowest point
+    of its upright pose, which a tool lying upside down carries its height up). The tilt is not
     judged: a tool rolled about its long axis rests in its pocket all the same, and one propped
     on a wall stands too far off."""
 
@@ -104,6 +106,7 @@ class StowError:
     spin: float
     rise: float = 0.0
     tilt: float = 0.0
+    origin: float = 0.0
 
     @property
     def stowed(self) -> bool:
@@ -126,6 +129,7 @@ class TidyWorld(PandaCell):
         self.pockets: dict[str, Pocket] = {p.tool: p for p in self.scene.pockets}
         self._bodies: dict[str, ObjectBody] = {}
         self._vertices: dict[str, np.ndarray] = {}
+        self._centres: dict[str, np.ndarray] = {}
         self.handed_over: dict[str, float] = {}
         """Tools the person took away, with the share of its grip that was on the handle."""
         try:
@@ -140,6 +144,7 @@ class TidyWorld(PandaCell):
                 self.physics.bullet.changeDynamics(body.uid, -1, rollingFriction=ROLLING_FRICTION)
                 self._bodies[tool.name] = body
                 self._vertices[tool.name] = instance.mesh.vertices
+                self._centres[tool.name] = (instance.mesh.vertices.min(axis=0) + instance.mesh.vertices.max(axis=0)) / 2
             self.settle_steps = self.settle()
             self._start_clock()
         except BaseException:
@@ -244,8 +249,10 @@ class TidyWorld(PandaCell):
         now, target = self.pose(name), self.pocket_pose(name)
         yaw = abs((yaw_of(now) - yaw_of(target) + math.pi) % (2 * math.pi) - math.pi)
         v, w = self.physics.velocity(name)
-        return StowError(float(np.linalg.norm(now.position - target.position)), yaw, float(np.linalg.norm(v)),
-                         float(np.linalg.norm(w)), float(now.position[2] - target.position[2]), tilt_of(now))
+        centre, wanted = now.transform(self._centres[name]), target.transform(self._centres[name])
+        return StowError(float(np.linalg.norm(centre - wanted)), yaw, float(np.linalg.norm(v)),
+                         float(np.linalg.norm(w)), float(centre[2] - wanted[2]), tilt_of(now),
+                         float(np.linalg.norm(now.position - target.position)))
 
     def stowed(self, name: str) -> bool:
         """Whether the tool rests in its pocket: within 10 mm and 10° of its pocket pose, settled."""
