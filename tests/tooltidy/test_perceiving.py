@@ -249,5 +249,18 @@ def test_look_f_perceives_the_workbench_and_identify_f_renames_a_misidentified_t
             last = drive(look, context, SkillCall("look_f", ("rob", location)), world, 60.0)
         assert last.success and sorted(last.data["stowed"]) == sorted(world.tools), last
         assert sorted(belief.done) == sorted(world.tools) and not belief.tools
+        # the hammer back on the workbench, the screwdriver gone from the table: the board look finds
+        # nothing, and the arm is back at its view all the same
+        world.set_pose("hammer_1", world.workbench_pose("hammer_1").shifted(np.array([0.0, 0.0, 0.002])))
+        world.set_pose("screwdriver_1", Pose.translation_only(0.0, -1.5, 0.05))
+        for name in ("hammer_1", "screwdriver_1"):
+            belief.reopen(name)
+        belief.forget_workbench("test")
+        for location in context.model().views:
+            put_arm(world, context.location_pose(location))
+            last = drive(look, context, SkillCall("look_f", ("rob", location)), world, 30.0)
+        assert last.success and last.data["tools"] == ["hammer_1"] and not last.data["on_board"], last
+        assert belief.at == last_view and np.linalg.norm(
+            world.gripper_pose().position - context.location_pose(last_view).position) < 0.005
     finally:
         world.close()

@@ -111,13 +111,14 @@ class LookF:
         away += [t.object_class for t in tools]
         board: list[PerceivedTool] = []
         stowed: list[str] = []
-        if perceiver.inventory(away):  # a tool of the board is neither done nor on the workbench
+        looked_over = bool(perceiver.inventory(away))  # a tool of the board is neither done nor on the workbench
+        if looked_over:
             board = yield from look_over_board(context, perceiver, {t.name for t in tools}, away)
         belief.perceived(tools + board)
-        if board:
-            stowed = yield from stowed_among(context, board)
-            for name in stowed:
-                belief.finish(name, STOWED)
+        stowed = yield from stowed_among(context, board)
+        for name in stowed:
+            belief.finish(name, STOWED)
+        if looked_over:
             yield from move_to(context, context.location_pose(location))  # where the plan has the arm
             belief.at = location
         if not tools and not board:
