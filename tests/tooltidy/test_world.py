@@ -69,6 +69,7 @@ def test_the_stowed_rule_is_position_yaw_and_rest_not_tilt(tooltidy):
     assert not error(0.011, 0.0, 0.0, 0.0).stowed  # propped on a wall or beside the pocket
     assert not error(0.0, math.radians(11), 0.0, 0.0).stowed
     assert not error(0.0, 0.0, 0.01, 0.0).stowed and not error(0.0, 0.0, 0.0, 0.1).stowed  # still moving
+    assert error(0.0, 0.0, 0.0, 0.0, standing=0.004).stowed and not error(0.0, 0.0, 0.0, 0.0, standing=0.006).stowed
 
 
 def test_a_tool_lying_upside_down_in_its_pocket_is_stowed_by_its_centre(tooltidy, cell):
@@ -83,6 +84,21 @@ def test_a_tool_lying_upside_down_in_its_pocket_is_stowed_by_its_centre(tooltidy
     height = float(np.ptp(vertices[:, 2]))
     assert error.stowed and error.offset < 0.004 and error.tilt > math.radians(170), error
     assert abs(error.origin - height) < 0.004, (error.origin, height)  # its frame's origin stands its height up
+    assert abs(error.standing) < 0.003, error
+    cell.set_pose(name, cell.workbench_pose(name).shifted(np.array([0.0, 0.0, 0.002])))
+
+
+def test_a_brush_on_its_side_in_its_pocket_stands_too_high_to_be_stowed(tooltidy, cell):
+    name = "brush_1"
+    vertices = make_instance(cell.tools[name].object_class, cell.tools[name].instance).mesh.vertices
+    centre = Pose.translation_only(*((vertices.min(axis=0) + vertices.max(axis=0)) / 2))
+    on_its_side = cell.pocket_pose(name) @ centre @ Pose.from_rotation(
+        np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])) @ centre.inverse()
+    cell.set_pose(name, on_its_side.shifted(np.array([0.0, 0.0, 0.01])))
+    for _ in range(240):
+        cell.step()
+    error = cell.stow_error(name)
+    assert error.tilt > math.radians(60) and error.standing > tooltidy.world.STOW_STANDING and not error.stowed, error
     cell.set_pose(name, cell.workbench_pose(name).shifted(np.array([0.0, 0.0, 0.002])))
 
 

@@ -36,6 +36,10 @@ log = logging.getLogger(__name__)
 STOWED, HANDED = "stowed", "handed"
 TOP_PERCENTILE = 99.0
 """Percentile of a tool's point heights taken as its top (the highest few are noise)."""
+PROFILE_BIN = 0.01
+"""The bins (m) of a tool's profile along its length (``PerceivedTool.profile``)."""
+PROFILE_REACH = 0.2
+"""A profile covers its tool's x from minus to plus this (m): the longest tool's half length and more."""
 
 
 def top(points: np.ndarray) -> float:
@@ -72,6 +76,18 @@ class PerceivedTool:
     def frame(self) -> Pose:
         """The estimated object frame (world)."""
         return planar(self.placement, self.base)
+
+    def profile(self, axis: int) -> np.ndarray:
+        """The mean coordinate ``axis`` (1: across it, 2: up) of its points in its perceived frame in
+        each ``PROFILE_BIN`` along its x (NaN where none lies), from -``PROFILE_REACH`` to +."""
+        local = self.frame.inverse().transform(self.points)
+        edges = np.arange(-PROFILE_REACH, PROFILE_REACH + PROFILE_BIN / 2, PROFILE_BIN)
+        index = np.digitize(local[:, 0], edges) - 1
+        inside = (index >= 0) & (index < len(edges) - 1)
+        sums = np.bincount(index[inside], local[inside, axis], len(edges) - 1)
+        counts = np.bincount(index[inside], minlength=len(edges) - 1)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return np.where(counts > 0, sums / counts, np.nan)
 
     @property
     def lying_height(self) -> float:
@@ -128,6 +144,12 @@ class Belief:
     lying: dict[str, float] = field(default_factory=dict)
     """The lowest height (m, ``PerceivedTool.lying_height``) a tool fitted to each pocket was perceived
     with, by pocket: its height lying flat, as the pocket is cut (a tool that fell on its side stands higher)."""
+    flat: dict[str, np.ndarray] = field(default_factory=dict)
+    """The height profile (``PerceivedTool.profile(2)``) of that perception, by pocket: how the tool
+    lying flat rises along its length (``turning`` tells from it which way a tool on its side fell)."""
+
+    turns: dict[str, int] = field(default_factory=dict)
+    """How often each tool was turned over (``turning``), by name."""
 
     def observation(self) -> Observation | None:
         """The tools as the planner sees them (None: the workbench is unexplored)."""
@@ -144,8 +166,9 @@ class Belief:
         self.tools = {t.name: t for t in tools}
         self.explored = True
         for tool in tools:
-            if tool.pocket is not None:
-                self.lying[tool.pocket] = min(self.lying.get(tool.pocket, np.inf), tool.lying_height)
+            if tool.pocket is not None and tool.lying_height < self.lying.get(tool.pocket, np.inf):
+                self.lying[tool.pocket] = tool.lying_height
+                self.flat[tool.pocket] = tool.profile(2)
         log.info("belief: perceived %s", ", ".join(f"{t.name} ({t.probability:.2f})" for t in tools) or "no tool")
 
     def forget_workbench(self, why: str) -> None:

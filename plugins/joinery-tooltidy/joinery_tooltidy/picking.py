@@ -40,25 +40,16 @@ from typing import Any
 
 import numpy as np
 
-from joinery.errors import PerceptionError, SimulationError
+from joinery.errors import PerceptionError
 from joinery.se3 import Pose
 from joinery.skills.api import SkillCall, SkillOutcome, SkillRun
-from joinery.skills.builtin.arm import (
-    Gen,
-    close_fingers,
-    commanded_pose,
-    free_limits,
-    insert_limits,
-    joint_move,
-    line_move,
-    open_fingers,
-)
 from joinery.skills.sim.panda import FINGERS
 
-from . import looking
+from . import looking, turning
 from .belief import STOWED, HeldGrasp
 from .context import TidyContext
 from .grasps import PandaGrasp, panda_grasps, reachable
+from .handling import attempt, lift
 from .model import APPROACH, HOVER
 from .moving import DOMAINS
 from .world import ROBOT
@@ -83,43 +74,6 @@ def finger_contacts(context: TidyContext, tool: str, frame: Pose) -> list[np.nda
         points = [p.position_on_b for p in physics.closest(ROBOT, tool, CONTACT, link_a=finger)]
         out.append(frame.inverse().transform(np.array(points).reshape(-1, 3)))
     return out
-
-
-def _attempt(context: TidyContext, tool: str, grasp: PandaGrasp) -> Gen[str | None]:
-    """Execute one candidate up to the closed fingers; None when T is grasped, else why not
-    (the gripper then is back at the pregrasp, fingers open)."""
-    world = context.world
-    yield from open_fingers(context, grasp.opening)
-    try:
-        yield from joint_move(context, grasp.approach)
-    except SimulationError as exc:
-        return f"pregrasp out of reach ({exc})"
-    inward = yield from line_move(context, grasp.pose, insert_limits(context))
-    if inward.reached:
-        gap = yield from close_fingers(context, attach=world.grasp_touched)
-        if world.held() is not None:
-            return None
-        why = f"the fingers closed to {gap * 1000:.1f} mm on nothing they could hold"
-    else:
-        why = f"the line in stopped: {inward.message}"
-    yield from open_fingers(context, grasp.opening)
-    yield from line_move(context, grasp.approach, free_limits(context))
-    return why
-
-
-def _lift(context: TidyContext, height: float) -> Gen[str | None]:
-    """Raise the gripper ``height`` m straight up; where the line meets the arm's limits, the rest
-    by a joint motion (the tool is clear of the table by then). None when up, else why not."""
-    up = commanded_pose(context).shifted(np.array([0.0, 0.0, height]))
-    line = yield from line_move(context, up, free_limits(context))
-    if line.reached:
-        return None
-    log.info("lift: %s; the rest by a joint motion", line.message)
-    try:
-        yield from joint_move(context, up)
-    except SimulationError as exc:
-        return f"{line.message}; {exc}"
-    return None
 
 
 def _avoiding(candidates: Sequence[PandaGrasp], frame: Pose, rejected: list[Pose]) -> tuple[list[PandaGrasp], int]:
@@ -161,6 +115,13 @@ class PickUpForF:
         if world.held() is not None:
             return SkillOutcome(False, f"{call}: the hand already holds something")
         perceived = belief.tools[tool]
+        higher = turning.standing_higher(belief, perceived)
+        if purpose == "stow" and higher > turning.ON_ITS_SIDE and belief.turns.get(tool, 0) < turning.TURNS:
+            belief.turns[tool] = belief.turns.get(tool, 0) + 1
+            done = yield from turning.turn_over(context, perceived)
+            belief.forget_workbench(f"{tool} was turned over")
+            return SkillOutcome(False, f"{call}: {tool} stands {higher * 1000:.1f} mm higher than lying flat, on "
+                                       f"its side: {done}", {"turned_over": True})
         task = context.grasp_task(purpose)
         try:
             choice = panda_grasps(perceived.perceived, task, int(context.rng.integers(2**31)), context.tidy.approach)
@@ -180,7 +141,7 @@ class PickUpForF:
             if grasp is None:
                 unreachable += 1
                 continue
-            why = yield from _attempt(context, tool, grasp)
+            why = yield from attempt(context, tool, grasp)
             if why is not None:
                 log.info("%s: candidate %d (score %.3f) failed: %s", call, grasp.rank, grasp.score, why)
                 failures.append(why)
@@ -189,7 +150,7 @@ class PickUpForF:
             held = world.held()
             assert held is not None
             contacts = finger_contacts(context, held, frame)
-            lifted = yield from _lift(context, context.tidy.lift)
+            lifted = yield from lift(context, context.tidy.lift)
             gap = world.panda.finger_width()
             data |= {"score": grasp.score, "rank": grasp.rank, "tries": len(failures) + 1, "finger_gap": gap,
                      "contacts": [c.round(5).tolist() for c in contacts], "seconds": world.time - start}

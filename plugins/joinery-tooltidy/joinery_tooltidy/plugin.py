@@ -161,6 +161,7 @@ class TidyCellTask:
             truth[name] = {"class": tool.object_class, "stowed": error.stowed,
                            "stow_error_mm": round(error.offset * 1000, 1), "stow_rise_mm": round(error.rise * 1000, 1),
                            "stow_origin_mm": round(error.origin * 1000, 1),
+                           "stow_standing_mm": round(error.standing * 1000, 1),
                            "stow_yaw_deg": round(math.degrees(error.yaw), 1),
                            "tilt_deg": round(math.degrees(error.tilt), 1),
                            "handed": share is not None and share >= HANDLE_SHARE}

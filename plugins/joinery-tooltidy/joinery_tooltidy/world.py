@@ -67,6 +67,9 @@ STOW_POSITION = 0.010
 """A stowed tool's distance from its pocket pose at most (m)."""
 STOW_ANGLE = math.radians(10.0)
 """A stowed tool's yaw error at most (rad)."""
+STOW_STANDING = 0.005
+"""How much higher (m) a stowed tool's top stands than lying flat in its pocket, at most (tools
+resting in their pockets stand 1 to 3 mm higher, on the floor's contacts; a brush on its side, 6.6)."""
 PUT_AWAY = (0.0, 0.9, 0.05)
 """Where (world, m) the person puts handed-over tools: its own bench beside the cell."""
 CAMERA_ON_HAND = Pose.translation_only(0.065, 0.0, 0.03)
@@ -94,25 +97,28 @@ def planar(place: Placement, z: float = 0.0) -> Pose:
 class StowError:
     """How far a tool is from resting in its pocket: the distance of its centre (the middle of its
     bounding box) from where the pocket pose puts it (m), its yaw error (rad), linear (m/s) and
-    angular (rad/s) speed; and, to explain it, how much higher its centre stands (``rise``, m),
-    its tilt (rad) and the distance of its object frame's origin (``origin``, m: the lowest point
-    of its upright pose, which a tool lying upside down carries its height up). The tilt is not
-    judged: a tool rolled about its long axis rests in its pocket all the same, and one propped
-    on a wall stands too far off."""
+    angular (rad/s) speed, how much higher its top stands than resting in its pocket (``standing``,
+    m); and, to explain it, how much higher its centre stands (``rise``, m), its tilt (rad) and the
+    distance of its object frame's origin (``origin``, m: the lowest point of its upright pose,
+    which a tool lying upside down carries its whole height up). The tilt is not judged: a round
+    handle rolled about its axis, or a screwdriver upside down, rests in its pocket all the same;
+    a tool on its side or propped on a wall stands too high or too far off."""
 
     offset: float
     yaw: float
     speed: float
     spin: float
+    standing: float = 0.0
     rise: float = 0.0
     tilt: float = 0.0
     origin: float = 0.0
 
     @property
     def stowed(self) -> bool:
-        """The issue's rule: within 10 mm and 10° of the pocket pose, and settled."""
+        """The issue's rule: within 10 mm and 10° of the pocket pose, settled; and standing no more
+        than ``STOW_STANDING`` higher than lying flat in it."""
         return (self.offset <= STOW_POSITION and self.yaw <= STOW_ANGLE and self.speed <= REST_SPEED
-                and self.spin <= REST_SPIN)
+                and self.spin <= REST_SPIN and self.standing <= STOW_STANDING)
 
 
 class TidyWorld(PandaCell):
@@ -250,12 +256,14 @@ class TidyWorld(PandaCell):
         yaw = abs((yaw_of(now) - yaw_of(target) + math.pi) % (2 * math.pi) - math.pi)
         v, w = self.physics.velocity(name)
         centre, wanted = now.transform(self._centres[name]), target.transform(self._centres[name])
+        vertices = self._vertices[name]
+        standing = float(now.transform(vertices)[:, 2].max() - target.transform(vertices)[:, 2].max())
         return StowError(float(np.linalg.norm(centre - wanted)), yaw, float(np.linalg.norm(v)),
-                         float(np.linalg.norm(w)), float(centre[2] - wanted[2]), tilt_of(now),
+                         float(np.linalg.norm(w)), standing, float(centre[2] - wanted[2]), tilt_of(now),
                          float(np.linalg.norm(now.position - target.position)))
 
     def stowed(self, name: str) -> bool:
-        """Whether the tool rests in its pocket: within 10 mm and 10° of its pocket pose, settled."""
+        """Whether the tool rests in its pocket (``StowError.stowed``)."""
         return self.stow_error(name).stowed
 
     def settled_stow_errors(self, seconds: float = SETTLE_WINDOW) -> dict[str, StowError]:
