@@ -12,7 +12,8 @@ what the robot believed:
 - ``stowed_fraction``, ``handover_fraction``: requests met in truth (task grasps);
 - ``identification_accuracy``: perceived classes against the true tool nearest where seen;
 - ``grasp_success``: pick-ups that lifted the tool on the first candidate and carried it
-  to its stow or handover;
+  to its stow or handover (a pick-up that turned a tool over from its side, ``turning``,
+  carried nothing: ``turn_overs`` counts those, in every set);
 - ``task_suitable_fraction``: of the grasps carried to their purpose, those that suited it
   (stow: the fingers never touched the board and the tool hung level within 10 degrees;
   handover: the person's grip on the handle);
@@ -76,13 +77,16 @@ def _run(task: str, seed: int, out: Path, grasping: str = "task", faults: dict[s
 
 
 def _grasps(ends: list[dict[str, Any]]) -> dict[str, int]:
-    """Pick-ups and their fate in one run's action_end events, in order."""
-    picks = first_try = carried = suited = 0
+    """Pick-ups and their fate in one run's action_end events, in order; a pick-up that turned a
+    tool over (``turning``) carried nothing and is counted apart."""
+    picks = first_try = carried = suited = turned = 0
     holding: dict[str, Any] | None = None
     for event in ends:
         name = event["action"].split("(")[0]
         data = event.get("data", {})
-        if name == "pick_up_for_f":
+        if name == "pick_up_for_f" and data.get("turned_over"):
+            turned += 1
+        elif name == "pick_up_for_f":
             picks += 1
             holding = data if event["status"] == "success" else None
         elif name in ("stow_f", "hand_over_f") and holding is not None:
@@ -93,7 +97,8 @@ def _grasps(ends: list[dict[str, Any]]) -> dict[str, int]:
             else:
                 suited += data.get("handle_fraction", 0.0) >= SUITED_HANDLE
             holding = None
-    return {"pick_ups": picks, "first_try_carried": first_try, "carried": carried, "suited": suited}
+    return {"pick_ups": picks, "first_try_carried": first_try, "carried": carried, "suited": suited,
+            "turn_overs": turned}
 
 
 def _fraction(done: float, total: float) -> float:
@@ -134,12 +139,14 @@ def report(runs: list[dict[str, Any]]) -> dict[str, Any]:
         "replans_median": statistics.median(r["replans"] for r in faulty) if faulty else math.nan,
         "sim_seconds_per_tool": _fraction(sum(r["sim_seconds"] for r in task), tools),
         "wall_seconds_per_tool": _fraction(sum(r["wall_seconds"] for r in task), tools),
+        "turn_overs": sum(r.get("turn_overs", 0) for r in runs),
         "scenes_per_set": len(stow),
     }
 
 
 def _table(runs: list[dict[str, Any]]) -> str:
-    rows = [("set", "scenes", "complete (truth)", "stowed", "handed", "replans (median)", "sim s/run", "wall s/run")]
+    rows = [("set", "scenes", "complete (truth)", "stowed", "handed", "turn-overs", "replans (median)", "sim s/run",
+             "wall s/run")]
     for label, task, grasping, faulty in (("stow, task grasps", "tidy_4", "task", False),
                                           ("stow, baseline", "tidy_4", "baseline", False),
                                           ("stow, drops p=0.2", "tidy_4", "task", True),
@@ -152,6 +159,7 @@ def _table(runs: list[dict[str, Any]]) -> str:
         rows.append((label, str(len(group)), f"{sum(_met(r) for r in group)}/{len(group)}",
                      f"{sum(r['audit']['tools_stowed'] for r in group)}/{sum(r['tools_total'] for r in group)}",
                      f"{sum(r['audit']['handovers_done'] for r in group)}/{sum(r['handovers_total'] for r in group)}",
+                     str(sum(r.get("turn_overs", 0) for r in group)),
                      f"{statistics.median(r['replans'] for r in group):.0f}",
                      f"{statistics.median(r['sim_seconds'] for r in group):.1f}",
                      f"{statistics.median(r['wall_seconds'] for r in group):.1f}"))
