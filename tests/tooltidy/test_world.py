@@ -69,7 +69,7 @@ def test_the_stowed_rule_is_position_yaw_and_rest_not_tilt(tooltidy):
     assert not error(0.011, 0.0, 0.0, 0.0).stowed  # propped on a wall or beside the pocket
     assert not error(0.0, math.radians(11), 0.0, 0.0).stowed
     assert not error(0.0, 0.0, 0.01, 0.0).stowed and not error(0.0, 0.0, 0.0, 0.1).stowed  # still moving
-    assert error(0.0, 0.0, 0.0, 0.0, standing=0.004).stowed and not error(0.0, 0.0, 0.0, 0.0, standing=0.006).stowed
+    assert error(0.0, 0.0, 0.0, 0.0, standing=0.009).stowed and not error(0.0, 0.0, 0.0, 0.0, standing=0.011).stowed
 
 
 def test_a_tool_lying_upside_down_in_its_pocket_is_stowed_by_its_centre(tooltidy, cell):
@@ -88,17 +88,18 @@ def test_a_tool_lying_upside_down_in_its_pocket_is_stowed_by_its_centre(tooltidy
     cell.set_pose(name, cell.workbench_pose(name).shifted(np.array([0.0, 0.0, 0.002])))
 
 
-def test_a_brush_on_its_side_in_its_pocket_stands_too_high_to_be_stowed(tooltidy, cell):
+def test_a_brush_on_its_side_stands_higher_and_propped_up_more_is_not_stowed(tooltidy, cell):
     name = "brush_1"
     vertices = make_instance(cell.tools[name].object_class, cell.tools[name].instance).mesh.vertices
     centre = Pose.translation_only(*((vertices.min(axis=0) + vertices.max(axis=0)) / 2))
     on_its_side = cell.pocket_pose(name) @ centre @ Pose.from_rotation(
         np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])) @ centre.inverse()
-    cell.set_pose(name, on_its_side.shifted(np.array([0.0, 0.0, 0.01])))
-    for _ in range(240):
-        cell.step()
-    error = cell.stow_error(name)
-    assert error.tilt > math.radians(60) and error.standing > tooltidy.world.STOW_STANDING and not error.stowed, error
+    cell.set_pose(name, on_its_side)
+    side = cell.stow_error(name)
+    higher = float(np.ptp(vertices[:, 1]) - np.ptp(vertices[:, 2])) / 2  # its width stands where its height did
+    assert side.standing == pytest.approx(higher, abs=1e-6) and side.offset < 1e-6, side
+    cell.set_pose(name, on_its_side.shifted(np.array([0.0, 0.0, tooltidy.world.STOW_STANDING - higher + 0.002])))
+    assert not cell.stowed(name)  # propped up: its top stands too high
     cell.set_pose(name, cell.workbench_pose(name).shifted(np.array([0.0, 0.0, 0.002])))
 
 

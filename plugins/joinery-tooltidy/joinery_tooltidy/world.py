@@ -67,9 +67,10 @@ STOW_POSITION = 0.010
 """A stowed tool's distance from its pocket pose at most (m)."""
 STOW_ANGLE = math.radians(10.0)
 """A stowed tool's yaw error at most (rad)."""
-STOW_STANDING = 0.005
-"""How much higher (m) a stowed tool's top stands than lying flat in its pocket, at most (tools
-resting in their pockets stand 1 to 3 mm higher, on the floor's contacts; a brush on its side, 6.6)."""
+STOW_STANDING = 0.010
+"""How much higher (m) a stowed tool's top stands than lying flat in its pocket, at most: what the
+robot's pocket look asks too (tools resting in their pockets stand 1 to 6 mm higher, a long hammer
+tilted 1.4° on the floor's contacts 6 mm; a brush on its side 5 to 7 mm, one propped on a wall more)."""
 PUT_AWAY = (0.0, 0.9, 0.05)
 """Where (world, m) the person puts handed-over tools: its own bench beside the cell."""
 CAMERA_ON_HAND = Pose.translation_only(0.065, 0.0, 0.03)
