@@ -6,11 +6,11 @@ standing too high. Perception sees it by its height: it stands ``ON_ITS_SIDE`` h
 lowest any tool of its pocket was perceived at (``Belief.lying``: its height lying flat).
 
 ``turn_over``: a stability grasp (Algorithm 1 on the tool as perceived), lifted, the gripper
-turned ``TURN`` about the tool's long axis (its perceived yaw) the way the arm reaches, at
-``TURN_HEIGHT`` (the Panda hand, turned so, reaches 10.5 cm below its grasp target), where the
-fingers let the tool go; it falls on its broad face, flat or upside down (its pocket takes
-either when its outline is symmetric about the long axis). The gripper then backs out along its
-approach axis. World frame, metres.
+turned ``TURN`` about the tool's long axis (its perceived yaw) back the way it fell (``fell``,
+from its profiles), at ``TURN_HEIGHT`` (the Panda hand, turned so, reaches 10.5 cm below its
+grasp target), where the fingers let the tool go; it falls on its broad face. The gripper then
+backs out along its approach axis. The landing is physics: the tool can topple off the lower
+finger as it opens, so a tool still on its side is turned again. World frame, metres.
 """
 
 from __future__ import annotations
