@@ -40,7 +40,8 @@ def test_which_way_a_tool_fell_is_told_by_its_profile_across_it_against_its_heig
     flat = np.stack([x.ravel(), y.ravel(), 0.005 + 0.15 * (x.ravel() + 0.1)], axis=1)
     belief = tooltidy.belief.Belief()
     belief.perceived([_tool(tooltidy, flat)])
-    assert belief.flat["pocket_brush_1"][10] < belief.flat["pocket_brush_1"][29]  # rising towards the head
+    flat_profile = belief.lowest["pocket_brush_1"].profile(2)
+    assert flat_profile[10] < flat_profile[29]  # rising towards the head
     turning = tooltidy.turning
     for angle, way in ((math.radians(73), 1.0), (math.radians(-73), -1.0), (math.radians(40), 1.0)):
         fallen = flat @ _roll(angle).T

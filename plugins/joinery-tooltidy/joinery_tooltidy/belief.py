@@ -141,15 +141,17 @@ class Belief:
     """Grasps (the gripper in the tool's perceived frame) that did not serve their purpose, by tool
     and purpose: one that left too little of the handle free for the person, one with which the arm
     could not bring the tool to its release pose. A pick-up for that purpose tries them last."""
-    lying: dict[str, float] = field(default_factory=dict)
-    """The lowest height (m, ``PerceivedTool.lying_height``) a tool fitted to each pocket was perceived
-    with, by pocket: its height lying flat, as the pocket is cut (a tool that fell on its side stands higher)."""
-    flat: dict[str, np.ndarray] = field(default_factory=dict)
-    """The height profile (``PerceivedTool.profile(2)``) of that perception, by pocket: how the tool
-    lying flat rises along its length (``turning`` tells from it which way a tool on its side fell)."""
-
+    lowest: dict[str, PerceivedTool] = field(default_factory=dict)
+    """The perception of each pocket's tool that stood lowest (``PerceivedTool.lying_height``), by
+    pocket: the tool lying flat, as the pocket is cut (a tool that fell on its side stands higher);
+    its height profile tells ``turning`` which way a tool on its side fell."""
     turns: dict[str, int] = field(default_factory=dict)
     """How often each tool was turned over (``turning``), by name."""
+
+    @property
+    def lying(self) -> dict[str, float]:
+        """Each pocket's tool's height lying flat (m, the lowest it was perceived with), by pocket."""
+        return {pocket: tool.lying_height for pocket, tool in self.lowest.items()}
 
     def observation(self) -> Observation | None:
         """The tools as the planner sees them (None: the workbench is unexplored)."""
@@ -166,9 +168,11 @@ class Belief:
         self.tools = {t.name: t for t in tools}
         self.explored = True
         for tool in tools:
-            if tool.pocket is not None and tool.lying_height < self.lying.get(tool.pocket, np.inf):
-                self.lying[tool.pocket] = tool.lying_height
-                self.flat[tool.pocket] = tool.profile(2)
+            if tool.pocket is None:
+                continue
+            lowest = self.lowest.get(tool.pocket)
+            if lowest is None or tool.lying_height < lowest.lying_height:
+                self.lowest[tool.pocket] = tool
         log.info("belief: perceived %s", ", ".join(f"{t.name} ({t.probability:.2f})" for t in tools) or "no tool")
 
     def forget_workbench(self, why: str) -> None:

@@ -67,13 +67,14 @@ def fell(belief: Belief, tool: PerceivedTool) -> float:
     """Which way ``tool`` fell on its side about its perceived x axis: +1 (its top now towards its
     -y), -1 (towards +y), 0 when its profiles do not tell. A turn ``θ`` about x puts a point's height
     ``z`` (on the tool's centre line) at ``-z sin θ`` across it: its profile across it
-    (``PerceivedTool.profile(1)``) against its height profile lying flat (``Belief.flat``). That
+    (``PerceivedTool.profile(1)``) against its height profile lying flat (``Belief.lowest``). That
     profile is taken end to end when the height profile now matches it so better (a footprint
     registered the other way round along its length: the end that stood highest lying flat is the
     widest, and stands highest on its side too)."""
-    flat = belief.flat.get(tool.pocket) if tool.pocket is not None else None
-    if flat is None:
+    lowest = belief.lowest.get(tool.pocket) if tool.pocket is not None else None
+    if lowest is None:
         return 0.0
+    flat = lowest.profile(2)
     heights = tool.profile(2)
     if _correlation(heights, flat[::-1]) > _correlation(heights, flat):
         flat = flat[::-1]

@@ -136,7 +136,6 @@ class TidyWorld(PandaCell):
         self.pockets: dict[str, Pocket] = {p.tool: p for p in self.scene.pockets}
         self._bodies: dict[str, ObjectBody] = {}
         self._vertices: dict[str, np.ndarray] = {}
-        self._centres: dict[str, np.ndarray] = {}
         self.handed_over: dict[str, float] = {}
         """Tools the person took away, with the share of its grip that was on the handle."""
         try:
@@ -151,7 +150,6 @@ class TidyWorld(PandaCell):
                 self.physics.bullet.changeDynamics(body.uid, -1, rollingFriction=ROLLING_FRICTION)
                 self._bodies[tool.name] = body
                 self._vertices[tool.name] = instance.mesh.vertices
-                self._centres[tool.name] = (instance.mesh.vertices.min(axis=0) + instance.mesh.vertices.max(axis=0)) / 2
             self.settle_steps = self.settle()
             self._start_clock()
         except BaseException:
@@ -256,8 +254,9 @@ class TidyWorld(PandaCell):
         now, target = self.pose(name), self.pocket_pose(name)
         yaw = abs((yaw_of(now) - yaw_of(target) + math.pi) % (2 * math.pi) - math.pi)
         v, w = self.physics.velocity(name)
-        centre, wanted = now.transform(self._centres[name]), target.transform(self._centres[name])
         vertices = self._vertices[name]
+        middle = (vertices.min(axis=0) + vertices.max(axis=0)) / 2
+        centre, wanted = now.transform(middle), target.transform(middle)
         standing = float(now.transform(vertices)[:, 2].max() - target.transform(vertices)[:, 2].max())
         return StowError(float(np.linalg.norm(centre - wanted)), yaw, float(np.linalg.norm(v)),
                          float(np.linalg.norm(w)), standing, float(centre[2] - wanted[2]), tilt_of(now),
