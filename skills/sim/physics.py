@@ -175,12 +175,20 @@ class Physics:
         return np.asarray(self._base(self.uid(name))[0])
 
     def set_pose(self, name: str, pose: Pose, at_rest: bool = True) -> None:
-        """Teleport the body's base frame to ``pose``; ``at_rest`` also zeroes its velocity."""
+        """Teleport the body's base frame to ``pose`` and wake it; ``at_rest`` also zeroes its velocity."""
         uid = self.uid(name)
         position, orientation = pose.to_pybullet()
         self._reset_base(uid, position, orientation)
         if at_rest:
             self._reset_velocity(uid, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0])
+        self.bullet.changeDynamics(uid, -1, activationState=self.bullet.ACTIVATION_STATE_WAKE_UP)
+
+    def allow_sleep(self, name: str) -> None:
+        """Let the body fall asleep once it has rested a while: a sleeping body is not
+        integrated, so it cannot creep under contact-solver noise (a standing peg drifts
+        about 0.1 mm a minute awake). Contacts with moving bodies, constraints and
+        :meth:`set_pose` wake it."""
+        self.bullet.changeDynamics(self.uid(name), -1, activationState=self.bullet.ACTIVATION_STATE_ENABLE_SLEEPING)
 
     def velocity(self, name: str) -> tuple[np.ndarray, np.ndarray]:
         """Linear (m/s) and angular (rad/s) velocity of the body's base, world frame."""

@@ -12,7 +12,8 @@ they compare directly with ``LocationGraph.object_poses``.
 What stands for what: a grasp is a fixed constraint between the grasp target and
 the object, made only when both fingers touch the object (or are within
 ``GRASP_TOLERANCE`` of it); while held, the object does not collide with the
-robot. An inserted beam is held by a "seat" (a fixed constraint at its current
+robot. Beams and pegs at rest fall asleep (``Physics.allow_sleep``), so nothing
+creeps over a long run. An inserted beam is held by a "seat" (a fixed constraint at its current
 pose standing for its engaged joints; the assembly is fixed on the table by its
 base beam); a fastened peg pins the two beams of its connection rigidly. Beams
 that share a connection never collide (their joint blocks interlock by design),
@@ -96,6 +97,8 @@ class SimWorld(PandaCell):
             self._add(Body(ROBOT, "robot", self.panda.uid))
             self._build_beams()
             self._build_pegs()
+            for thing in (*task.assembly.components, *task.assembly.pegs):
+                self.physics.allow_sleep(thing)
             self._filter_connections()
             self._warn_overlaps()
         except BaseException:

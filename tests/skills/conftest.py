@@ -53,6 +53,11 @@ def d1_task() -> BeamTask:
 
 
 @pytest.fixture(scope="session")
+def d4_task() -> BeamTask:
+    return BeamTask.load(DATA / "d4.xml", RAMP_BEAMS)
+
+
+@pytest.fixture(scope="session")
 def d1_reachable(d1_task) -> BeamTask:
     return d1_task
 

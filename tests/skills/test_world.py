@@ -142,3 +142,28 @@ def test_pose_roundtrip_through_set_pose(d1_task):
         pose = Pose.translation_only(0.5, 0.3, 0.0)
         world.set_pose("peg_c3", pose)
         assert pose_error(world.pose("peg_c3"), pose)[0] < 1e-9
+
+
+def test_a_minute_idle_leaves_every_resting_thing_where_it_settled(d4_task):
+    """Beams and pegs at rest fall asleep: awake, a standing peg crept about 0.1 mm a
+    minute and D4's last pegs were grasped off centre, tipped by the first finger."""
+    with SimWorld(d4_task) as world:
+        for _ in range(round(2.0 / world.dt)):
+            world.step()
+        settled = world.poses()
+        for _ in range(round(60.0 / world.dt)):
+            world.step()
+        drift = {name: float(np.linalg.norm(pose.position - settled[name].position))
+                 for name, pose in world.poses().items()}
+        assert max(drift.values()) < 1e-5, drift
+
+
+def test_a_teleported_thing_wakes_and_falls(d4_task):
+    with SimWorld(d4_task) as world:
+        for _ in range(round(3.0 / world.dt)):
+            world.step()
+        lifted = world.pose("peg_c1").shifted(np.array([0.0, 0.0, 0.05]))
+        world.set_pose("peg_c1", lifted)
+        for _ in range(round(0.5 / world.dt)):
+            world.step()
+        assert world.pose("peg_c1").position[2] < PEG_LENGTH / 4  # on the table, standing or toppled
