@@ -2,10 +2,12 @@
 
     .venv/bin/python bench/execution.py [--quick] [--seeds N] [--json]
 
-Prints completion, wall and simulated time, the real-time factor and replans per
-task, then the share of seeded D1 runs with fasten failures (p = 0.3) that still
-complete. Targets: every task completes; >= 95 % of the faulty runs complete; the
-simulation runs at least 3x faster than real time.
+Prints the main job (D1 with its GIF, as ``./install.sh`` runs it), then completion,
+wall and simulated time, the real-time factor and replans per task (headless), then
+the share of seeded D1 runs with fasten failures (p = 0.3) that still complete.
+Targets: every task completes; >= 95 % of the faulty runs complete; the main job runs
+at least 5x faster than real time with its GIF (its wall time includes rendering and
+writing the GIF).
 """
 
 from __future__ import annotations
@@ -25,9 +27,9 @@ TASKS = REPO / "domains" / "beams" / "data" / "tasks"
 QUICK = ("d1", "easy_1", "medium_1", "hard_2")
 
 
-def _run(task: Path, out: Path, seed: int = 0, faults: dict[str, float] | None = None) -> dict:
+def _run(task: Path, out: Path, seed: int = 0, faults: dict[str, float] | None = None, gif: bool = False) -> dict:
     config = load_task(task)
-    config = replace(config, output=out, seed=seed, simulation=replace(config.simulation, gif=False),
+    config = replace(config, output=out, seed=seed, simulation=replace(config.simulation, gif=gif),
                      **({"faults": faults} if faults is not None else {}))
     summary = run_task(config).as_dict()
     summary["task"] = task.stem
@@ -52,11 +54,13 @@ def main() -> None:
     seeds = 5 if args.quick else args.seeds
     tasks = [TASKS / f"{t}.yaml" for t in QUICK] if args.quick else sorted(TASKS.glob("*.yaml"))
     with tempfile.TemporaryDirectory() as scratch:
+        main_job = _run(TASKS / "d1.yaml", Path(scratch) / "main", gif=True)
         shipped = [_run(t, Path(scratch) / t.stem) for t in tasks]
         faulty = [_run(TASKS / "d1.yaml", Path(scratch) / f"faulty_{s}", seed=s, faults={"fasten": 0.3})
                   for s in range(seeds)]
     completed = sum(1 for r in faulty if r["status"] == "complete")
     report = {
+        "main_job": main_job,
         "tasks": shipped,
         "faulty_d1": faulty,
         "faulty_complete_fraction": completed / len(faulty),
@@ -68,6 +72,9 @@ def main() -> None:
     columns = [("task", "task"), ("status", "status"), ("completion", "completion"), ("actions", "actions_executed"),
                ("replans", "replans"), ("sim s", "sim_seconds"), ("wall s", "wall_seconds"),
                ("x real time", "realtime_factor")]
+    print("The main job: D1 with its GIF")
+    print(_table([main_job], columns))
+    print()
     print("Every shipped task, headless, seed 0")
     print(_table(shipped, columns))
     print()

@@ -14,7 +14,7 @@ captures frames of it and compares fluents.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
@@ -51,6 +51,19 @@ class World(Protocol):
 
     def close(self) -> None:
         """Free the physics client."""
+
+
+@runtime_checkable
+class Posable(Protocol):
+    """A world whose pictures a copy of it can take in another process (built from the same
+    task and seed): ``snapshot`` says where every body is, ``show`` poses the copy so."""
+
+    def snapshot(self) -> Sequence[object]:
+        """Where every body is now (picklable, small)."""
+        ...
+
+    def show(self, states: Sequence[object]) -> None:
+        """Pose the bodies as ``states`` has them, kinematically."""
 
 
 @dataclass(frozen=True)
@@ -140,12 +153,15 @@ class Domain(Protocol):
     ``keys`` are the top-level task-file keys the domain reads (beside the generic
     ones: ``domain``, ``planner``, ``tree``, ``seed``, ``simulation``, ``faults``,
     ``max_replans``, ``output``). ``tree`` is the behaviour tree its task files run
-    unless they name one (None: the executive's ``trees/assembly.yaml``).
+    unless they name one (None: the executive's ``trees/assembly.yaml``);
+    ``simulation`` the simulation settings they start from (a task file's
+    ``simulation`` section overrides them key by key).
     """
 
     name: str
     keys: tuple[str, ...]
     tree: Path | None
+    simulation: SimSettings
 
     def read(self, section: Mapping[str, Any], base: Path, source: str) -> TaskSettings:
         """Check the domain's keys of the task file ``source`` (relative paths from ``base``).

@@ -11,12 +11,14 @@ The generic keys are the executive's; every other key belongs to the task's doma
       time_limit: 60.0             # seconds per planning call; null: no limit
     tree: <the domain's tree, else trees/assembly.yaml>   # behaviour-tree description
     seed: 0                        # seed (>= 0) of the world's and the faults' random numbers
-    simulation:                    # joinery.skills.sim.settings.SimSettings
-      gui: false
+    simulation:                    # joinery.skills.sim.settings.SimSettings; the domain's (Domain.simulation)
+      gui: false                   #   unless a key here says otherwise (beams: these; Tool Tidy: 240 Hz)
       time_step: 0.004166666666666667     # simulated seconds per physics step (1/240)
-      control_rate: 240.0          # skill control periods per simulated second (Hz)
-      gif: true                    # record a GIF from the fixed camera
+      control_rate: 120.0          # skill control periods per simulated second (Hz)
+      gif: true                    # record a GIF from the fixed camera (rendered in a process of its own)
       frame_every: 0.5             # simulated seconds between GIF frames
+      frame_width: 480             # GIF frame size (pixels)
+      frame_height: 360
       sim_time_limit: 1800.0       # simulated seconds before the run is stopped
     faults: {}                     # skill name: probability (0..1) that an action of it fails
     max_replans: 10
@@ -32,7 +34,7 @@ from __future__ import annotations
 
 import difflib
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field, replace
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Annotated, Any
 
@@ -194,6 +196,11 @@ def load_task(path: Path, overrides: Overrides | None = None, domains: DomainReg
                if k in GENERIC_KEYS and not (k in ("planner", "simulation") and v is None)}
     if isinstance(written.get("planner"), dict):  # a planner section keeps the task time limit unless it sets one
         written["planner"] = {"time_limit": TASK_PLANNER.time_limit, **written["planner"]}
+    simulation = definition.simulation
+    if isinstance(written.get("simulation"), dict):  # a simulation section overrides the domain's settings
+        written["simulation"] = {**asdict(simulation), **written["simulation"]}
+    else:
+        written.setdefault("simulation", asdict(simulation))
     generic: _Generic | None = None
     settings: TaskSettings | None = None
     try:

@@ -59,6 +59,8 @@ class EventKind(enum.StrEnum):
     """A fault was injected into an action (payload: skill, probability)."""
     STATUS = "status"
     """Progress of the run as a whole (payload: completion, what starts or ends)."""
+    GIF = "gif"
+    """The run's GIF was written (payload: frames, seconds the render process spent on them)."""
 
 
 class RunStatus(enum.StrEnum):

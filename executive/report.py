@@ -23,8 +23,8 @@ Samples = Sequence[tuple[float, float]]
 """(seconds, completion 0..1) pairs in time order; completion holds until the next sample."""
 
 
-def write_gif(frames: Sequence[np.ndarray], path: Path, seconds_per_frame: float) -> Path:
-    """Write RGB frames (uint8, H×W×3, all one size) as a looping GIF.
+def write_gif(frames: Sequence[np.ndarray | Image.Image], path: Path, seconds_per_frame: float) -> Path:
+    """Write frames (RGB arrays, uint8 H×W×3, or Pillow images; all one size) as a looping GIF.
 
     ``seconds_per_frame`` is playback time per frame (GIF stores hundredths of a second).
     Pillow merges identical consecutive frames into one that lasts as long as both.
@@ -33,17 +33,25 @@ def write_gif(frames: Sequence[np.ndarray], path: Path, seconds_per_frame: float
         raise ValueError(f"{path}: no frames to write")
     if seconds_per_frame <= 0:
         raise ValueError(f"{path}: seconds_per_frame must be positive, got {seconds_per_frame}")
-    shape = frames[0].shape
-    for i, frame in enumerate(frames):
-        if frame.dtype != np.uint8 or frame.ndim != 3 or frame.shape[2] != 3 or frame.shape != shape:
-            raise ValueError(f"{path}: frame {i} is {frame.dtype} {frame.shape}, expected uint8 {shape[:2]}x3 RGB")
-    images = [Image.fromarray(np.ascontiguousarray(frame)) for frame in frames]
+    images = [_image(frame, i, path) for i, frame in enumerate(frames)]
+    size = images[0].size
+    for i, image in enumerate(images):
+        if image.size != size:
+            raise ValueError(f"{path}: frame {i} is {image.size[0]}x{image.size[1]}, expected {size[0]}x{size[1]}")
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     images[0].save(path, format="GIF", save_all=True, append_images=images[1:],
                    duration=max(10, round(seconds_per_frame * 1000)), loop=0)
-    log.info("%s: %d frames of %dx%d", path, len(images), shape[1], shape[0])
+    log.info("%s: %d frames of %dx%d", path, len(images), *size)
     return path
+
+
+def _image(frame: np.ndarray | Image.Image, index: int, path: Path) -> Image.Image:
+    if isinstance(frame, Image.Image):
+        return frame
+    if frame.dtype != np.uint8 or frame.ndim != 3 or frame.shape[2] != 3:
+        raise ValueError(f"{path}: frame {index} is {frame.dtype} {frame.shape}, expected uint8 HxWx3 RGB")
+    return Image.fromarray(np.ascontiguousarray(frame))
 
 
 def _check(samples: Samples, what: str) -> tuple[np.ndarray, np.ndarray]:

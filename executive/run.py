@@ -18,7 +18,8 @@ from joinery.skills.registry import SkillRegistry
 from .config import TaskConfig
 from .faults import FaultInjector, unknown_faults
 from .record import RunRecord, RunStatus, Summary, check_output
-from .report import plot_completion, write_gif
+from .recording import recorder
+from .report import plot_completion
 from .runtime import Runtime
 from .tree import build_tree
 
@@ -67,7 +68,7 @@ def run_task(config: TaskConfig, progress: Callable[[str], None] = lambda text: 
                       skill_context=task.skill_context(world, np.random.default_rng(config.seed + 1)),
                       record=record, options=config.planner,
                       faults=FaultInjector(dict(config.faults), np.random.default_rng(config.seed)),
-                      progress=progress, frame_every=sim.frame_every if sim.gif else 0.0)
+                      progress=progress, recorder=recorder(task, world, sim, config.seed), frame_every=sim.frame_every)
     runtime.event("status", message="start", task=str(config.path), domain=config.domain, seed=config.seed,
                   faults=dict(config.faults), max_replans=config.max_replans)
     interrupted = False
@@ -89,6 +90,12 @@ def run_task(config: TaskConfig, progress: Callable[[str], None] = lambda text: 
         status, completion, counts, audit = RunStatus.ERROR, 0.0, {}, {}
         reason = "the executive failed (traceback in the error event)"
         runtime.event("error", where="executive", message=traceback.format_exc())
+    if runtime.recorder is not None:  # before the summary: the run's wall time includes its GIF
+        gif = runtime.recorder.finish(record.path("run.gif"))
+        if gif.error is not None:
+            runtime.event("error", where="gif", message=gif.error)
+        else:
+            runtime.event("gif", frames=gif.frames, render_seconds=round(gif.render_seconds, 3))
     summary = Summary(status=status, completion=completion, counts=counts,
                       actions_executed=runtime.actions_executed, replans=runtime.replans,
                       plans_failed=runtime.plans_failed, failures=dict(runtime.failures),
@@ -96,8 +103,6 @@ def run_task(config: TaskConfig, progress: Callable[[str], None] = lambda text: 
                       reason=reason, audit=audit)
     runtime.event("status", message=str(status), completion=summary.completion, reason=reason)
     record.write_summary(summary)
-    if runtime.frames:
-        write_gif(runtime.frames, record.path("run.gif"), sim.frame_every)
     plot_completion([(0.0, 0.0), *runtime.completion, (world.time, summary.completion)],
                     record.path("completion.png"), f"{task.name} (seed {config.seed})")
     record.close()

@@ -7,14 +7,13 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
-import numpy as np
-
 from joinery.domains.api import DomainTask, World
 from joinery.planners.pipeline import PlanOptions
 from joinery.skills.registry import SkillRegistry
 
 from .faults import FaultInjector
 from .record import RunRecord
+from .recording import Recorder
 
 
 @dataclass
@@ -30,10 +29,11 @@ class Runtime:
     options: PlanOptions
     faults: FaultInjector
     progress: Callable[[str], None] = lambda text: None
-    frame_every: float = 0.0
-    frame_size: tuple[int, int] = (240, 180)
+    recorder: Recorder | None = None
+    """Takes the GIF's frames (None: no GIF)."""
+    frame_every: float = 0.5
+    """Simulated seconds between two frames."""
     started: float = field(default_factory=time.monotonic)
-    frames: list[np.ndarray] = field(default_factory=list)
     completion: list[tuple[float, float]] = field(default_factory=list)
     failures: dict[str, int] = field(default_factory=dict)
     actions_executed: int = 0
@@ -53,8 +53,8 @@ class Runtime:
     def step_world(self) -> None:
         """One control period of simulation, capturing GIF frames on schedule."""
         self.world.step()
-        if self.frame_every > 0 and self.world.time >= self._next_frame:
-            self.frames.append(self.world.capture(*self.frame_size))
+        if self.recorder is not None and self.world.time >= self._next_frame:
+            self.recorder.capture(self.world)
             self._next_frame = self.world.time + self.frame_every
 
     def event(self, kind: str, **fields: Any) -> None:

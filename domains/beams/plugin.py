@@ -61,6 +61,7 @@ class BeamDomain:
     name = "beams"
     keys: tuple[str, ...] = ("assembly", "beams")
     tree: Path | None = None
+    simulation = SimSettings()
 
     def read(self, section: Mapping[str, Any], base: Path, source: str) -> BeamSettings:
         problems: list[str] = []

@@ -7,6 +7,7 @@ A cell (the beam cell ``SimWorld``, Tool Tidy's) builds ``physics``, ``panda`` a
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Self
 
 import numpy as np
@@ -15,7 +16,7 @@ from joinery.se3 import Pose
 
 from .gripper import Gripper
 from .panda import Panda
-from .physics import Physics
+from .physics import BodyState, Physics
 from .settings import SimSettings
 
 
@@ -71,6 +72,14 @@ class PandaCell:
     def capture(self, width: int = 320, height: int = 240) -> np.ndarray:
         """RGB image (height × width × 3, uint8) of the cell from the settings' fixed camera."""
         return self.physics.overview(self.sim, width, height)
+
+    def snapshot(self) -> tuple[BodyState, ...]:
+        """Where every body of the cell is now (``Physics.snapshot``)."""
+        return self.physics.snapshot()
+
+    def show(self, states: Sequence[BodyState]) -> None:
+        """Pose this cell's bodies as ``states`` has them, for a picture (``Physics.show``)."""
+        self.physics.show(states)
 
     def close(self) -> None:
         """Close the cell (and the Panda's kinematic copy); idempotent."""

@@ -15,12 +15,17 @@ robot in a ``Physics`` of its own, so solving never disturbs the simulated robot
 
 from __future__ import annotations
 
+import hashlib
 import logging
+import re
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
+import pybullet_data
 
 from joinery.errors import SimulationError
+from joinery.perception.grasping.cache import cache_dir, write_atomic
 from joinery.se3 import Pose, pose_error
 
 from .physics import Physics
@@ -28,6 +33,7 @@ from .physics import Physics
 log = logging.getLogger(__name__)
 
 URDF = "franka_panda/panda.urdf"
+"""pybullet_data's Panda: visual meshes of about 100 k triangles, collision hulls of 3.5 k."""
 ARM = tuple(range(7))
 FINGERS = (9, 10)
 EE_LINK = 11
@@ -68,14 +74,32 @@ class IKSolution:
         return self.position_error <= position and self.angle_error <= angle
 
 
+def urdf(visuals: str = "meshes") -> str:
+    """The Panda's URDF with its visual ``meshes`` (pybullet_data's), or with its collision
+    ``hulls`` for visuals too: the same robot, rendered about three times faster by pybullet's
+    tiny renderer. The hulls' URDF is written once to the body cache."""
+    if visuals == "meshes":
+        return URDF
+    if visuals != "hulls":
+        raise SimulationError(f"robot visuals are meshes or hulls, not {visuals!r}")
+    source = Path(pybullet_data.getDataPath()) / URDF
+    text = re.sub(r"<visual>.*?</visual>", lambda m: m.group(0).replace("meshes/visual/", "meshes/collision/"),
+                  source.read_text(), flags=re.S).replace("package://", f"{source.parent}/")
+    path = cache_dir() / f"panda-hulls-{hashlib.sha256(text.encode()).hexdigest()[:12]}.urdf"
+    if not path.is_file():
+        write_atomic(path, text)
+    return str(path)
+
+
 class Panda:
-    """The robot as body ``name`` of the world's ``physics``, base fixed at the origin."""
+    """The robot as body ``name`` of the world's ``physics``, base fixed at the origin; ``visuals``
+    as in :func:`urdf`."""
 
     def __init__(self, physics: Physics, home: tuple[float, ...] = HOME, finger_gap: float = 2 * FINGER_OPEN,
-                 name: str = "panda"):
+                 name: str = "panda", visuals: str = "meshes"):
         self.physics, self.name = physics, name
         bullet = physics.bullet
-        self.uid = physics.load_urdf(name, URDF, fixed=True)
+        self.uid = physics.load_urdf(name, urdf(visuals), fixed=True)
         info = [bullet.getJointInfo(self.uid, j) for j in ARM]
         self.lower = np.array([i[8] for i in info])
         self.upper = np.array([i[9] for i in info])
@@ -97,7 +121,7 @@ class Panda:
         self.command_fingers(finger_gap)
         self._ik = Physics()
         """A kinematic copy of the robot in a world of its own, for IK and FK."""
-        self._ik_uid = self._ik.load_urdf(name, URDF, fixed=True)
+        self._ik_uid = self._ik.load_urdf(name, urdf("hulls"), fixed=True)
         self._ik_reset = self._ik.bullet.resetJointStatesMultiDof
         self._ik_solve = self._ik.bullet.calculateInverseKinematics
         self._ik_link = self._ik.bullet.getLinkState

@@ -23,6 +23,7 @@ from __future__ import annotations
 import logging
 import os
 from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
@@ -63,6 +64,17 @@ class Contact(NamedTuple):
     lateral_friction_direction_1: tuple[float, float, float]
     lateral_friction_2: float
     lateral_friction_direction_2: tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class BodyState:
+    """Where a body is: its base frame (position, ``(x, y, z, w)`` quaternion) and the positions
+    of its joints in index order (empty for a body without joints)."""
+
+    name: str
+    position: tuple[float, float, float]
+    orientation: tuple[float, float, float, float]
+    joints: tuple[float, ...]
 
 
 class _Client(BulletClient):
@@ -218,6 +230,28 @@ class Physics:
         for joint, value in zip(joints, values, strict=True):
             reset(uid, joint, float(value), 0.0)
 
+    def snapshot(self) -> tuple[BodyState, ...]:
+        """Where every named body is now (what a picture of the world depends on)."""
+        states = []
+        for name, uid in self._names.items():
+            position, orientation = self._base(uid)
+            count = self.bullet.getNumJoints(uid)
+            joints = tuple(s[0] for s in self._joint_states(uid, range(count))) if count else ()
+            states.append(BodyState(name, tuple(position), tuple(orientation), joints))
+        return tuple(states)
+
+    def show(self, states: Sequence[BodyState]) -> None:
+        """Put the named bodies where ``states`` has them, kinematically (no velocities, no
+        stepping; constraints are left as they are): a copy of a world posed for a picture."""
+        reset_joint = self.bullet.resetJointState
+        for state in states:
+            uid = self._names.get(state.name)
+            if uid is None:
+                continue
+            self._reset_base(uid, state.position, state.orientation)
+            for joint, value in enumerate(state.joints):
+                reset_joint(uid, joint, value)
+
     # -- contacts -------------------------------------------------------------
     def contacts(self, a: str, b: str | None = None, link_a: int | None = None) -> list[Contact]:
         """Contact points of the last step between ``a`` (its link ``link_a``, default any) and
@@ -257,7 +291,8 @@ class Physics:
         view = bullet.computeViewMatrixFromYawPitchRoll(list(s.camera_target), s.camera_distance, s.camera_yaw,
                                                         s.camera_pitch, 0.0, 2)
         projection = bullet.computeProjectionMatrixFOV(50.0, width / height, 0.05, 5.0)
-        image = bullet.getCameraImage(width, height, view, projection, renderer=bullet.ER_TINY_RENDERER)
+        image = bullet.getCameraImage(width, height, view, projection, renderer=bullet.ER_TINY_RENDERER,
+                                      flags=bullet.ER_NO_SEGMENTATION_MASK)
         rgba = np.reshape(np.asarray(image[2], dtype=np.uint8), (height, width, 4))
         return rgba[:, :, :3].copy()
 

@@ -121,6 +121,27 @@ def create_peg(physics: Physics, name: str, pose: Pose) -> Body:
     return Body(name, "peg", uid, frame_in_com, 2 * PEG_RADIUS)
 
 
+TABLE_TOP = ((0.35, -0.1), (0.75, 0.8))
+"""Centre and half extents (m) of the table top as drawn: the robot, the input, intermediate
+and assembly areas, and no more (pixels of floor are what the GIF's renderer spends most on)."""
+TABLE_COLOUR = (0.82, 0.80, 0.76, 1.0)
+TABLE_FRICTION = 1.0
+
+
+def create_table(physics: Physics, name: str) -> Body:
+    """The table: a slab whose top is the plane z = 0 (200 m wide for collisions, as
+    pybullet_data's plane, drawn only as wide as ``TABLE_TOP``)."""
+    bullet = physics.bullet
+    (cx, cy), (hx, hy) = TABLE_TOP
+    collision = bullet.createCollisionShape(bullet.GEOM_BOX, halfExtents=[100.0, 100.0, 5.0],
+                                            collisionFramePosition=[0.0, 0.0, -5.0])
+    visual = bullet.createVisualShape(bullet.GEOM_BOX, halfExtents=[hx, hy, 0.005],
+                                      visualFramePosition=[cx, cy, -0.005], rgbaColor=TABLE_COLOUR)
+    uid = physics.create_body(name, 0.0, collision, visual)
+    bullet.changeDynamics(uid, -1, lateralFriction=TABLE_FRICTION)
+    return Body(name, "table", uid)
+
+
 def touching_beams(task: BeamTask) -> list[tuple[str, str]]:
     """Beam pairs whose joints meet in the goal without a connection of their own (a
     cross piece's free ends against the uprights, say): their blocks interlock too."""

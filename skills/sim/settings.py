@@ -6,7 +6,7 @@ A task file's ``simulation`` section is read into it (``executive.config``).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Annotated
+from typing import Annotated, Literal
 
 from annotated_types import Ge, Gt
 
@@ -19,23 +19,34 @@ class SimSettings:
     """Open the pybullet GUI (needs a display)."""
     time_step: Annotated[float, Gt(0)] = 1.0 / 240.0
     """Simulated seconds per physics step."""
-    control_rate: Annotated[float, Gt(0)] = 240.0
-    """Skill control periods per simulated second; each period is a whole number of physics steps."""
+    control_rate: Annotated[float, Gt(0)] = 120.0
+    """Skill control periods per simulated second; each period is a whole number of physics steps.
+    120 Hz (two physics steps a period) builds D1 the same as 240 Hz in half the wall time: every
+    period costs a tree tick, an IK solution and the skills' own work."""
     solver_iterations: Annotated[int, Gt(0)] = 50
+    robot_visuals: Literal["meshes", "hulls"] = "meshes"
+    """How the Panda looks: its visual meshes, or its collision hulls (the GIF's copy of the
+    world always draws the hulls, three times faster)."""
     gif: bool = True
     """Record a GIF of the run from the fixed camera."""
     frame_every: Annotated[float, Gt(0)] = 0.5
     """Simulated seconds between GIF frames."""
+    frame_width: Annotated[int, Gt(0)] = 480
+    frame_height: Annotated[int, Gt(0)] = 360
+    """Size of the GIF's frames (pixels)."""
     sim_time_limit: Annotated[float, Gt(0)] = 1800.0
     """Simulated seconds before the run is stopped."""
     finger_gap: Annotated[float, Ge(0)] = 0.032
     """Finger gap of the Panda at the start (m)."""
     input_jitter: Annotated[float, Ge(0)] = 0.0
     """Uniform lateral noise (m) on where things are presented, drawn from the seed."""
-    camera_target: tuple[float, float, float] = (0.15, -0.15, 0.0)
-    camera_distance: Annotated[float, Gt(0)] = 1.6
-    camera_yaw: float = 90.0
-    camera_pitch: float = -65.0
+    camera_target: tuple[float, float, float] = (0.25, 0.0, 0.0)
+    """The GIF camera looks at this point (m) from ``camera_distance`` (m), ``camera_yaw`` and
+    ``camera_pitch`` (degrees): by default from beyond the assembly area, towards the input
+    area and the robot, so both areas and the beam on its way between them are in view."""
+    camera_distance: Annotated[float, Gt(0)] = 1.75
+    camera_yaw: float = 0.0
+    camera_pitch: float = -60.0
 
     def __post_init__(self) -> None:
         steps = 1.0 / (self.control_rate * self.time_step)

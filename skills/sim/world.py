@@ -42,7 +42,16 @@ from .cell import PandaCell
 from .gripper import GRASP_TOLERANCE, Gripper
 from .panda import Panda
 from .physics import Contact, Physics
-from .scene import AXIS_HEIGHT, HOLE_CLEARANCE, PROFILE, Body, create_beam, create_peg, touching_beams
+from .scene import (
+    AXIS_HEIGHT,
+    HOLE_CLEARANCE,
+    PROFILE,
+    Body,
+    create_beam,
+    create_peg,
+    create_table,
+    touching_beams,
+)
 
 if TYPE_CHECKING:
     from joinery.domains.beams.task import BeamTask
@@ -91,8 +100,9 @@ class SimWorld(PandaCell):
         """The pybullet world; bodies in it are named like the world's things."""
         self.bodies: dict[str, Body] = {}
         try:
-            self._add(Body(TABLE, "table", self.physics.load_urdf(TABLE, "plane.urdf", fixed=True)))
-            self.panda = Panda(self.physics, finger_gap=settings.finger_gap, name=ROBOT)
+            self._add(create_table(self.physics, TABLE))
+            self.panda = Panda(self.physics, finger_gap=settings.finger_gap, name=ROBOT,
+                               visuals=settings.robot_visuals)
             self.gripper = Gripper(self.physics, self.panda, ROBOT)
             self._add(Body(ROBOT, "robot", self.panda.uid))
             self._build_beams()

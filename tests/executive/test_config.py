@@ -38,9 +38,9 @@ def test_a_minimal_task_gets_the_documented_defaults(tmp_path):
     assert config.domain == "beams"
     assert config.task == BeamSettings(DATA / "d1.xml", DATA / "ramp_beams.xml")
     assert config.planner == PlanOptions(layers=3, prune=True, time_limit=60.0)
-    assert config.simulation == SimSettings(gui=False, time_step=1 / 240, control_rate=240.0, gif=True,
+    assert config.simulation == SimSettings(gui=False, time_step=1 / 240, control_rate=120.0, gif=True,
                                             frame_every=0.5, sim_time_limit=1800.0)
-    assert config.simulation.substeps == 1
+    assert config.simulation.substeps == 2
     assert (config.seed, dict(config.faults), config.max_replans) == (0, {}, 10)
     assert config.output == Path("runs/d1")
     assert config.tree.name == "assembly.yaml" and config.tree.parent.name == "trees"
@@ -190,3 +190,4 @@ def test_overrides_are_checked(tmp_path):
 def test_a_negative_seed_on_the_command_line_is_refused():
     with pytest.raises(ConfigError, match="--seed -1: must be at least 0"):
         d1_task().with_overrides(Overrides(seed=-1))
+

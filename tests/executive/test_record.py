@@ -46,7 +46,7 @@ def test_events_are_readable_while_the_file_is_still_open(tmp_path):
 
 def test_every_documented_kind_is_accepted_and_others_are_not(tmp_path):
     assert {k.value for k in EventKind} == {"action_start", "action_end", "observation", "replan", "plan", "error",
-                                            "fault", "status", "round"}
+                                            "fault", "status", "round", "gif"}
     with RunRecord(tmp_path) as record:
         for kind in EventKind:
             record.event(kind.value)

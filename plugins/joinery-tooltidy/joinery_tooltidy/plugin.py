@@ -35,7 +35,7 @@ from .placing import HANDLE_SHARE
 from .planning import TidyPlanning
 from .scene import Pocket, board, tools
 from .settings import TidySettings, _Section, problems, resolved
-from .world import TidyWorld
+from .world import TIDY_SIMULATION, TidyWorld
 
 SKILLS = frozenset({"move_f", "look_f", "identify_f", "pick_up_for_f", "stow_f", "hand_over_f"})
 """The fine actions of the domain (each needs a skill)."""
@@ -51,6 +51,7 @@ class TidyDomain:
     keys: tuple[str, ...] = ("tools", "stow", "handover", "workbench", "board", "handover_zone", "clearance",
                              "instance_set", "grasping")
     tree: Path | None = TREE
+    simulation = TIDY_SIMULATION
 
     def read(self, section: Mapping[str, Any], base: Path, source: str) -> TidySettings:
         """Check the domain's keys; every problem, each naming its key, in one ``ConfigError``.

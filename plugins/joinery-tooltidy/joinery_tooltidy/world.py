@@ -50,6 +50,9 @@ from .settings import TidySettings
 log = logging.getLogger(__name__)
 
 ROBOT, TABLE, BOARD, PERSON = "panda", "table", "board", "person"
+TIDY_SIMULATION = SimSettings(control_rate=240.0)
+"""The cell's simulation settings unless a task file says otherwise: control at 240 Hz, where
+the Tool Tidy bench was measured (the executive's default is 120 Hz)."""
 DROP = 0.002
 """Height (m) above its seeded pose from which a tool is dropped to settle."""
 ROLLING_FRICTION = 0.001
@@ -125,7 +128,7 @@ class StowError:
 class TidyWorld(PandaCell):
     """The simulated cell for ``settings`` and ``seed`` (the scene is ``scene.layout(settings, seed)``)."""
 
-    def __init__(self, settings: TidySettings, sim: SimSettings = SimSettings(), seed: int = 0,
+    def __init__(self, settings: TidySettings, sim: SimSettings = TIDY_SIMULATION, seed: int = 0,
                  scene: Scene | None = None):
         started = _time.perf_counter()
         self.settings, self.sim, self.seed = settings, sim, seed
@@ -140,7 +143,7 @@ class TidyWorld(PandaCell):
         """Tools the person took away, with the share of its grip that was on the handle."""
         try:
             self.physics.load_urdf(TABLE, "plane.urdf", fixed=True)
-            self.panda = Panda(self.physics, finger_gap=sim.finger_gap, name=ROBOT)
+            self.panda = Panda(self.physics, finger_gap=sim.finger_gap, name=ROBOT, visuals=sim.robot_visuals)
             self.gripper = Gripper(self.physics, self.panda, ROBOT)
             self._build_board()
             self.person = PersonHand(self.physics, Pose.translation_only(*self.scene.handover), PERSON)
