@@ -25,6 +25,10 @@ from .task import BeamTask
 
 NEAR_RADIUS = 0.06
 """A thing within this distance (m) of a location, but not at it, is near it."""
+HOLE_LATERAL = 0.004
+"""A peg this close (m) to its hole's axis, at its depth, is in the hole (its estimate's error
+reaches 2 mm; a peg beside its hole is at least a peg radius off and 20 mm higher)."""
+HOLE_HEIGHT = 0.006
 ROBOT_TOLERANCE = 0.01
 """The gripper closer than this (m) to a location's pose is at the location."""
 
@@ -67,6 +71,12 @@ class Observer:
         target = self.targets[thing]
         return _peg_error(pose, target) if thing in self.pegs else PoseError.between(pose, target)
 
+    def in_hole(self, peg: str, pose: Pose) -> bool:
+        """A peg within ``HOLE_LATERAL`` of its hole's axis and ``HOLE_HEIGHT`` of its depth: one
+        beside its hole stands on the beams, a profile (20 mm) higher."""
+        offset = pose.position - self.targets[peg].position
+        return float(np.linalg.norm(offset[:2])) <= HOLE_LATERAL and abs(float(offset[2])) <= HOLE_HEIGHT
+
     def robot_location(self, gripper: Pose) -> str:
         best = min(self.task.graph.locations,
                    key=lambda loc: (loc.kind is LocationKind.NEAR,
@@ -96,7 +106,7 @@ class Observer:
             connection = task.assembly.connection_of_peg(peg)
             if peg == held:
                 continue
-            at_hole = self.error(peg, poses[peg]).distance <= self.settings.position_tolerance
+            at_hole = self.in_hole(peg, poses[peg])
             if at_hole and set(connection.beams) <= things_in_assembly(fine):
                 fine |= {in_assembly(peg), fastened_f_of(connection),
                          loc_f(peg, graph.owned(peg, LocationKind.TARGET))}

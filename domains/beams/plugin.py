@@ -1,18 +1,23 @@
 """The beam assembly as a task domain, registered through ``joinery.domains`` like any plugin.
 
-A beams task file names the assembly and the beam set (paths relative to the file)::
+A beams task file names the assembly and the beam set (paths relative to the file),
+and how the cell observes the beams and pegs (``ground_truth``, the default: the
+simulation's poses; ``camera``: the cell's cameras and registration,
+``domains/beams/sensing.py``, which builds D1 but not yet D4)::
 
     assembly: ../d1.xml
     beams: ../ramp_beams.xml
+    observation: camera
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
 from typing import Any, cast
+from weakref import WeakKeyDictionary
 
 import numpy as np
 
@@ -22,6 +27,7 @@ from joinery.errors import ConfigError
 from joinery.hookspecs import hookimpl
 from joinery.planners.pipeline import Start
 from joinery.planners.result import Action, State
+from joinery.se3 import Pose
 from joinery.settings import kind
 from joinery.skills.api import SkillCall
 from joinery.skills.context import SkillContext, SkillSettings
@@ -33,8 +39,11 @@ from .facts import ROBOT
 from .fluents import fastened_pegs_f, misaligned, misaligned_beams, things_in_assembly
 from .observe import Observer, mismatches
 from .pddl import write_pddl
+from .sensing import CameraPoses
 from .task import BeamTask
 
+OBSERVATIONS = ("camera", "ground_truth")
+"""How a beams task observes its things (key ``observation``)."""
 SKILLS = frozenset({"move_f", "move_local", "pick_up_f", "putdown_f", "assemble_f_square", "assemble_f_cap",
                     "assemble_f_through", "assemble_f_rotate", "fasten", "push"})
 """The fine actions of the beam domain (each needs a skill)."""
@@ -46,27 +55,31 @@ class BeamSettings:
 
     assembly: Path
     beams: Path
+    observation: str = "ground_truth"
 
     @property
     def name(self) -> str:
         return self.assembly.stem
 
     def as_dict(self) -> dict[str, Any]:
-        return {"assembly": str(self.assembly), "beams": str(self.beams)}
+        return {"assembly": str(self.assembly), "beams": str(self.beams), "observation": self.observation}
 
 
 class BeamDomain:
     """RAMP beam assemblies built by the Panda in the simulated cell."""
 
     name = "beams"
-    keys: tuple[str, ...] = ("assembly", "beams")
+    keys: tuple[str, ...] = ("assembly", "beams", "observation")
     tree: Path | None = None
     simulation = SimSettings()
 
     def read(self, section: Mapping[str, Any], base: Path, source: str) -> BeamSettings:
         problems: list[str] = []
         paths: dict[str, Path] = {}
-        for key in self.keys:
+        observation = section.get("observation", "ground_truth")
+        if observation not in OBSERVATIONS:
+            problems.append(f"key observation: expected one of {', '.join(OBSERVATIONS)}, found {observation!r}")
+        for key in ("assembly", "beams"):
             if key not in section:
                 problems.append(f"key {key} is missing (the {'assembly' if key == 'assembly' else 'beam-set'} "
                                 f"XML file)")
@@ -82,11 +95,11 @@ class BeamDomain:
             paths[key] = path
         if problems:
             raise ConfigError(source, problems)
-        return BeamSettings(paths["assembly"], paths["beams"])
+        return BeamSettings(paths["assembly"], paths["beams"], observation)
 
     def load(self, settings: TaskSettings) -> BeamCellTask:
         assert isinstance(settings, BeamSettings)
-        return BeamCellTask(BeamTask.load(settings.assembly, settings.beams))
+        return BeamCellTask(BeamTask.load(settings.assembly, settings.beams), observation=settings.observation)
 
 
 @dataclass(frozen=True)
@@ -95,6 +108,9 @@ class BeamCellTask:
 
     task: BeamTask
     skill_settings: SkillSettings = SkillSettings()
+    observation: str = "ground_truth"
+    """``camera`` or ``ground_truth``."""
+    _cameras: WeakKeyDictionary[SimWorld, CameraPoses] = field(default_factory=WeakKeyDictionary, compare=False)
 
     @property
     def name(self) -> str:
@@ -119,10 +135,17 @@ class BeamCellTask:
         return SkillContext(world=cast(SimWorld, world), task=self.task, rng=rng, settings=self.skill_settings)
 
     def observe(self, world: World) -> Start:
-        """What the world's poses show (any world with ``pose``, ``gripper_pose`` and ``held``)."""
+        """What the cameras show (``observation: camera``), or the world's poses."""
         world = cast(SimWorld, world)
-        things = (*self.task.assembly.movable, *self.task.assembly.pegs)
-        return self.observer.observe({t: world.pose(t) for t in things}, world.gripper_pose(), world.held())
+        return self.observer.observe(self.poses(world), world.gripper_pose(), world.held())
+
+    def poses(self, world: SimWorld) -> dict[str, Pose]:
+        """Every beam's and peg's pose as observed."""
+        if self.observation == "camera":
+            if world not in self._cameras:
+                self._cameras[world] = CameraPoses(self.task, world.seed)
+            return self._cameras[world].poses(world)
+        return {t: world.pose(t) for t in (*self.task.assembly.movable, *self.task.assembly.pegs)}
 
     def mismatches(self, expected: State, observed: State) -> list[str]:
         return mismatches(expected, observed)
@@ -153,8 +176,9 @@ class BeamCellTask:
         return faults.perturb(call, cast(SimWorld, world), self.task, rng)
 
     def audit(self, world: World) -> dict[str, Any]:
-        """Nothing: the beam observer reads the simulation's poses."""
-        return {}
+        """The camera observer's estimates against the truth (nothing when it read the truth)."""
+        cameras = self._cameras.get(cast(SimWorld, world))
+        return {"pose_estimates": cameras.errors.summary()} if cameras is not None else {}
 
 
 @hookimpl

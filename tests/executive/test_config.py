@@ -191,3 +191,9 @@ def test_a_negative_seed_on_the_command_line_is_refused():
     with pytest.raises(ConfigError, match="--seed -1: must be at least 0"):
         d1_task().with_overrides(Overrides(seed=-1))
 
+
+def test_a_beams_task_observes_the_truth_unless_told_and_refuses_other_observers(tmp_path):
+    assert load_task(write_task(tmp_path, "")).task.observation == "ground_truth"
+    assert load_task(write_task(tmp_path, "observation: camera\n", "t.yaml")).task.observation == "camera"
+    assert problems(write_task(tmp_path, "observation: lidar\n", "bad.yaml")) == [
+        "key observation: expected one of camera, ground_truth, found 'lidar'"]

@@ -1,0 +1,171 @@
+"""The beam cell's fixed cameras: noisy D415 depth of the cell as it is now, segmented by body.
+
+Two cameras stand beyond the table's far corners, 0.7 m up, one looking at the
+assembly area and one at the input area, diagonally, so that a beam lying along either
+table axis shows a side face. Fixed rather than on the wrist: the executive observes
+after every action, and a fixed camera sees the cell wherever the robot is, without a
+motion the plan would have to make. The views are ray cast (open3d, through
+``perception.render.Scene``): the table, every beam (its boxes; the base beam too, as
+an occluder), every peg (a 16-sided prism) and the Panda (its collision hulls, link by
+link, so the arm hides what it stands over), then D415 depth noise
+(``perception.noise.sigma_mm``) at the variance of the mean of ``FRAMES`` frames.
+
+Which body a pixel shows comes from the ray caster (standing in for an instance
+segmenter that knows each part by its colour); pixels on a silhouette, whose depth
+differs from a neighbour's by more than ``EDGE``, are dropped as mixed pixels, as a
+real sensor's flying pixels would be.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cache, cached_property
+from pathlib import Path
+
+import numpy as np
+
+from joinery.perception.camera import D415, Camera, look_at
+from joinery.perception.grasping._meshfiles import read_obj
+from joinery.perception.mesh import Mesh
+from joinery.perception.noise import MAX_INCIDENCE, sigma_mm
+from joinery.perception.primitives import box, lathe
+from joinery.perception.render import Scene
+from joinery.se3 import Pose
+from joinery.skills.sim.scene import AXIS_HEIGHT, PEG_LENGTH, PEG_RADIUS, beam_boxes
+from joinery.skills.sim.world import ROBOT, SimWorld
+
+from .task import BeamTask
+
+SCALE = 0.5
+"""The cameras' resolution as a share of the D415's 1280 × 720."""
+FRAMES = 4
+"""Depth frames averaged per view (the D415's temporal filter; the cell is at rest when observed)."""
+EDGE = 0.004
+"""A pixel whose depth differs from a neighbour's by more than this (m) is a mixed pixel."""
+CAMERAS = (((0.75, -1.05, 0.7), (0.15, -0.5, 0.0)), ((0.95, 0.85, 0.7), (0.45, 0.3, 0.0)))
+"""Eye and target (m) of the cameras: the assembly area's, the input area's."""
+
+
+@dataclass(frozen=True)
+class CellView:
+    """One noisy view: its depth (H, W, metres, 0 where nothing returned), the body each
+    pixel shows (index into ``CellCameras.things``, -1 for the table, the base beam and the
+    robot) and
+    the world point of every pixel (H, W, 3)."""
+
+    camera: Camera
+    depth: np.ndarray
+    body: np.ndarray
+    world_points: np.ndarray
+
+    def points(self, index: int) -> np.ndarray:
+        """The world points (N, 3) of body ``index`` in this view."""
+        return self.world_points[(self.body == index) & (self.depth > 0)]
+
+
+class CellCameras:
+    """The cameras of a task's cell and the meshes they see; ``capture`` views the world."""
+
+    def __init__(self, task: BeamTask, cameras: tuple[tuple[tuple[float, ...], tuple[float, ...]], ...] = CAMERAS):
+        self.task = task
+        self.things = (*task.assembly.movable, *task.assembly.pegs)
+        """The bodies the views segment, in index order."""
+        intrinsics = D415.scaled(SCALE)
+        self.cameras = tuple(Camera(intrinsics, look_at(np.array(eye), np.array(target))) for eye, target in cameras)
+        v, u = np.mgrid[0:intrinsics.height, 0:intrinsics.width]
+        pixels = np.stack([u.ravel(), v.ravel()], axis=1).astype(float)
+        self._rays = [camera.rays(pixels) for camera in self.cameras]
+        """Per camera: ray origins and unit directions (H·W, 3) of its pixels."""
+        centre = np.stack([(u - intrinsics.cx) / intrinsics.fx, (v - intrinsics.cy) / intrinsics.fy], axis=-1)
+        self._depth_per_range = 1.0 / np.sqrt(1.0 + np.square(centre).sum(axis=-1))
+        """z-depth of a pixel per metre along its ray."""
+
+    @cached_property
+    def meshes(self) -> dict[str, Mesh]:
+        """Each beam's and peg's surface in its own frame (as ``SimWorld.pose`` places it)."""
+        meshes = {}
+        for name in self.task.assembly.components:
+            beam = self.task.assembly.beam(name)
+            z_sign = self.task.geometry.placements[name].z_sign
+            axis = z_sign * AXIS_HEIGHT  # above the frame in world z: below it in a turned beam's own z
+            boxes = [box(2 * np.asarray(b.half_extents), (b.centre_x, 0.0, axis)) for b in beam_boxes(beam)]
+            meshes[name] = Mesh.joined(boxes)
+        peg = lathe([(0.0, 0.0), (PEG_RADIUS, 0.0), (PEG_RADIUS, PEG_LENGTH), (0.0, PEG_LENGTH)], segments=16)
+        meshes.update({name: peg for name in self.task.assembly.pegs})
+        return meshes
+
+    def _robot(self, world: SimWorld) -> Mesh:
+        """The Panda's collision hulls where its links are now."""
+        physics = world.physics
+        bullet, uid = physics.bullet, physics.uid(ROBOT)
+        pieces = []
+        for shape in bullet.getCollisionShapeData(uid, -1) + sum(
+                (bullet.getCollisionShapeData(uid, link) for link in range(bullet.getNumJoints(uid))), ()):
+            link, path = shape[1], shape[4].decode()
+            if not path.endswith(".obj"):
+                continue
+            frame = physics.pose(ROBOT) if link < 0 else _link_com(world, link)
+            local = _pose(shape[5], shape[6])
+            for vertices, triangles in _hulls(path):
+                pieces.append(Mesh.solid(vertices, triangles).transformed(frame.matrix() @ local))
+        return Mesh.joined(pieces)
+
+    def capture(self, world: SimWorld, rng: np.random.Generator) -> list[CellView]:
+        """A noisy view from every camera of the cell as it is now."""
+        parts = [self.meshes[name].transformed(world.pose(name).matrix()) for name in self.things]
+        owner = np.concatenate([np.full(len(m.part_names), i) for i, m in enumerate(parts)])
+        base = self.task.assembly.base
+        unlabelled = [self.meshes[base].transformed(world.pose(base).matrix()), self._robot(world)]
+        joined = Mesh.joined([*parts, *unlabelled])
+        owner = np.concatenate([owner, np.full(sum(len(m.part_names) for m in unlabelled), -1)])
+        scene = Scene(joined, np.eye(4), np.full((len(joined.part_names), 3), 0.7))
+        return [self._view(scene, owner, camera, rays, rng) for camera, rays in zip(self.cameras, self._rays,
+                                                                                   strict=True)]
+
+    def _view(self, scene: Scene, owner: np.ndarray, camera: Camera, rays: tuple[np.ndarray, np.ndarray],
+              rng: np.random.Generator) -> CellView:
+        origins, directions = rays
+        hits = scene.cast(origins, directions)
+        shape = self._depth_per_range.shape
+        hit = np.isfinite(hits["t"])
+        distance = np.where(hit, hits["t"], 0.0)
+        depth = (distance.reshape(shape) * self._depth_per_range)
+        incidence = np.arccos(np.clip(np.abs(np.einsum("ij,ij->i", directions, hits["normal"])), 0.0, 1.0))
+        incidence = incidence.reshape(shape)
+        # the mean of FRAMES frames: 1/sqrt(FRAMES) of one frame's noise
+        sigma = sigma_mm(depth * 1000.0, incidence, camera.intrinsics.fx) / 1000.0 / np.sqrt(FRAMES)
+        noisy = depth + rng.standard_normal(shape) * sigma
+        returned = hit.reshape(shape) & (incidence <= MAX_INCIDENCE) & ~_silhouettes(depth)
+        noisy = np.where(returned, noisy, 0.0)
+        on_thing = hit & scene.is_object(hits["geometry"])
+        part = np.where(on_thing, scene.mesh.parts[np.where(on_thing, hits["triangle"], 0)], 0)
+        body = np.where(on_thing, owner[part], -1).reshape(shape)
+        points = origins + directions * (noisy.ravel() / self._depth_per_range.ravel())[:, None]
+        return CellView(camera, noisy.astype(np.float32), body, points.reshape(*shape, 3))
+
+
+def _silhouettes(depth: np.ndarray) -> np.ndarray:
+    """Pixels beside a jump of more than ``EDGE`` in the true depth, on its far side (mixed pixels)."""
+    mixed = np.zeros(depth.shape, dtype=bool)
+    down, right = np.diff(depth, axis=0), np.diff(depth, axis=1)
+    mixed[1:] |= down > EDGE
+    mixed[:-1] |= -down > EDGE
+    mixed[:, 1:] |= right > EDGE
+    mixed[:, :-1] |= -right > EDGE
+    return mixed
+
+
+def _link_com(world: SimWorld, link: int) -> Pose:
+    """World pose of a Panda link's centre-of-mass frame (where its collision shapes are given)."""
+    state = world.physics.bullet.getLinkState(world.physics.uid(ROBOT), link, computeForwardKinematics=True)
+    return Pose.from_quaternion(state[0], state[1])
+
+
+def _pose(position: tuple[float, ...], orientation: tuple[float, ...]) -> np.ndarray:
+    return Pose.from_quaternion(position, orientation).matrix()
+
+
+@cache
+def _hulls(path: str) -> list[tuple[np.ndarray, np.ndarray]]:
+    """The convex pieces of a collision mesh file (read once)."""
+    return read_obj(Path(path))

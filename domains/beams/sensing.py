@@ -1,0 +1,192 @@
+"""Where the beams and pegs are, as the cell's cameras see them: one estimate per thing, tracked.
+
+After every action the executive observes; :class:`CameraPoses` then takes a view from
+each of the cell's cameras (``domains.beams.camera``), gathers each thing's points from
+all views, and registers the thing's model against them from where it believes the
+thing is: its last estimate; for a thing that was in the hand at the last
+observation, that estimate carried along with the gripper (the robot knows where its
+hand is; a thing let go since was let go about where the hand is now); at the start,
+the input location the task presents it at. Beams are registered in 6 DoF (``perception.registration.register``),
+pegs upright in position only (``register_upright``). A thing the cameras do not see
+(occluded by the arm, say: fewer than ``MIN_POINTS`` points, or a fit below
+``MIN_FITNESS``) keeps its believed pose.
+
+For evaluation only, every estimate is compared with the simulation's truth
+(``errors``); nothing the observer decides reads it.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from joinery.perception.registration import ModelCloud, PoseEstimate, register, register_upright
+from joinery.se3 import Pose, pose_error
+from joinery.skills.sim.motion import interpolate
+from joinery.skills.sim.world import SimWorld
+
+from .camera import CellCameras
+from .locations import LocationKind
+from .task import BeamTask
+
+log = logging.getLogger(__name__)
+
+SPACING = 0.003
+"""Spacing (m) of the model clouds' points."""
+MAX_DISTANCE = 0.02
+"""Farthest (m) an observed point may lie from the believed surface to be matched at first."""
+MIN_FITNESS = 0.6
+"""A fit matching fewer of the observed points than this is not trusted."""
+MAX_SIGMA = 0.001
+"""Nor one whose position is less well known than this (m, standard deviation): a handful of
+points at the edge of the arm's shadow."""
+SAME = 0.0015
+"""A new estimate this close (m) to the belief of a thing that was not in the hand is the thing
+seen again where it was: the two are averaged (up to ``MEMORY`` views)."""
+MEMORY = 8
+
+
+@dataclass
+class EstimateErrors:
+    """Errors of every estimate against the truth: position (m) and angle (rad) lists per kind."""
+
+    beams: list[tuple[float, float]] = field(default_factory=list)
+    pegs: list[float] = field(default_factory=list)
+    unseen: int = 0
+
+    def summary(self) -> dict[str, float | int]:
+        """Medians and 95th percentiles (mm, degrees), and the count of unseen things."""
+        out: dict[str, float | int] = {"estimates": len(self.beams) + len(self.pegs), "unseen": self.unseen}
+        if self.beams:
+            position, angle = (np.array(column) for column in zip(*self.beams, strict=True))
+            out |= {"beam_position_mm_median": 1000 * float(np.median(position)),
+                    "beam_position_mm_p95": 1000 * float(np.percentile(position, 95)),
+                    "beam_angle_deg_median": float(np.degrees(np.median(angle))),
+                    "beam_angle_deg_p95": float(np.degrees(np.percentile(angle, 95)))}
+        if self.pegs:
+            out |= {"peg_position_mm_median": 1000 * float(np.median(self.pegs)),
+                    "peg_position_mm_p95": 1000 * float(np.percentile(self.pegs, 95))}
+        return {k: round(v, 3) if isinstance(v, float) else v for k, v in out.items()}
+
+
+class CameraPoses:
+    """The camera observer's estimates of one world's beams and pegs (see the module docstring)."""
+
+    def __init__(self, task: BeamTask, seed: int):
+        self.task = task
+        self.cameras = CellCameras(task)
+        self.rng = np.random.default_rng([seed, 2])
+        models = np.random.default_rng(0)
+        self.models = {name: ModelCloud.of(self.cameras.meshes[name], SPACING, models) for name in self.cameras.things}
+        graph = task.graph
+        self.believed: dict[str, Pose] = {t: graph.object_poses[(t, graph.owned(t, LocationKind.INPUT))]
+                                          for t in self.cameras.things}
+        self.estimates: dict[str, PoseEstimate] = {}
+        self.errors = EstimateErrors()
+        self._elsewhere: dict[str, Pose] = {}
+        """A thing's last view away from its belief, not yet confirmed."""
+        self._views: dict[str, int] = {}
+        """Views averaged into each belief's orientation since the thing last moved."""
+        self._information: dict[str, np.ndarray] = {}
+        """Each belief's position information (3x3, world axes), fading by 1/MEMORY a view."""
+        self._grasp: tuple[str, Pose, int] | None = None
+        """The thing in the hand, its pose in the gripper's frame and the views averaged into it."""
+        self._held: tuple[str, Pose] | None = None
+        """The thing in the hand at the last observation and its pose in the gripper's frame."""
+
+    def poses(self, world: SimWorld) -> dict[str, Pose]:
+        """Every beam's and peg's pose as estimated now."""
+        gripper, held = world.gripper_pose(), world.held()
+        if self._held is not None:  # carried with the hand since, or let go about where the hand is now
+            self.believed[self._held[0]] = gripper @ self._held[1]
+        views = self.cameras.capture(world, self.rng)
+        pegs = set(self.task.assembly.pegs)
+        for index, name in enumerate(self.cameras.things):
+            points = np.concatenate([view.points(index) for view in views])
+            fit = register_upright if name in pegs else register
+            estimate = fit(self.models[name], points, self.believed[name].matrix(), MAX_DISTANCE)
+            if estimate is None or estimate.fitness < MIN_FITNESS or estimate.position_sigma > MAX_SIGMA:
+                self.errors.unseen += 1
+                continue
+            self.estimates[name] = estimate
+            if name == held:
+                self.believed[name] = self._in_hand(name, gripper, Pose.from_matrix(estimate.pose))
+            else:
+                was_held = self._held is not None and self._held[0] == name
+                self.believed[name] = self._fused(name, estimate, moved=was_held)
+            self._score(name, world, name in pegs)
+        if held is None:
+            self._grasp = None
+        self._held = (held, gripper.inverse() @ self.believed[held]) if held is not None else None
+        return dict(self.believed)
+
+    def _in_hand(self, name: str, gripper: Pose, seen: Pose) -> Pose:
+        """The belief of the thing in the hand: its pose in the gripper's frame is the same in
+        every view while it is held, so it is the running mean of those views (up to ``MEMORY``)."""
+        offset = gripper.inverse() @ seen
+        if self._grasp is None or self._grasp[0] != name:
+            self._grasp = (name, offset, 1)
+        else:
+            views = min(self._grasp[2] + 1, MEMORY)
+            self._grasp = (name, interpolate(self._grasp[1], offset, 1.0 / views), views)
+        return gripper @ self._grasp[1]
+
+    def _fused(self, name: str, estimate: PoseEstimate, moved: bool) -> Pose:
+        """The belief after a view of ``name``.
+
+        A thing just let go starts afresh. Otherwise the view's position is fused with the
+        belief in information form, so a direction the view cannot tell (along a beam
+        whose ends are hidden in the assembly) keeps the belief, and the orientation is
+        the running mean of the views since the thing last moved. A thing that was not
+        handled but is seen elsewhere (by more than ``SAME`` in the directions the view
+        tells) is believed there once two views in a row agree: one view at the edge of
+        the arm's shadow can be a millimetre or two off.
+        """
+        seen, information = Pose.from_matrix(estimate.pose), estimate.information
+        believed = self.believed[name]
+        if moved:
+            return self._restart(name, seen, information)
+        if _told(seen, believed, information) > SAME:
+            before = self._elsewhere.pop(name, None)
+            if before is None or _told(seen, before, information) > SAME:
+                self._elsewhere[name] = seen
+                return believed
+            return self._restart(name, interpolate(before, seen, 0.5), 2 * information)
+        self._elsewhere.pop(name, None)
+        prior = self._information.get(name, np.zeros((3, 3))) * (1 - 1 / MEMORY)
+        total = prior + information
+        step = np.linalg.pinv(total, hermitian=True) @ (information @ (seen.position - believed.position))
+        position = believed.position + step  # nothing along what no view has told
+        self._information[name] = total
+        views = self._views[name] = min(self._views.get(name, 1) + 1, MEMORY)
+        turned = interpolate(believed, seen, 1.0 / views)
+        return Pose.from_rotation(turned.rotation_matrix, position)
+
+    def _restart(self, name: str, pose: Pose, information: np.ndarray) -> Pose:
+        self._views[name], self._information[name] = 1, information
+        self._elsewhere.pop(name, None)
+        return pose
+
+    def _score(self, name: str, world: SimWorld, peg: bool) -> None:
+        truth = world.pose(name)
+        if peg:
+            self.errors.pegs.append(float(np.linalg.norm(self.believed[name].position - truth.position)))
+        else:
+            self.errors.beams.append(pose_error(self.believed[name], truth))
+
+
+def _projected(information: np.ndarray, offset: np.ndarray) -> np.ndarray:
+    """``offset`` (3,) without its part along directions ``information`` (3x3) knows nothing of."""
+    values, vectors = np.linalg.eigh(information)
+    known = vectors[:, values > 1e-3 * max(values.max(), 1e-12)]
+    return known @ (known.T @ offset)
+
+
+def _told(seen: Pose, believed: Pose, information: np.ndarray) -> float:
+    """How far a view puts a thing from a belief (m) in the directions the view tells, a degree
+    counted as a millimetre."""
+    _, angle = pose_error(seen, believed)
+    offset = _projected(information, seen.position - believed.position)
+    return float(np.linalg.norm(offset)) + 0.001 * float(np.degrees(angle))

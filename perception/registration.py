@@ -1,0 +1,154 @@
+"""A known object's pose from its segment of a depth image: ICP of the segment against its model.
+
+The model is a point cloud with normals sampled from the object's surface in its own
+frame (:class:`ModelCloud`). :func:`register` runs open3d's point-to-plane ICP with the
+observed segment (world frame) as source and the model as target, from an initial
+guess of the pose, so every observed point is matched to the part of the surface it
+lies on (the model's back faces do not pull): first plainly within ``max_distance``,
+then within four noise widths with a Tukey kernel, so that points the noise threw
+past an edge do not drag the pose outwards. Its uncertainty is the ICP's
+point-to-plane information, Σ JᵀJ over the matched points with J the residual's
+derivative by the pose, scaled by the residual: covariance ≈ rmse² · (Σ JᵀJ)⁻¹, in the
+world's axes (a pseudo-inverse: a direction no matched surface faces, such as along a
+beam whose ends are hidden in the assembly, has no information and a covariance of 0
+there; ``information`` tells the two apart).
+
+:func:`register_upright` fits the position only, for an object known to stand upright
+(a peg: its turn about its axis is unobservable, and a tilt is too little to measure
+from its hundred points): point-to-plane least squares over the translation, with
+the same Tukey kernel.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import open3d as o3d
+from scipy.spatial import cKDTree
+
+from .mesh import Mesh
+
+MIN_POINTS = 12
+"""Fewer observed points than this give no estimate."""
+VOXEL = 0.003
+"""The observed points are thinned to one per voxel of this side (m) before the fit."""
+
+
+@dataclass(frozen=True)
+class ModelCloud:
+    """Points (N, 3) and unit outward normals (N, 3) on an object's surface, in its own frame."""
+
+    points: np.ndarray
+    normals: np.ndarray
+
+    @staticmethod
+    def of(mesh: Mesh, spacing: float, rng: np.random.Generator) -> ModelCloud:
+        """Area-uniform samples of ``mesh`` about ``spacing`` (m) apart."""
+        count = max(200, int(mesh.triangle_areas().sum() / spacing**2))
+        points, normals, _ = mesh.sample_surface(count, rng)
+        return ModelCloud(points, normals)
+
+    def to_open3d(self) -> o3d.geometry.PointCloud:
+        cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(self.points))
+        cloud.normals = o3d.utility.Vector3dVector(self.normals)
+        return cloud
+
+
+@dataclass(frozen=True)
+class PoseEstimate:
+    """An object's estimated pose (4x4, own frame to world) and how well it is known.
+
+    ``fitness``: share of the observed points within the matching distance of the model;
+    ``rmse``: their residual (m); ``covariance``: 6x6 over (rx, ry, rz, tx, ty, tz) of the
+    pose in the world's axes (rad, m); ``points``: the observed points used (thinned).
+    """
+
+    pose: np.ndarray
+    fitness: float
+    rmse: float
+    covariance: np.ndarray
+    points: int
+
+    @property
+    def information(self) -> np.ndarray:
+        """Position information (3x3, 1/m², world axes): 0 along a direction the fit cannot tell."""
+        return np.linalg.pinv(self.covariance[3:, 3:], hermitian=True, rcond=1e-9)
+
+    @property
+    def position_sigma(self) -> float:
+        """Standard deviation (m) along the worst-known direction."""
+        return float(np.sqrt(max(np.linalg.eigvalsh(self.covariance[3:, 3:]).max(), 0.0)))
+
+    @property
+    def angle_sigma(self) -> float:
+        """Standard deviation (rad) about the worst-known axis (0 about an axis of symmetry)."""
+        return float(np.sqrt(max(np.linalg.eigvalsh(self.covariance[:3, :3]).max(), 0.0)))
+
+
+def register(model: ModelCloud, observed: np.ndarray, initial: np.ndarray, max_distance: float = 0.01,
+             iterations: int = 30, noise: float = 0.002) -> PoseEstimate | None:
+    """The pose that lays ``model`` onto the ``observed`` points (N, 3), from ``initial``;
+    None with fewer than :data:`MIN_POINTS` points or no match within ``max_distance`` (m).
+    ``noise`` (m) scales the Tukey kernel that discounts points far off the surface."""
+    if len(observed) < MIN_POINTS:
+        return None
+    source = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(np.asarray(observed, dtype=float)))
+    source = source.voxel_down_sample(VOXEL)
+    target = model.to_open3d()
+    registration = o3d.pipelines.registration
+    criteria = registration.ICPConvergenceCriteria(relative_fitness=1e-7, relative_rmse=1e-7, max_iteration=iterations)
+    coarse = registration.registration_icp(source, target, max_distance, np.linalg.inv(initial),
+                                           registration.TransformationEstimationPointToPlane(), criteria)
+    fine_distance = min(max_distance, 4 * noise)
+    result = registration.registration_icp(
+        source, target, fine_distance, coarse.transformation,
+        registration.TransformationEstimationPointToPlane(registration.TukeyLoss(k=2 * noise)), criteria)
+    matches = np.asarray(result.correspondence_set)
+    if result.fitness <= 0 or len(matches) < MIN_POINTS:
+        return None
+    transform = np.asarray(result.transformation)
+    pose = np.linalg.inv(transform)
+    on_model = np.asarray(source.points)[matches[:, 0]] @ transform[:3, :3].T + transform[:3, 3]
+    normals = model.normals[matches[:, 1]]
+    rows = np.concatenate([np.cross(on_model, normals), normals], axis=1)  # d(residual)/d(twist), model frame
+    covariance = result.inlier_rmse**2 * np.linalg.pinv(rows.T @ rows, hermitian=True)
+    axes = np.kron(np.eye(2), pose[:3, :3])  # both blocks into the world's axes
+    return PoseEstimate(pose, float(result.fitness), float(result.inlier_rmse), axes @ covariance @ axes.T,
+                        len(source.points))
+
+
+def _tukey(residuals: np.ndarray, k: float) -> np.ndarray:
+    return np.where(np.abs(residuals) < k, (1 - (residuals / k) ** 2) ** 2, 0.0)
+
+
+def register_upright(model: ModelCloud, observed: np.ndarray, initial: np.ndarray, max_distance: float = 0.01,
+                     iterations: int = 30, noise: float = 0.002) -> PoseEstimate | None:
+    """The position that lays ``model`` onto the ``observed`` points (N, 3), its orientation
+    kept as in ``initial``; None as :func:`register`. The covariance's rotation block is 0."""
+    if len(observed) < MIN_POINTS:
+        return None
+    tree = cKDTree(model.points)
+    rotation, position = initial[:3, :3], initial[:3, 3].copy()
+    residuals, weights, normals = np.zeros(0), np.zeros(0), np.zeros((0, 3))
+    for round_ in range(iterations):
+        local = (observed - position) @ rotation
+        distance, index = tree.query(local, distance_upper_bound=max_distance if round_ < 3 else 4 * noise)
+        matched = np.isfinite(distance)
+        if matched.sum() < MIN_POINTS:
+            return None
+        normals = model.normals[index[matched]]
+        residuals = np.einsum("ij,ij->i", local[matched] - model.points[index[matched]], normals)
+        weights = _tukey(residuals, 2 * noise) if round_ >= 3 else np.ones(len(residuals))
+        normal_matrix = (normals * weights[:, None]).T @ normals
+        shift = np.linalg.lstsq(normal_matrix, (normals * (weights * residuals)[:, None]).sum(axis=0), rcond=1e-6)[0]
+        position += rotation @ shift
+        if np.linalg.norm(shift) < 1e-6:
+            break
+    pose = np.eye(4)
+    pose[:3, :3], pose[:3, 3] = rotation, position
+    inliers = weights > 0
+    rmse = float(np.sqrt(np.mean(residuals[inliers] ** 2))) if inliers.any() else 0.0
+    covariance = np.zeros((6, 6))
+    covariance[3:, 3:] = rotation @ (rmse**2 * np.linalg.pinv((normals * weights[:, None]).T @ normals)) @ rotation.T
+    return PoseEstimate(pose, float(inliers.mean()), rmse, covariance, len(observed))

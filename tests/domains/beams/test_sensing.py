@@ -1,0 +1,94 @@
+"""The camera observer: views of the cell, registration of each beam and peg, the tracked belief."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from joinery.domains.beams.camera import CellCameras
+from joinery.domains.beams.locations import LocationKind
+from joinery.domains.beams.plugin import BeamCellTask
+from joinery.domains.beams.sensing import CameraPoses
+from joinery.domains.beams.task import BeamTask
+from joinery.perception.registration import ModelCloud, register, register_upright
+from joinery.se3 import Pose, pose_error
+from joinery.skills.sim import ROBOT, SimWorld
+from joinery.skills.sim.panda import ARM
+from tests.conftest import DATA
+
+
+@pytest.fixture(scope="module")
+def d1() -> BeamTask:
+    return BeamTask.load(DATA / "d1.xml", DATA / "ramp_beams.xml")
+
+
+def _settled(task: BeamTask, seconds: float = 0.5) -> SimWorld:
+    world = SimWorld(task)
+    for _ in range(round(seconds / world.dt)):
+        world.step()
+    return world
+
+
+def test_two_beams_and_a_peg_are_found_within_a_millimetre_and_a_degree(d1):
+    """A beam at its target and one at its input, registered from 4 mm and 3 mm off."""
+    with _settled(d1) as world:
+        graph = d1.graph
+        world.set_pose("b4", graph.object_poses[("b4", graph.owned("b4", LocationKind.TARGET))])
+        for _ in range(60):
+            world.step()
+        cameras = CellCameras(d1)
+        views = cameras.capture(world, np.random.default_rng(1))
+        rng = np.random.default_rng(0)
+        for name in ("b4", "b5", "peg_c1"):
+            points = np.concatenate([view.points(cameras.things.index(name)) for view in views])
+            truth = world.pose(name)
+            start = truth.shifted(np.array([0.004, -0.003, 0.0])).matrix()
+            model = ModelCloud.of(cameras.meshes[name], 0.003, rng)
+            fit = register_upright if name.startswith("peg") else register
+            estimate = fit(model, points, start, 0.02)
+            assert estimate is not None and estimate.fitness > 0.9, name
+            d, a = pose_error(Pose.from_matrix(estimate.pose), truth)
+            assert d < 0.001, (name, d)
+            if not name.startswith("peg"):
+                assert np.degrees(a) < 1.0, (name, np.degrees(a))
+                assert 0 < estimate.position_sigma < 0.001 and 0 < estimate.angle_sigma < np.radians(1)
+
+
+def test_too_few_points_give_no_estimate(d1):
+    model = ModelCloud.of(CellCameras(d1).meshes["b4"], 0.003, np.random.default_rng(0))
+    assert register(model, np.zeros((5, 3)), np.eye(4)) is None
+
+
+def test_the_views_segment_the_things_and_the_arm_hides_what_it_stands_over(d1):
+    with _settled(d1) as world:
+        cameras = CellCameras(d1)
+        seen = [sum(len(view.points(i)) for view in cameras.capture(world, np.random.default_rng(0)))
+                for i in range(len(cameras.things))]
+        assert all(count > 30 for count in seen), dict(zip(cameras.things, seen, strict=True))
+        b5 = cameras.things.index("b5")
+        grasp = d1.graph.by_name[d1.graph.owned("b5", LocationKind.INPUT)].pose  # the hand picking b5 up
+        world.physics.reset_joints(ROBOT, ARM, world.panda.ik_checked(grasp.shifted(np.array([0.0, 0.0, 0.02]))))
+        covered = sum(len(view.points(b5)) for view in cameras.capture(world, np.random.default_rng(0)))
+        assert covered < seen[b5]
+
+
+def test_a_knocked_beam_is_believed_moved_once_two_views_agree(d1):
+    with _settled(d1) as world:
+        poses = CameraPoses(d1, seed=0)
+        before = poses.poses(world)["b5"]
+        world.set_pose("b5", world.pose("b5").shifted(np.array([0.008, 0.0, 0.0])))
+        for _ in range(60):
+            world.step()
+        first = poses.poses(world)["b5"]
+        second = poses.poses(world)["b5"]
+        assert pose_error(first, before)[0] < 0.001  # one view elsewhere is not believed yet
+        assert abs(float(np.linalg.norm(second.position - before.position)) - 0.008) < 0.001
+        assert pose_error(second, world.pose("b5"))[0] < 0.001
+
+
+def test_the_camera_task_observes_d1_as_the_truth_does(d1):
+    truth, camera = BeamCellTask(d1), BeamCellTask(d1, observation="camera")
+    with _settled(d1) as world:
+        assert camera.observe(world).fine == truth.observe(world).fine
+        audit = camera.audit(world)["pose_estimates"]
+        assert audit["estimates"] > 0 and audit["beam_position_mm_median"] < 1.0
