@@ -16,7 +16,7 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
-from typing import Any, cast
+from typing import TYPE_CHECKING, Any, cast
 from weakref import WeakKeyDictionary
 
 import numpy as np
@@ -39,8 +39,10 @@ from .facts import ROBOT
 from .fluents import fastened_pegs_f, misaligned, misaligned_beams, things_in_assembly
 from .observe import Observer, mismatches
 from .pddl import write_pddl
-from .sensing import CameraPoses
 from .task import BeamTask
+
+if TYPE_CHECKING:
+    from .sensing import CameraPoses
 
 OBSERVATIONS = ("camera", "ground_truth")
 """How a beams task observes its things (key ``observation``)."""
@@ -111,6 +113,7 @@ class BeamCellTask:
     observation: str = "ground_truth"
     """``camera`` or ``ground_truth``."""
     _cameras: WeakKeyDictionary[SimWorld, CameraPoses] = field(default_factory=WeakKeyDictionary, compare=False)
+    """The camera observer of each world this task observes (one per run)."""
 
     @property
     def name(self) -> str:
@@ -143,6 +146,8 @@ class BeamCellTask:
         """Every beam's and peg's pose as observed."""
         if self.observation == "camera":
             if world not in self._cameras:
+                from .sensing import CameraPoses  # open3d: loaded only by runs that observe by camera
+
                 self._cameras[world] = CameraPoses(self.task, world.seed)
             return self._cameras[world].poses(world)
         return {t: world.pose(t) for t in (*self.task.assembly.movable, *self.task.assembly.pegs)}
