@@ -1,14 +1,14 @@
 """The run's GIF: frames of the world on schedule, rendered beside the run in a process of its own.
 
-pybullet's tiny renderer takes about as long for one 480×360 frame as the simulation
-takes for a quarter of a simulated second, all on the run's core. So when the world is
-``Posable``, a :class:`RenderProcess` builds a copy of it from the same task and seed
-in a forked process (forked before the run starts any thread: the task is not loaded
-again, nor the run's ``__main__`` imported again), and the run only sends it a snapshot
-(where every body is) per frame. The copy is posed from the snapshot, rendered, and the frame quantised to a
-palette there; at the end the process writes the GIF and reports its frames and
-seconds. A world that is not posable is rendered in the run itself
-(:class:`InlineRecorder`).
+pybullet's tiny renderer takes 50 to 100 ms for one 480×360 frame of the beam cell,
+about what headless D1 spends simulating a whole second (64 ms), and the GIF takes two
+frames a simulated second. So when the world is ``Posable``, a :class:`RenderProcess`
+builds a copy of it from the same task and seed in a forked process (forked before the
+run starts any thread: the task is not loaded again, nor the run's ``__main__``
+imported again), and the run only sends it a snapshot (where every body is) per frame.
+The copy is posed from the snapshot, rendered, and the frame quantised to a palette
+there; at the end the process writes the GIF and reports its frames and seconds. A
+world that is not posable is rendered in the run itself (:class:`InlineRecorder`).
 
 A render process that fails never stops the run: its error is returned by ``finish``
 (and logged), and the run goes on without a GIF.
@@ -118,7 +118,6 @@ class RenderProcess:
         self._process.start()
         receive_frames.close()
         send_results.close()
-        self._count = 0
         self._error: str | None = None
 
     def capture(self, world: World) -> None:
@@ -127,7 +126,6 @@ class RenderProcess:
         assert isinstance(world, Posable)
         try:
             self._frames.send(world.snapshot())
-            self._count += 1
         except OSError as error:  # the process died: go on without the GIF
             self._error = f"the render process stopped ({error})"
             log.error("%s", self._error)

@@ -22,6 +22,7 @@ the same Tukey kernel.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 import open3d as o3d
@@ -49,10 +50,17 @@ class ModelCloud:
         points, normals, _ = mesh.sample_surface(count, rng)
         return ModelCloud(points, normals)
 
-    def to_open3d(self) -> o3d.geometry.PointCloud:
+    @cached_property
+    def cloud(self) -> o3d.geometry.PointCloud:
+        """The points and normals as an open3d cloud (built once)."""
         cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(self.points))
         cloud.normals = o3d.utility.Vector3dVector(self.normals)
         return cloud
+
+    @cached_property
+    def tree(self) -> cKDTree:
+        """A k-d tree of the points (built once)."""
+        return cKDTree(self.points)
 
 
 @dataclass(frozen=True)
@@ -95,7 +103,7 @@ def register(model: ModelCloud, observed: np.ndarray, initial: np.ndarray, max_d
         return None
     source = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(np.asarray(observed, dtype=float)))
     source = source.voxel_down_sample(VOXEL)
-    target = model.to_open3d()
+    target = model.cloud
     registration = o3d.pipelines.registration
     criteria = registration.ICPConvergenceCriteria(relative_fitness=1e-7, relative_rmse=1e-7, max_iteration=iterations)
     coarse = registration.registration_icp(source, target, max_distance, np.linalg.inv(initial),
@@ -128,9 +136,9 @@ def register_upright(model: ModelCloud, observed: np.ndarray, initial: np.ndarra
     kept as in ``initial``; None as :func:`register`. The covariance's rotation block is 0."""
     if len(observed) < MIN_POINTS:
         return None
-    tree = cKDTree(model.points)
+    tree = model.tree
     rotation, position = initial[:3, :3], initial[:3, 3].copy()
-    residuals, weights, normals = np.zeros(0), np.zeros(0), np.zeros((0, 3))
+    residuals, weights, normal_matrix = np.zeros(0), np.zeros(0), np.zeros((3, 3))
     for round_ in range(iterations):
         local = (observed - position) @ rotation
         distance, index = tree.query(local, distance_upper_bound=max_distance if round_ < 3 else 4 * noise)
@@ -150,5 +158,5 @@ def register_upright(model: ModelCloud, observed: np.ndarray, initial: np.ndarra
     inliers = weights > 0
     rmse = float(np.sqrt(np.mean(residuals[inliers] ** 2))) if inliers.any() else 0.0
     covariance = np.zeros((6, 6))
-    covariance[3:, 3:] = rotation @ (rmse**2 * np.linalg.pinv((normals * weights[:, None]).T @ normals)) @ rotation.T
+    covariance[3:, 3:] = rotation @ (rmse**2 * np.linalg.pinv(normal_matrix)) @ rotation.T
     return PoseEstimate(pose, float(inliers.mean()), rmse, covariance, len(observed))

@@ -19,7 +19,7 @@ real sensor's flying pixels would be.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cache, cached_property
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -31,7 +31,7 @@ from joinery.perception.noise import MAX_INCIDENCE, sigma_mm
 from joinery.perception.primitives import box, lathe
 from joinery.perception.render import Scene
 from joinery.se3 import Pose
-from joinery.skills.sim.scene import AXIS_HEIGHT, PEG_LENGTH, PEG_RADIUS, beam_boxes
+from joinery.skills.sim.scene import PEG_LENGTH, PEG_RADIUS, beam_boxes, beam_frame_in_com
 from joinery.skills.sim.world import ROBOT, SimWorld
 
 from .task import BeamTask
@@ -79,6 +79,8 @@ class CellCameras:
         centre = np.stack([(u - intrinsics.cx) / intrinsics.fx, (v - intrinsics.cy) / intrinsics.fy], axis=-1)
         self._depth_per_range = 1.0 / np.sqrt(1.0 + np.square(centre).sum(axis=-1))
         """z-depth of a pixel per metre along its ray."""
+        self._hulls: list[tuple[int, Mesh]] | None = None
+        """The Panda's collision hulls per link, in the link's centre-of-mass frame (read once)."""
 
     @cached_property
     def meshes(self) -> dict[str, Mesh]:
@@ -86,29 +88,21 @@ class CellCameras:
         meshes = {}
         for name in self.task.assembly.components:
             beam = self.task.assembly.beam(name)
-            z_sign = self.task.geometry.placements[name].z_sign
-            axis = z_sign * AXIS_HEIGHT  # above the frame in world z: below it in a turned beam's own z
-            boxes = [box(2 * np.asarray(b.half_extents), (b.centre_x, 0.0, axis)) for b in beam_boxes(beam)]
-            meshes[name] = Mesh.joined(boxes)
+            com_in_own = beam_frame_in_com(beam, self.task.geometry.placements[name].z_sign).inverse().matrix()
+            middle = beam.span_mm / 2000  # the boxes as create_beam places them about the centre of mass
+            boxes = [box(2 * np.asarray(b.half_extents), (b.centre_x - middle, 0.0, 0.0)) for b in beam_boxes(beam)]
+            meshes[name] = Mesh.joined(boxes).transformed(com_in_own)
         peg = lathe([(0.0, 0.0), (PEG_RADIUS, 0.0), (PEG_RADIUS, PEG_LENGTH), (0.0, PEG_LENGTH)], segments=16)
         meshes.update({name: peg for name in self.task.assembly.pegs})
         return meshes
 
     def _robot(self, world: SimWorld) -> Mesh:
         """The Panda's collision hulls where its links are now."""
-        physics = world.physics
-        bullet, uid = physics.bullet, physics.uid(ROBOT)
-        pieces = []
-        for shape in bullet.getCollisionShapeData(uid, -1) + sum(
-                (bullet.getCollisionShapeData(uid, link) for link in range(bullet.getNumJoints(uid))), ()):
-            link, path = shape[1], shape[4].decode()
-            if not path.endswith(".obj"):
-                continue
-            frame = physics.pose(ROBOT) if link < 0 else _link_com(world, link)
-            local = _pose(shape[5], shape[6])
-            for vertices, triangles in _hulls(path):
-                pieces.append(Mesh.solid(vertices, triangles).transformed(frame.matrix() @ local))
-        return Mesh.joined(pieces)
+        if self._hulls is None:
+            self._hulls = _link_hulls(world)
+        frames = {link: (world.physics.pose(ROBOT) if link < 0 else _link_com(world, link)).matrix()
+                  for link in {link for link, _ in self._hulls}}
+        return Mesh.joined([mesh.transformed(frames[link]) for link, mesh in self._hulls])
 
     def capture(self, world: SimWorld, rng: np.random.Generator) -> list[CellView]:
         """A noisy view from every camera of the cell as it is now."""
@@ -161,11 +155,15 @@ def _link_com(world: SimWorld, link: int) -> Pose:
     return Pose.from_quaternion(state[0], state[1])
 
 
-def _pose(position: tuple[float, ...], orientation: tuple[float, ...]) -> np.ndarray:
-    return Pose.from_quaternion(position, orientation).matrix()
-
-
-@cache
-def _hulls(path: str) -> list[tuple[np.ndarray, np.ndarray]]:
-    """The convex pieces of a collision mesh file (read once)."""
-    return read_obj(Path(path))
+def _link_hulls(world: SimWorld) -> list[tuple[int, Mesh]]:
+    """The convex pieces of the Panda's collision meshes, each in its link's centre-of-mass frame."""
+    bullet, uid = world.physics.bullet, world.physics.uid(ROBOT)
+    hulls = []
+    for link in range(-1, bullet.getNumJoints(uid)):
+        for shape in bullet.getCollisionShapeData(uid, link):
+            path = shape[4].decode()
+            if path.endswith(".obj"):
+                local = Pose.from_quaternion(shape[5], shape[6]).matrix()
+                hulls += [(link, Mesh.solid(vertices, triangles).transformed(local))
+                          for vertices, triangles in read_obj(Path(path))]
+    return hulls

@@ -83,7 +83,6 @@ class CameraPoses:
         graph = task.graph
         self.believed: dict[str, Pose] = {t: graph.object_poses[(t, graph.owned(t, LocationKind.INPUT))]
                                           for t in self.cameras.things}
-        self.estimates: dict[str, PoseEstimate] = {}
         self.errors = EstimateErrors()
         self._elsewhere: dict[str, Pose] = {}
         """A thing's last view away from its belief, not yet confirmed."""
@@ -92,15 +91,16 @@ class CameraPoses:
         self._information: dict[str, np.ndarray] = {}
         """Each belief's position information (3x3, world axes), fading by 1/MEMORY a view."""
         self._grasp: tuple[str, Pose, int] | None = None
-        """The thing in the hand, its pose in the gripper's frame and the views averaged into it."""
-        self._held: tuple[str, Pose] | None = None
-        """The thing in the hand at the last observation and its pose in the gripper's frame."""
+        """The thing in the hand at the last observation, its pose in the gripper's frame and the
+        views averaged into that (0: carried from the belief it was picked up with)."""
 
     def poses(self, world: SimWorld) -> dict[str, Pose]:
         """Every beam's and peg's pose as estimated now."""
         gripper, held = world.gripper_pose(), world.held()
-        if self._held is not None:  # carried with the hand since, or let go about where the hand is now
-            self.believed[self._held[0]] = gripper @ self._held[1]
+        carried = None
+        if self._grasp is not None:  # carried with the hand since, or let go about where the hand is now
+            carried = self._grasp[0]
+            self.believed[carried] = gripper @ self._grasp[1]
         views = self.cameras.capture(world, self.rng)
         pegs = set(self.task.assembly.pegs)
         for index, name in enumerate(self.cameras.things):
@@ -110,16 +110,15 @@ class CameraPoses:
             if estimate is None or estimate.fitness < MIN_FITNESS or estimate.position_sigma > MAX_SIGMA:
                 self.errors.unseen += 1
                 continue
-            self.estimates[name] = estimate
             if name == held:
                 self.believed[name] = self._in_hand(name, gripper, Pose.from_matrix(estimate.pose))
             else:
-                was_held = self._held is not None and self._held[0] == name
-                self.believed[name] = self._fused(name, estimate, moved=was_held)
+                self.believed[name] = self._fused(name, estimate, moved=name == carried)
             self._score(name, world, name in pegs)
         if held is None:
             self._grasp = None
-        self._held = (held, gripper.inverse() @ self.believed[held]) if held is not None else None
+        elif self._grasp is None or self._grasp[0] != held:  # picked up and not seen yet
+            self._grasp = (held, gripper.inverse() @ self.believed[held], 0)
         return dict(self.believed)
 
     def _in_hand(self, name: str, gripper: Pose, seen: Pose) -> Pose:
@@ -127,10 +126,9 @@ class CameraPoses:
         every view while it is held, so it is the running mean of those views (up to ``MEMORY``)."""
         offset = gripper.inverse() @ seen
         if self._grasp is None or self._grasp[0] != name:
-            self._grasp = (name, offset, 1)
-        else:
-            views = min(self._grasp[2] + 1, MEMORY)
-            self._grasp = (name, interpolate(self._grasp[1], offset, 1.0 / views), views)
+            self._grasp = (name, offset, 0)
+        views = min(self._grasp[2] + 1, MEMORY)
+        self._grasp = (name, interpolate(self._grasp[1], offset, 1.0 / views), views)
         return gripper @ self._grasp[1]
 
     def _fused(self, name: str, estimate: PoseEstimate, moved: bool) -> Pose:

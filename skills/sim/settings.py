@@ -26,7 +26,7 @@ class SimSettings:
     solver_iterations: Annotated[int, Gt(0)] = 50
     robot_visuals: Literal["meshes", "hulls"] = "meshes"
     """How the Panda looks: its visual meshes, or its collision hulls (the GIF's copy of the
-    world always draws the hulls, three times faster)."""
+    world always draws the hulls: 58–62 ms a frame of the beam cell instead of 94–108)."""
     gif: bool = True
     """Record a GIF of the run from the fixed camera."""
     frame_every: Annotated[float, Gt(0)] = 0.5

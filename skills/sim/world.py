@@ -13,9 +13,9 @@ What stands for what: a grasp is a fixed constraint between the grasp target and
 the object, made only when both fingers touch the object (or are within
 ``GRASP_TOLERANCE`` of it); while held, the object does not collide with the
 robot. Beams and pegs at rest fall asleep (``Physics.allow_sleep``), so nothing
-creeps over a long run. An inserted beam is held by a "seat" (a fixed constraint at its current
-pose standing for its engaged joints; the assembly is fixed on the table by its
-base beam); a fastened peg pins the two beams of its connection rigidly. Beams
+creeps over a long run. An inserted beam is held by a "seat" (a fixed constraint at
+its current pose standing for its engaged joints; the assembly is fixed on the table
+by its base beam); a fastened peg pins the two beams of its connection rigidly. Beams
 that share a connection never collide (their joint blocks interlock by design),
 nor do pegs with the beams of their own connection: whether a peg passes its
 hole is decided geometrically (``peg_state``), and a peg that misses it meets a
