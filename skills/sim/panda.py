@@ -19,7 +19,6 @@ import hashlib
 import logging
 import re
 from dataclasses import dataclass
-from functools import cache
 from pathlib import Path
 
 import numpy as np
@@ -75,12 +74,11 @@ class IKSolution:
         return self.position_error <= position and self.angle_error <= angle
 
 
-@cache
 def urdf(visuals: str = "meshes") -> str:
     """The Panda's URDF with its visual ``meshes`` (pybullet_data's), or with its collision
     ``hulls`` for visuals too: the same robot, a 480×360 frame of the beam cell in 58–62 ms
     instead of 94–108 (pybullet's tiny renderer, beside a running test suite). The hulls'
-    URDF is written once to the body cache, and looked up once per process."""
+    URDF is written once to the body cache."""
     if visuals == "meshes":
         return URDF
     if visuals != "hulls":
