@@ -1,7 +1,10 @@
 """Faults of the beam cell: after a skill succeeds, perturb the world physically (seeded).
 
 - ``fasten``: the peg is dropped instead of pinned and lands on the intermediate table;
-- ``assemble_*``: another loose beam is knocked a few millimetres out of place;
+- ``assemble_*`` and ``putdown_f``: a loose beam (seated, not pinned, not in the hand: after
+  a putdown in the assembly, the beam just let go) is knocked out of place: driven
+  ``KNOCK_M`` sideways by a blow (``SimWorld.knock``), its seat slips and it stays where
+  the blow left it (a millimetre or two short of ``KNOCK_M``: the seat holds back);
 - ``pick_up_f``: the part slips out of the gripper where it was picked.
 """
 
@@ -17,7 +20,7 @@ from .locations import LocationKind
 from .task import BeamTask
 
 KNOCK_M = 0.008
-"""How far a knocked beam is pushed out of place."""
+"""How far a blow drives a knocked beam."""
 
 
 def perturb(call: SkillCall, world: SimWorld, task: BeamTask, rng: np.random.Generator) -> str | None:
@@ -30,16 +33,15 @@ def perturb(call: SkillCall, world: SimWorld, task: BeamTask, rng: np.random.Gen
         spot = next(loc for loc in task.graph.locations if loc.kind is LocationKind.TABLE)
         world.set_pose(peg, Pose.translation_only(spot.pose.position[0], spot.pose.position[1], 0.0))  # upright
         return f"{peg} dropped onto {spot.name}"
-    if call.name.startswith("assemble_f_"):
-        beam = task.assembly.beam_of_joint(call.args[-1])
-        loose = [b for b in world.seated_beams() if b != beam and b != task.assembly.base and not world.is_pinned(b)]
+    if call.name.startswith("assemble_f_") or call.name == "putdown_f":
+        loose = [b for b in world.seated_beams()
+                 if b != task.assembly.base and b != world.held() and not world.is_pinned(b)]
         if not loose:
             return None
         victim = loose[int(rng.integers(len(loose)))]
-        world.unseat(victim)
         angle = float(rng.uniform(0, 2 * np.pi))
-        world.set_pose(victim, world.pose(victim).shifted(KNOCK_M * np.array([np.cos(angle), np.sin(angle), 0.0])))
-        return f"{victim} knocked {KNOCK_M * 1000:.0f} mm out of place"
+        moved = world.knock(victim, KNOCK_M * np.array([np.cos(angle), np.sin(angle), 0.0]))
+        return f"{victim} knocked {moved * 1000:.1f} mm out of place"
     if call.name == "pick_up_f":
         thing = world.held()
         if thing is not None:

@@ -13,9 +13,13 @@ What stands for what: a grasp is a fixed constraint between the grasp target and
 the object, made only when both fingers touch the object (or are within
 ``GRASP_TOLERANCE`` of it); while held, the object does not collide with the
 robot. Beams and pegs at rest fall asleep (``Physics.allow_sleep``), so nothing
-creeps over a long run. An inserted beam is held by a "seat" (a fixed constraint at
-its current pose standing for its engaged joints; the assembly is fixed on the table
-by its base beam); a fastened peg pins the two beams of its connection rigidly. Beams
+creeps over a long run. An inserted beam is held by a "seat" standing for the friction
+of its engaged joints (the assembly is fixed on the table by its base beam): a fixed
+constraint that holds it with at most ``SEAT_HOLD`` and slips under more, so that a
+collision (a clumsy insertion, a knock, ``knock``) moves the beam and it stays where it
+was moved: after every control period a seat whose beam has left its anchor by more
+than ``SLIP`` is anchored where the beam now is. A fastened peg pins the two beams of
+its connection rigidly. Beams
 that share a connection never collide (their joint blocks interlock by design),
 nor do pegs with the beams of their own connection: whether a peg passes its
 hole is decided geometrically (``peg_state``), and a peg that misses it meets a
@@ -64,7 +68,30 @@ SURFACE_STIFFNESS = 5000.0
 """Stiffness of the virtual surface a peg meets beside its hole (N/m)."""
 HOLE_CAPTURE = 0.010
 """A peg farther than this (m) from its hole axis is not at its hole at all."""
-SEAT_FORCE = 2000.0
+PIN_FORCE = 2000.0
+"""Force (N) a fastened peg holds its connection's beams together with."""
+SEAT_HOLD = 60.0
+"""Force (N) a seat holds its beam with before its joints slip: twenty times a beam's weight,
+above the insertion's contact stop (40 N), below the hand's grasp (500 N)."""
+SLIP = 2e-4
+"""A seated beam this far (m, or this many radians) from its seat's anchor has slipped."""
+_SLIP_COS = math.cos(SLIP / 2)
+"""A unit quaternion this close (|dot|) to the anchor's is turned by less than ``SLIP`` radians."""
+KNOCK_FORCE = 200.0
+"""Most force (N) a knock drives a beam with: over three times the seat's hold."""
+KNOCK_TIME = 0.1
+"""How long a knock drives its beam (s)."""
+
+
+@dataclass
+class Seat:
+    """A seated beam's body and constraint, and the centre-of-mass position and orientation
+    (pybullet's tuples, read every control period) it holds the beam at."""
+
+    uid: int
+    constraint: int
+    position: tuple[float, float, float]
+    orientation: tuple[float, float, float, float]
 
 
 @dataclass(frozen=True)
@@ -115,7 +142,7 @@ class SimWorld(PandaCell):
             self.close()
             raise
         self._start_clock()
-        self._seats: dict[str, int] = {}
+        self._seats: dict[str, Seat] = {}
         self._pins: dict[str, tuple[int, ...]] = {}
         log.info("world for %s (seed %d): %d beams, %d pegs in %.3f s", task.name, seed,
                  len(task.assembly.components), len(task.assembly.pegs), _time.perf_counter() - started)
@@ -215,16 +242,6 @@ class SimWorld(PandaCell):
     def _is_fixed(self, name: str) -> bool:
         return name == self.task.assembly.base
 
-    def _fix_to_world(self, uid: int, com: Pose | None = None) -> int:
-        bullet = self.physics.bullet
-        if com is None:
-            position, orientation = bullet.getBasePositionAndOrientation(uid)
-        else:
-            position, orientation = com.translation, com.quaternion_xyzw()
-        cid = bullet.createConstraint(uid, -1, -1, -1, bullet.JOINT_FIXED, [0, 0, 0], [0, 0, 0], position,
-                                      childFrameOrientation=orientation)
-        bullet.changeConstraint(cid, maxForce=SEAT_FORCE)
-        return cid
 
     def _fix_together(self, parent: int, child: int) -> int:
         bullet = self.physics.bullet
@@ -234,11 +251,11 @@ class SimWorld(PandaCell):
         rel_p, rel_q = bullet.multiplyTransforms(inv_p, inv_q, b[0], b[1])
         cid = bullet.createConstraint(parent, -1, child, -1, bullet.JOINT_FIXED, [0, 0, 0], rel_p, [0, 0, 0],
                                       parentFrameOrientation=rel_q)
-        bullet.changeConstraint(cid, maxForce=SEAT_FORCE)
+        bullet.changeConstraint(cid, maxForce=PIN_FORCE)
         return cid
 
     def seat(self, beam: str, at: Pose | None = None) -> None:
-        """Hold ``beam`` with its joints engaged; idempotent.
+        """Hold ``beam`` with its joints engaged (up to ``SEAT_HOLD``); idempotent.
 
         With ``at`` (its nominal pose, which the caller found it close to) the engaged
         joints draw it there, as their chamfers do; otherwise it is held where it is.
@@ -248,13 +265,58 @@ class SimWorld(PandaCell):
             raise SimulationError(f"only beams are seated, not {beam}")
         if beam in self._seats or self._is_fixed(beam):
             return
-        com = None if at is None else at @ body.frame_in_com.inverse()
-        self._seats[beam] = self._fix_to_world(body.uid, com)
+        anchor = self.physics.pose(beam) if at is None else at @ body.frame_in_com.inverse()
+        bullet = self.physics.bullet
+        position, orientation = anchor.to_pybullet()
+        cid = bullet.createConstraint(body.uid, -1, -1, -1, bullet.JOINT_FIXED, [0, 0, 0], [0, 0, 0], position,
+                                      childFrameOrientation=orientation)
+        bullet.changeConstraint(cid, maxForce=SEAT_HOLD)
+        x, y, z = position
+        qx, qy, qz, qw = orientation
+        self._seats[beam] = Seat(body.uid, cid, (x, y, z), (qx, qy, qz, qw))
 
     def unseat(self, beam: str) -> None:
-        cid = self._seats.pop(beam, None)
-        if cid is not None:
-            self.physics.bullet.removeConstraint(cid)
+        seat = self._seats.pop(beam, None)
+        if seat is not None:
+            self.physics.bullet.removeConstraint(seat.constraint)
+
+    def step(self) -> None:
+        """Advance one control period; seats whose beams were moved slip (``SLIP``)."""
+        super().step()
+        base = self.physics.bullet.getBasePositionAndOrientation
+        for seat in self._seats.values():  # raw tuples: this runs every period for every seat
+            position, orientation = base(seat.uid)
+            (x, y, z), (a, b, c) = position, seat.position
+            turn = abs(sum(p * q for p, q in zip(orientation, seat.orientation, strict=True)))
+            if (x - a) ** 2 + (y - b) ** 2 + (z - c) ** 2 > SLIP**2 or turn < _SLIP_COS:
+                self.physics.bullet.changeConstraint(seat.constraint, jointChildPivot=position,
+                                                     jointChildFrameOrientation=orientation, maxForce=SEAT_HOLD)
+                seat.position, seat.orientation = position, orientation
+
+    def knock(self, beam: str, offset: np.ndarray) -> float:
+        """Drive ``beam`` by ``offset`` (m, world) over ``KNOCK_TIME``, as a blow would, with a
+        constraint of at most ``KNOCK_FORCE`` (its seat slips, what stands in its way resists),
+        stepping the world, then let it come to rest; how far it moved (m)."""
+        body = self.body(beam)
+        if body.kind != "beam" or self._is_fixed(beam):
+            raise SimulationError(f"{beam} is not a beam that can be knocked")
+        bullet, start = self.physics.bullet, self.physics.pose(beam)
+        bullet.changeDynamics(body.uid, -1, activationState=bullet.ACTIVATION_STATE_WAKE_UP)
+        position, orientation = start.to_pybullet()
+        cid = bullet.createConstraint(body.uid, -1, -1, -1, bullet.JOINT_FIXED, [0, 0, 0], [0, 0, 0], position,
+                                      childFrameOrientation=orientation)
+        periods = max(1, round(KNOCK_TIME / self.dt))
+        try:
+            for period in range(1, periods + 1):
+                pivot = start.position + np.asarray(offset, dtype=float) * period / periods
+                bullet.changeConstraint(cid, jointChildPivot=pivot.tolist(), jointChildFrameOrientation=orientation,
+                                        maxForce=KNOCK_FORCE)
+                self.step()
+        finally:
+            bullet.removeConstraint(cid)
+        for _ in range(round(0.2 / self.dt)):
+            self.step()
+        return float(np.linalg.norm(self.physics.position(beam) - start.position))
 
     @property
     def seated(self) -> frozenset[str]:

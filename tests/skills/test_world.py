@@ -8,7 +8,7 @@ import pytest
 from joinery.domains.beams.locations import LocationKind
 from joinery.errors import SimulationError
 from joinery.se3 import Pose, pose_error
-from joinery.skills.context import SkillContext
+from joinery.skills.context import SkillContext, SkillSettings
 from joinery.skills.sim import PEG_LENGTH, PROFILE, SimSettings, SimWorld
 
 from .conftest import PICK_B4, execute_all
@@ -148,14 +148,18 @@ def test_a_minute_idle_leaves_every_resting_thing_where_it_settled(d4_task):
     """Beams and pegs at rest fall asleep: awake, a standing peg crept about 0.1 mm a
     minute and D4's last pegs were grasped off centre, tipped by the first finger."""
     with SimWorld(d4_task) as world:
-        for _ in range(round(2.0 / world.dt)):
-            world.step()
-        settled = world.poses()
-        for _ in range(round(60.0 / world.dt)):
-            world.step()
-        drift = {name: float(np.linalg.norm(pose.position - settled[name].position))
-                 for name, pose in world.poses().items()}
+        drift = _idle_drift(world, 60.0)
         assert max(drift.values()) < 1e-5, drift
+
+
+def _idle_drift(world: SimWorld, seconds: float) -> dict[str, float]:
+    """How far (m) every beam and peg moves over ``seconds`` idle, after 2 s to settle."""
+    for _ in range(round(2.0 / world.dt)):
+        world.step()
+    settled = world.poses()
+    for _ in range(round(seconds / world.dt)):
+        world.step()
+    return {name: float(np.linalg.norm(pose.position - settled[name].position)) for name, pose in world.poses().items()}
 
 
 def test_a_teleported_thing_wakes_and_falls(d4_task):
@@ -167,3 +171,51 @@ def test_a_teleported_thing_wakes_and_falls(d4_task):
         for _ in range(round(0.5 / world.dt)):
             world.step()
         assert world.pose("peg_c1").position[2] < PEG_LENGTH / 4  # on the table, standing or toppled
+
+
+def _seated_at_targets(world: SimWorld, task, beams: tuple[str, ...]) -> None:
+    graph = task.graph
+    for beam in beams:
+        target = graph.object_poses[(beam, graph.owned(beam, LocationKind.TARGET))]
+        world.set_pose(beam, target)
+        world.seat(beam, at=target)
+
+
+def test_a_knock_slips_a_seat_and_the_beam_stays_where_it_was_driven(d1_task):
+    with SimWorld(d1_task) as world:
+        _seated_at_targets(world, d1_task, ("b4",))
+        for _ in range(60):
+            world.step()
+        before, start = world.pose("b4"), world.time
+        moved = world.knock("b4", np.array([0.006, -0.004, 0.0]))
+        assert world.time > start  # the blow took simulated time
+        assert 0.005 < moved <= 0.0073  # the seat held back a little of the 7.2 mm blow
+        after = world.pose("b4")
+        offset = after.position - before.position
+        assert offset[0] > 0.004 and offset[1] < -0.002 and abs(offset[2]) < 2e-4
+        assert pose_error(after, before)[1] < np.radians(0.2)
+        for _ in range(round(5.0 / world.dt)):
+            world.step()
+        assert np.linalg.norm(world.pose("b4").position - after.position) < 1e-5  # and stays there
+        assert "b4" in world.seated
+
+
+def test_a_pinned_beam_resists_a_knock(d1_task):
+    with SimWorld(d1_task) as world:
+        _seated_at_targets(world, d1_task, ("b4",))
+        for _ in range(60):
+            world.step()
+        world.pin("peg_c1")  # b4 to the base beam b7
+        before = world.pose("b4")
+        assert world.knock("b4", np.array([0.008, 0.0, 0.0])) < 0.0015  # the pin gives a little (0.9 mm)
+        for _ in range(round(1.0 / world.dt)):
+            world.step()
+        assert SkillSettings().placed(*pose_error(world.pose("b4"), before))  # still placed
+
+
+def test_a_minute_idle_moves_no_seated_beam(d1_task):
+    """The seats slip only under a blow: over a minute at rest nothing creeps."""
+    with SimWorld(d1_task) as world:
+        _seated_at_targets(world, d1_task, ("b4", "b5", "b8"))
+        drift = _idle_drift(world, 60.0)
+        assert max(drift.values()) < 1e-5, drift
