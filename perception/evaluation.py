@@ -24,15 +24,23 @@ def surface_distance(points: np.ndarray, mesh: Mesh) -> np.ndarray:
     return mesh.raycasting_scene().compute_distance(points_tensor(points)).numpy().astype(float)
 
 
-def exposed_samples(mesh: Mesh, count: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
-    """Area-uniform samples (points, normals) of the surface not inside another solid."""
+BURIED_PROBE = 1e-4
+"""How far (m) out along its normal ``exposed_samples(touching=True)`` probes a surface point."""
+
+
+def exposed_samples(mesh: Mesh, count: int, rng: np.random.Generator,
+                    touching: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """Area-uniform samples (points, normals) of the surface not inside another solid; with
+    ``touching``, nor laid against one (a beam's boxes end to end): a point is buried when
+    ``BURIED_PROBE`` out along its normal it lies inside another solid."""
     points, normals, triangles = mesh.sample_surface(count, rng)
+    probes, depth = (points + BURIED_PROBE * normals, 0.0) if touching else (points, -1e-5)
     solid_of = mesh.solids[triangles]
     buried = np.zeros(len(points), dtype=bool)
     for solid in np.unique(mesh.solids):
         raycaster = Mesh.solid(mesh.vertices, mesh.triangles[mesh.solids == solid]).raycasting_scene()
         others = solid_of != solid
-        inside = raycaster.compute_signed_distance(points_tensor(points[others])).numpy() < -1e-5
+        inside = raycaster.compute_signed_distance(points_tensor(probes[others])).numpy() < depth
         buried[np.flatnonzero(others)[inside]] = True
     return points[~buried], normals[~buried]
 

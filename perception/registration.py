@@ -11,7 +11,13 @@ point-to-plane information, Σ JᵀJ over the matched points with J the residual
 derivative by the pose, scaled by the residual: covariance ≈ rmse² · (Σ JᵀJ)⁻¹, in the
 world's axes (a pseudo-inverse: a direction no matched surface faces, such as along a
 beam whose ends are hidden in the assembly, has no information and a covariance of 0
-there; ``information`` tells the two apart).
+there; ``information`` tells the two apart). That covariance takes every point's error as
+independent of the others', which holds across a face seen by hundreds of points but not
+for the handful on a face's edge: ``information`` gives a direction that N matched points
+face an error of at least ``EDGE_ERROR / N``, and none to a direction fewer than
+``MIN_FACING`` face. Measured on a beam in the assembly whose end faces its neighbours hide:
+its edges' points claimed a 0.4 mm sigma along its axis while its estimates there spread
+over +-4 mm.
 
 :func:`register_upright` fits the position only, for an object known to stand upright
 (a peg: its turn about its axis is unobservable, and a tilt is too little to measure
@@ -28,12 +34,22 @@ import numpy as np
 import open3d as o3d
 from scipy.spatial import cKDTree
 
+from .evaluation import exposed_samples
 from .mesh import Mesh
 
 MIN_POINTS = 12
 """Fewer observed points than this give no estimate."""
 VOXEL = 0.003
 """The observed points are thinned to one per voxel of this side (m) before the fit."""
+MIN_FACING = 8.0
+"""Fewest matched points (summed squared normals) facing a direction for the fit to tell it at
+all (about 70 mm² of surface at ``VOXEL`` spacing)."""
+EDGE_ERROR = 0.025
+"""The error (m) along a direction that N points face is at least ``EDGE_ERROR / N``: points on a
+face's edge pull alike, which the point-to-plane covariance, taking every point's error as its
+own, does not know. Measured on D4, a beam whose end face showed 10 to 12 points was placed 2.2 to
+2.9 mm off along its axis, view after view (a 0.4 mm sigma claimed); with 15 to 40 points, within
+0.9 mm."""
 
 
 @dataclass(frozen=True)
@@ -45,10 +61,11 @@ class ModelCloud:
 
     @staticmethod
     def of(mesh: Mesh, spacing: float, rng: np.random.Generator) -> ModelCloud:
-        """Area-uniform samples of ``mesh`` about ``spacing`` (m) apart."""
+        """Area-uniform samples of ``mesh``'s exposed surface about ``spacing`` (m) apart: the faces
+        where two of its solids meet are no surface a camera sees, and an observed point near
+        their edge would match them."""
         count = max(200, int(mesh.triangle_areas().sum() / spacing**2))
-        points, normals, _ = mesh.sample_surface(count, rng)
-        return ModelCloud(points, normals)
+        return ModelCloud(*exposed_samples(mesh, count, rng, touching=True))
 
     @cached_property
     def cloud(self) -> o3d.geometry.PointCloud:
@@ -69,7 +86,9 @@ class PoseEstimate:
 
     ``fitness``: share of the observed points within the matching distance of the model;
     ``rmse``: their residual (m); ``covariance``: 6x6 over (rx, ry, rz, tx, ty, tz) of the
-    pose in the world's axes (rad, m); ``points``: the observed points used (thinned).
+    pose in the world's axes (rad, m); ``points``: the observed points used (thinned);
+    ``facing``: 3x3 sum of the matched points' normals' outer products (world axes), how
+    many points face each direction.
     """
 
     pose: np.ndarray
@@ -77,16 +96,34 @@ class PoseEstimate:
     rmse: float
     covariance: np.ndarray
     points: int
+    facing: np.ndarray
+
+    @cached_property
+    def _facing(self) -> tuple[np.ndarray, np.ndarray]:
+        """How many matched points face each principal direction, and those directions (columns)."""
+        return np.linalg.eigh(self.facing)
+
+    @cached_property
+    def told(self) -> np.ndarray:
+        """Projection (3x3) onto the directions at least ``MIN_FACING`` matched points face."""
+        counts, directions = self._facing
+        faced = directions[:, counts >= MIN_FACING]
+        return faced @ faced.T
 
     @property
     def information(self) -> np.ndarray:
-        """Position information (3x3, 1/m², world axes): 0 along a direction the fit cannot tell."""
-        return np.linalg.pinv(self.covariance[3:, 3:], hermitian=True, rcond=1e-9)
+        """Position information (3x3, 1/m², world axes) of the directions the fit tells, with each
+        direction's error at least ``EDGE_ERROR`` over the points facing it (0 along the others)."""
+        counts, directions = self._facing
+        floor = directions @ np.diag((EDGE_ERROR / np.maximum(counts, MIN_FACING)) ** 2) @ directions.T
+        return self.told @ np.linalg.pinv(self.covariance[3:, 3:] + floor, hermitian=True) @ self.told
 
     @property
     def position_sigma(self) -> float:
-        """Standard deviation (m) along the worst-known direction."""
-        return float(np.sqrt(max(np.linalg.eigvalsh(self.covariance[3:, 3:]).max(), 0.0)))
+        """Standard deviation (m) of the point-to-plane fit along the worst-known of the directions
+        it tells (without the edges' floor: how well the points pin the pose down)."""
+        covariance = self.told @ self.covariance[3:, 3:] @ self.told
+        return float(np.sqrt(max(np.linalg.eigvalsh(covariance).max(), 0.0)))
 
     @property
     def angle_sigma(self) -> float:
@@ -122,8 +159,9 @@ def register(model: ModelCloud, observed: np.ndarray, initial: np.ndarray, max_d
     rows = np.concatenate([np.cross(on_model, normals), normals], axis=1)  # d(residual)/d(twist), model frame
     covariance = result.inlier_rmse**2 * np.linalg.pinv(rows.T @ rows, hermitian=True)
     axes = np.kron(np.eye(2), pose[:3, :3])  # both blocks into the world's axes
+    facing = pose[:3, :3] @ (normals.T @ normals) @ pose[:3, :3].T
     return PoseEstimate(pose, float(result.fitness), float(result.inlier_rmse), axes @ covariance @ axes.T,
-                        len(source.points))
+                        len(source.points), facing)
 
 
 def _tukey(residuals: np.ndarray, k: float) -> np.ndarray:
@@ -159,4 +197,5 @@ def register_upright(model: ModelCloud, observed: np.ndarray, initial: np.ndarra
     rmse = float(np.sqrt(np.mean(residuals[inliers] ** 2))) if inliers.any() else 0.0
     covariance = np.zeros((6, 6))
     covariance[3:, 3:] = rotation @ (rmse**2 * np.linalg.pinv(normal_matrix)) @ rotation.T
-    return PoseEstimate(pose, float(inliers.mean()), rmse, covariance, len(observed))
+    return PoseEstimate(pose, float(inliers.mean()), rmse, covariance, len(observed),
+                        rotation @ normal_matrix @ rotation.T)

@@ -10,6 +10,7 @@ world-frame (metres); object poses are those of the things' own frames, as in
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
@@ -81,6 +82,9 @@ class SkillContext:
     task: BeamTask
     rng: np.random.Generator
     settings: SkillSettings = field(default_factory=SkillSettings)
+    belief: Mapping[str, Pose] | None = None
+    """Where the cell's observer believes each beam and peg is (kept up to date by it); None:
+    skills find things where the simulation has them."""
 
     @staticmethod
     def create(task: BeamTask, seed: int = 0, sim: SimSettings = SimSettings(),
@@ -163,6 +167,10 @@ class SkillContext:
     def pose_error(self, thing: str, target: Pose | None = None) -> tuple[float, float]:
         """Position (m) and angle (rad) error of the thing against ``target`` (default: its target)."""
         return pose_error(self.world.pose(thing), self.target_pose(thing) if target is None else target)
+
+    def seen_pose(self, thing: str) -> Pose:
+        """Where the observer believes ``thing`` is (``belief``), else the simulation's pose."""
+        return self.belief[thing] if self.belief is not None else self.world.pose(thing)
 
     def within_tolerance(self, thing: str, target: Pose | None = None) -> bool:
         return self.settings.placed(*self.pose_error(thing, target))

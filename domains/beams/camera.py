@@ -1,8 +1,10 @@
 """The beam cell's fixed cameras: noisy D415 depth of the cell as it is now, segmented by body.
 
-Two cameras stand beyond the table's far corners, 0.7 m up, one looking at the
-assembly area and one at the input area, diagonally, so that a beam lying along either
-table axis shows a side face. Fixed rather than on the wrist: the executive observes
+Three cameras (``camera_placements.CAMERAS``, or the task file's ``cameras``): two beyond
+the table's far corners, 0.7 m up, one looking at the assembly area and one at the input
+area, diagonally, so that a beam lying along either table axis shows a side face; the
+third behind the robot, 0.9 m up, looking at the assembly area, for the end faces the
+others see edge on. Fixed rather than on the wrist: the executive observes
 after every action, and a fixed camera sees the cell wherever the robot is, without a
 motion the plan would have to make. The views are ray cast (open3d, through
 ``perception.render.Scene``): the table, every beam (its boxes; the base beam too, as
@@ -34,16 +36,20 @@ from joinery.se3 import Pose
 from joinery.skills.sim.scene import PEG_LENGTH, PEG_RADIUS, beam_boxes, beam_frame_in_com
 from joinery.skills.sim.world import ROBOT, SimWorld
 
+from .camera_placements import CAMERAS, Placements
+from .locations import LocationKind
 from .task import BeamTask
 
 SCALE = 0.5
-"""The cameras' resolution as a share of the D415's 1280 × 720."""
+"""The cameras' resolution as a share of the D415's 1280 × 720; each view is the central square of
+the image (360 × 360 pixels, 38° wide), which holds the cell: 44 % fewer rays than the whole image
+for the same pixels on the things."""
 FRAMES = 4
 """Depth frames averaged per view (the D415's temporal filter; the cell is at rest when observed)."""
 EDGE = 0.004
 """A pixel whose depth differs from a neighbour's by more than this (m) is a mixed pixel."""
-CAMERAS = (((0.75, -1.05, 0.7), (0.15, -0.5, 0.0)), ((0.95, 0.85, 0.7), (0.45, 0.3, 0.0)))
-"""Eye and target (m) of the cameras: the assembly area's, the input area's."""
+MIN_IN_VIEW = 0.5
+"""Share of a thing's corners that must lie inside some camera's image where it starts and ends."""
 
 
 @dataclass(frozen=True)
@@ -60,17 +66,28 @@ class CellView:
 
     def points(self, index: int) -> np.ndarray:
         """The world points (N, 3) of body ``index`` in this view."""
-        return self.world_points[(self.body == index) & (self.depth > 0)]
+        start, end = np.searchsorted(self._by_body[0], [index, index + 1])
+        return self._by_body[1][start:end]
+
+    @cached_property
+    def _by_body(self) -> tuple[np.ndarray, np.ndarray]:
+        """The labels of the pixels that returned, sorted, and their world points in that order."""
+        returned = (self.body >= 0) & (self.depth > 0)
+        labels = self.body[returned]
+        order = np.argsort(labels, kind="stable")
+        return labels[order], self.world_points[returned][order]
 
 
 class CellCameras:
     """The cameras of a task's cell and the meshes they see; ``capture`` views the world."""
 
-    def __init__(self, task: BeamTask, cameras: tuple[tuple[tuple[float, ...], tuple[float, ...]], ...] = CAMERAS):
+    def __init__(self, task: BeamTask, cameras: Placements = CAMERAS):
         self.task = task
+        self.placements = cameras
         self.things = (*task.assembly.movable, *task.assembly.pegs)
         """The bodies the views segment, in index order."""
-        intrinsics = D415.scaled(SCALE)
+        full = D415.scaled(SCALE)
+        intrinsics = full.cropped((full.width - full.height) / 2, 0, full.height, full.height)
         self.cameras = tuple(Camera(intrinsics, look_at(np.array(eye), np.array(target))) for eye, target in cameras)
         v, u = np.mgrid[0:intrinsics.height, 0:intrinsics.width]
         pixels = np.stack([u.ravel(), v.ravel()], axis=1).astype(float)
@@ -95,6 +112,37 @@ class CellCameras:
         peg = lathe([(0.0, 0.0), (PEG_RADIUS, 0.0), (PEG_RADIUS, PEG_LENGTH), (0.0, PEG_LENGTH)], segments=16)
         meshes.update({name: peg for name in self.task.assembly.pegs})
         return meshes
+
+    def coverage_problems(self) -> list[str]:
+        """What the cameras miss of the task, checked before a run: every beam and peg must lie
+        at least ``MIN_IN_VIEW`` inside some camera's image where it starts (its input location)
+        and ends (its target), so must a peg standing on each table spot (where things are set
+        down or dropped), and every camera must see some of them (no occlusion counted)."""
+        graph, problems = self.task.graph, []
+        seen_by = np.zeros(len(self.cameras), dtype=bool)
+        for name in self.things:
+            for kind in (LocationKind.INPUT, LocationKind.TARGET):
+                location = graph.owned(name, kind)
+                points = self.meshes[name].transformed(graph.object_poses[(name, location)].matrix()).vertices
+                shares = np.array([_in_image(camera, points).mean() for camera in self.cameras])
+                seen_by |= shares > 0
+                if shares.max() < MIN_IN_VIEW:
+                    problems.append(f"{name} at {location} is outside every camera's view (at most "
+                                    f"{100 * shares.max():.0f} % of it in one camera's image)")
+        spots = [loc for loc in graph.locations if loc.kind is LocationKind.TABLE] if self.task.assembly.pegs else []
+        for spot in spots:
+            peg = self.meshes[self.task.assembly.pegs[0]]
+            standing = Pose.translation_only(float(spot.pose.position[0]), float(spot.pose.position[1]), 0.0)
+            share = max(_in_image(camera, peg.transformed(standing.matrix()).vertices).mean()
+                        for camera in self.cameras)
+            if share < MIN_IN_VIEW:
+                problems.append(f"the table spot {spot.name} is outside every camera's view (at most "
+                                f"{100 * share:.0f} % of a peg standing there in one camera's image)")
+        for index in np.flatnonzero(~seen_by):
+            eye, target = self.placements[index]
+            problems.append(f"camera {index + 1} (eye {list(eye)}, target {list(target)}) sees none of the beams "
+                            f"and pegs where they start or end")
+        return problems
 
     def _robot(self, world: SimWorld) -> Mesh:
         """The Panda's collision hulls where its links are now."""
@@ -136,6 +184,13 @@ class CellCameras:
         body = np.where(on_thing, owner[part], -1).reshape(shape)
         points = origins + directions * (noisy.ravel() / self._depth_per_range.ravel())[:, None]
         return CellView(camera, noisy.astype(np.float32), body, points.reshape(*shape, 3))
+
+
+def _in_image(camera: Camera, points: np.ndarray) -> np.ndarray:
+    """Which world points (N, 3) project into the camera's image, in front of it."""
+    uv, z = camera.project(points)
+    k = camera.intrinsics
+    return (z > 0.05) & (uv[:, 0] >= 0) & (uv[:, 0] < k.width) & (uv[:, 1] >= 0) & (uv[:, 1] < k.height)
 
 
 def _silhouettes(depth: np.ndarray) -> np.ndarray:

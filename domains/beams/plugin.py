@@ -1,13 +1,13 @@
 """The beam assembly as a task domain, registered through ``joinery.domains`` like any plugin.
 
 A beams task file names the assembly and the beam set (paths relative to the file),
-and how the cell observes the beams and pegs (``ground_truth``, the default: the
-simulation's poses; ``camera``: the cell's cameras and registration,
-``domains/beams/sensing.py``, which builds D1 but not yet D4)::
+and how the cell observes the beams and pegs (``camera``, the default: the cell's
+cameras and registration, ``domains/beams/sensing.py``; ``ground_truth``: the
+simulation's poses, for tests and for runs that study something else)::
 
     assembly: ../d1.xml
     beams: ../ramp_beams.xml
-    observation: camera
+    observation: ground_truth
 """
 
 from __future__ import annotations
@@ -35,6 +35,7 @@ from joinery.skills.sim.settings import SimSettings
 from joinery.skills.sim.world import SimWorld
 
 from . import faults
+from .camera_placements import CAMERAS, Placements
 from .facts import ROBOT
 from .fluents import fastened_pegs_f, misaligned, misaligned_beams, things_in_assembly
 from .observe import Observer, mismatches
@@ -46,6 +47,7 @@ if TYPE_CHECKING:
 
 OBSERVATIONS = ("camera", "ground_truth")
 """How a beams task observes its things (key ``observation``)."""
+DEFAULT_OBSERVATION = "camera"
 SKILLS = frozenset({"move_f", "move_local", "pick_up_f", "putdown_f", "assemble_f_square", "assemble_f_cap",
                     "assemble_f_through", "assemble_f_rotate", "fasten", "push"})
 """The fine actions of the beam domain (each needs a skill)."""
@@ -57,28 +59,31 @@ class BeamSettings:
 
     assembly: Path
     beams: Path
-    observation: str = "ground_truth"
+    observation: str = DEFAULT_OBSERVATION
+    cameras: Placements = CAMERAS
+    """Eye and target (m, world) of each cell camera (key ``cameras``)."""
 
     @property
     def name(self) -> str:
         return self.assembly.stem
 
     def as_dict(self) -> dict[str, Any]:
-        return {"assembly": str(self.assembly), "beams": str(self.beams), "observation": self.observation}
+        return {"assembly": str(self.assembly), "beams": str(self.beams), "observation": self.observation,
+                "cameras": [{"eye": list(eye), "target": list(target)} for eye, target in self.cameras]}
 
 
 class BeamDomain:
     """RAMP beam assemblies built by the Panda in the simulated cell."""
 
     name = "beams"
-    keys: tuple[str, ...] = ("assembly", "beams", "observation")
+    keys: tuple[str, ...] = ("assembly", "beams", "observation", "cameras")
     tree: Path | None = None
     simulation = SimSettings()
 
     def read(self, section: Mapping[str, Any], base: Path, source: str) -> BeamSettings:
         problems: list[str] = []
         paths: dict[str, Path] = {}
-        observation = section.get("observation", "ground_truth")
+        observation = section.get("observation", DEFAULT_OBSERVATION)
         if observation not in OBSERVATIONS:
             problems.append(f"key observation: expected one of {', '.join(OBSERVATIONS)}, found {observation!r}")
         for key in ("assembly", "beams"):
@@ -95,13 +100,52 @@ class BeamDomain:
             if not path.is_file():
                 problems.append(f"key {key}: {'is not a file' if path.exists() else 'file not found'}: {path}")
             paths[key] = path
+        cameras = _cameras(section.get("cameras", CAMERAS), problems)
         if problems:
             raise ConfigError(source, problems)
-        return BeamSettings(paths["assembly"], paths["beams"], observation)
+        return BeamSettings(paths["assembly"], paths["beams"], observation, cameras)
 
     def load(self, settings: TaskSettings) -> BeamCellTask:
+        """The task; a camera run first checks that its cameras see every beam and peg where it
+        starts and ends, and that each camera sees some of them (``CellCameras.coverage_problems``)."""
         assert isinstance(settings, BeamSettings)
-        return BeamCellTask(BeamTask.load(settings.assembly, settings.beams), observation=settings.observation)
+        task = BeamTask.load(settings.assembly, settings.beams)
+        if settings.observation == "camera":
+            from .camera import CellCameras  # open3d: loaded only by runs that observe by camera
+
+            problems = CellCameras(task, settings.cameras).coverage_problems()
+            if problems:
+                raise ConfigError(f"{settings.assembly} seen by the cameras of its task", problems)
+        return BeamCellTask(task, observation=settings.observation, cameras=settings.cameras)
+
+
+def _cameras(value: Any, problems: list[str]) -> Placements:
+    """The ``cameras`` key: a list of ``{eye: [x, y, z], target: [x, y, z]}`` (m, world)."""
+    if value is CAMERAS:
+        return CAMERAS
+    if not isinstance(value, list) or not value:
+        problems.append(f"key cameras: expected a list of {{eye: [x, y, z], target: [x, y, z]}}, found {value!r}")
+        return CAMERAS
+    cameras = []
+    for index, camera in enumerate(value, 1):
+        where = f"key cameras, camera {index}"
+        if not isinstance(camera, dict) or set(camera) != {"eye", "target"}:
+            problems.append(f"{where}: expected {{eye: [x, y, z], target: [x, y, z]}}, found {camera!r}")
+            continue
+        points: list[tuple[float, float, float]] = []
+        for key in ("eye", "target"):
+            point = camera[key]
+            if not (isinstance(point, list) and len(point) == 3
+                    and all(isinstance(c, int | float) and not isinstance(c, bool) for c in point)):
+                problems.append(f"{where}: {key} must be three numbers (m), found {point!r}")
+                break
+            points.append((float(point[0]), float(point[1]), float(point[2])))
+        else:
+            if points[0] == points[1]:
+                problems.append(f"{where}: eye and target are the same point {list(points[0])}")
+            else:
+                cameras.append((points[0], points[1]))
+    return tuple(cameras) if cameras else CAMERAS
 
 
 @dataclass(frozen=True)
@@ -110,8 +154,10 @@ class BeamCellTask:
 
     task: BeamTask
     skill_settings: SkillSettings = SkillSettings()
-    observation: str = "ground_truth"
+    observation: str = DEFAULT_OBSERVATION
     """``camera`` or ``ground_truth``."""
+    cameras: Placements = CAMERAS
+    """Where the cell's cameras stand (a camera run)."""
     _cameras: WeakKeyDictionary[SimWorld, CameraPoses] = field(default_factory=WeakKeyDictionary, compare=False)
     """The camera observer of each world this task observes (one per run)."""
 
@@ -135,7 +181,9 @@ class BeamCellTask:
         return SimWorld(self.task, settings, seed)
 
     def skill_context(self, world: World, rng: np.random.Generator) -> SkillContext:
-        return SkillContext(world=cast(SimWorld, world), task=self.task, rng=rng, settings=self.skill_settings)
+        world = cast(SimWorld, world)
+        belief = self._camera(world).believed if self.observation == "camera" else None
+        return SkillContext(world=world, task=self.task, rng=rng, settings=self.skill_settings, belief=belief)
 
     def observe(self, world: World) -> Start:
         """What the cameras show (``observation: camera``), or the world's poses."""
@@ -145,12 +193,19 @@ class BeamCellTask:
     def poses(self, world: SimWorld) -> dict[str, Pose]:
         """Every beam's and peg's pose as observed."""
         if self.observation == "camera":
-            if world not in self._cameras:
-                from .sensing import CameraPoses  # open3d: loaded only by runs that observe by camera
+            return self._camera(world).poses(world)
+        return self._true_poses(world)
 
-                self._cameras[world] = CameraPoses(self.task, world.seed)
-            return self._cameras[world].poses(world)
+    def _true_poses(self, world: SimWorld) -> dict[str, Pose]:
         return {t: world.pose(t) for t in (*self.task.assembly.movable, *self.task.assembly.pegs)}
+
+    def _camera(self, world: SimWorld) -> CameraPoses:
+        """The camera observer of ``world`` (made at its first use)."""
+        if world not in self._cameras:
+            from .sensing import CameraPoses  # open3d: loaded only by runs that observe by camera
+
+            self._cameras[world] = CameraPoses(self.task, world.seed, self.cameras)
+        return self._cameras[world]
 
     def mismatches(self, expected: State, observed: State) -> list[str]:
         return mismatches(expected, observed)
@@ -181,9 +236,16 @@ class BeamCellTask:
         return faults.perturb(call, cast(SimWorld, world), self.task, rng)
 
     def audit(self, world: World) -> dict[str, Any]:
-        """The camera observer's estimates against the truth (nothing when it read the truth)."""
-        cameras = self._cameras.get(cast(SimWorld, world))
-        return {"pose_estimates": cameras.errors.summary()} if cameras is not None else {}
+        """The camera observer's estimates against the truth, and the completion the truth shows
+        (nothing when the run read the truth)."""
+        world = cast(SimWorld, world)
+        cameras = self._cameras.get(world)
+        if cameras is None:
+            return {}
+        truth = self.observer.observe(self._true_poses(world), world.gripper_pose(), world.held())
+        reached = self.progress(truth.fine)
+        return {"pose_estimates": cameras.errors.summary(), "truth_completion": round(reached.completion, 3),
+                "truth_complete": reached.complete}
 
 
 @hookimpl

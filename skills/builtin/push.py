@@ -1,10 +1,12 @@
 """Re-alignment: ``push(robot, beam)`` drives a misaligned beam back to its target.
 
-From near the beam the open hand moves onto the beam's grasp link where the beam
-actually is, grasps it, unseats it, carries it onto its nominal target pose,
-reseats it and lets go. A beam already within half the tolerance is left alone;
+From near the beam the open hand moves onto the beam's grasp link where the
+observer believes the beam is (``SkillContext.seen_pose``: the cameras' estimate
+in a camera run), grasps it, unseats it, carries it onto its nominal target pose,
+reseats it and lets go. A beam believed within half the tolerance is left alone;
 a pinned beam cannot move, so it is only checked. Success is geometric: the
-beam's pose error against its target within the tolerance.
+beam's pose error against its target within the tolerance (the simulation's
+report; the executive's next observation is what it acts on).
 """
 
 from __future__ import annotations
@@ -51,12 +53,13 @@ class Push:
         world, s = context.world, context.settings
         if world.held() is not None:
             return SkillOutcome(False, f"cannot push {beam}: holding {world.held()}")
-        d, a = context.pose_error(beam)
+        seen = context.seen_pose(beam)
+        d, a = pose_error(seen, context.target_pose(beam))
         if d <= s.position_tolerance / 2 and a <= s.angle_tolerance / 2:
             return _verdict(context, beam, "already aligned")
         if world.pinned_beams(beam):
             return _verdict(context, beam, f"pinned by {', '.join(world.pinned_beams(beam))}, not moved")
-        grasp_pose = world.pose(beam) @ context.nominal_grasp(beam)
+        grasp_pose = seen @ context.nominal_grasp(beam)
         gap, _ = pose_error(commanded_pose(context), grasp_pose)
         if gap > REACH:
             return SkillOutcome(False, f"{beam} is {gap * 1000:.0f} mm from the hand: too far to push")

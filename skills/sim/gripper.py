@@ -2,15 +2,18 @@
 
 A grasped body follows the hand (grasp-target link) rigidly and does not collide with the
 robot while held; after ``release`` its collisions with the robot come back once it is
-clear of it (``restore_collisions``, called after every step). Cells (the beam cell, Tool
-Tidy's) own one ``Gripper`` each.
+clear of it (``restore_collisions``, called after every step). The gripper keeps where
+the hand was at every grasp and release (``grasped_at``, ``handled``), as a robot knows
+its own motions. Cells (the beam cell, Tool Tidy's) own one ``Gripper`` each.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 from joinery.errors import SimulationError
+from joinery.se3 import Pose
 
 from .panda import EE_LINK, FINGERS, Panda
 from .physics import Physics
@@ -23,6 +26,15 @@ CLEAR = 0.002
 """A released body this far (m) from the robot collides with it again."""
 
 
+@dataclass(frozen=True)
+class Handling:
+    """A body held and let go: the hand's pose (grasp target, world) at the grasp and at the release."""
+
+    name: str
+    grasped_at: Pose
+    released_at: Pose
+
+
 class Gripper:
     """What the Panda (body ``robot`` of ``physics``) holds, by name."""
 
@@ -30,6 +42,10 @@ class Gripper:
         self.physics, self.panda, self.robot = physics, panda, robot
         self._grasp: tuple[str, int] | None = None
         self._released: set[str] = set()
+        self.grasped_at: Pose | None = None
+        """The hand's pose when it took hold of what it holds now."""
+        self.handled: list[Handling] = []
+        """Every body let go so far, in order."""
 
     @property
     def held(self) -> str | None:
@@ -62,6 +78,7 @@ class Gripper:
         self._released.discard(name)
         self.panda.command_fingers(self.panda.finger_width())
         self._grasp = (name, cid)
+        self.grasped_at = self.panda.ee_pose()
         return True
 
     def release(self) -> str | None:
@@ -70,7 +87,9 @@ class Gripper:
             return None
         name, cid = self._grasp
         self.physics.bullet.removeConstraint(cid)
-        self._grasp = None
+        assert self.grasped_at is not None
+        self.handled.append(Handling(name, self.grasped_at, self.panda.ee_pose()))
+        self._grasp, self.grasped_at = None, None
         self._released.add(name)
         return name
 

@@ -192,8 +192,38 @@ def test_a_negative_seed_on_the_command_line_is_refused():
         d1_task().with_overrides(Overrides(seed=-1))
 
 
-def test_a_beams_task_observes_the_truth_unless_told_and_refuses_other_observers(tmp_path):
-    assert load_task(write_task(tmp_path, "")).task.observation == "ground_truth"
-    assert load_task(write_task(tmp_path, "observation: camera\n", "t.yaml")).task.observation == "camera"
+def test_a_beams_task_observes_by_camera_unless_told_and_refuses_other_observers(tmp_path):
+    assert load_task(write_task(tmp_path, "")).task.observation == "camera"
+    assert load_task(write_task(tmp_path, "observation: ground_truth\n", "t.yaml")).task.observation == "ground_truth"
     assert problems(write_task(tmp_path, "observation: lidar\n", "bad.yaml")) == [
         "key observation: expected one of camera, ground_truth, found 'lidar'"]
+
+
+def test_camera_placements_are_read_and_checked(tmp_path):
+    placed = load_task(write_task(tmp_path, "cameras:\n  - {eye: [0.75, -1.05, 0.7], target: [0.15, -0.5, 0]}\n"))
+    assert placed.task.cameras == (((0.75, -1.05, 0.7), (0.15, -0.5, 0.0)),)
+    bad = "cameras:\n  - {eye: [1, 2], target: [0, 0, 0]}\n  - {eye: [0, 0, 1], target: [0, 0, 1]}\n  - [1, 2]\n"
+    assert problems(write_task(tmp_path, bad, "bad.yaml")) == [
+        "key cameras, camera 1: eye must be three numbers (m), found [1, 2]",
+        "key cameras, camera 2: eye and target are the same point [0.0, 0.0, 1.0]",
+        "key cameras, camera 3: expected {eye: [x, y, z], target: [x, y, z]}, found [1, 2]"]
+    assert problems(write_task(tmp_path, "cameras: []\n", "none.yaml")) == [
+        "key cameras: expected a list of {eye: [x, y, z], target: [x, y, z]}, found []"]
+
+
+def test_cameras_that_miss_the_beams_are_refused_when_the_task_loads(tmp_path):
+    """Before any world is built: a camera looking away sees nothing; beams outside every view."""
+    away = ("cameras:\n  - {eye: [0.75, -1.05, 0.7], target: [0.15, -0.5, 0]}\n"
+            "  - {eye: [0.95, 0.85, 0.7], target: [0.45, 0.3, 0]}\n  - {eye: [0, 0, 2], target: [0, 0, 3]}\n")
+    with pytest.raises(ConfigError) as caught:
+        load_task(write_task(tmp_path, away)).load()
+    assert caught.value.problems == [
+        "camera 3 (eye [0.0, 0.0, 2.0], target [0.0, 0.0, 3.0]) sees none of the beams and pegs where they start "
+        "or end"]
+    assert "d1.xml seen by the cameras of its task" in str(caught.value)
+    narrow = "cameras:\n  - {eye: [0.15, -0.5, 0.6], target: [0.15, -0.5, 0]}\n"
+    with pytest.raises(ConfigError) as caught:
+        load_task(write_task(tmp_path, narrow, "narrow.yaml")).load()
+    assert any(p.startswith("b5 at in_b5 is outside every camera's view") for p in caught.value.problems), \
+        caught.value.problems
+    assert load_task(write_task(tmp_path, away + "observation: ground_truth\n", "truth.yaml")).load() is not None

@@ -36,7 +36,7 @@ def _runtime(tmp_path, plugin: ScriptedPlugin) -> Runtime:
     world = ScriptedWorld(task)
     registry = SkillRegistry()
     registry.add(plugin, "scripted")
-    return Runtime(domain="beams", task=BeamCellTask(task), world=world, skills=registry,
+    return Runtime(domain="beams", task=BeamCellTask(task, observation="ground_truth"), world=world, skills=registry,
                    skill_context=SimpleNamespace(world=world), record=RunRecord(tmp_path, sim_clock=lambda: world.time),
                    options=PlanOptions(), faults=FaultInjector({}, np.random.default_rng(0)))
 

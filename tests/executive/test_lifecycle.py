@@ -70,7 +70,7 @@ def _runtime(tmp_path, task: BeamTask, plugin) -> Runtime:
     world = ScriptedWorld(task)
     registry = SkillRegistry()
     registry.add(plugin, "holding")
-    return Runtime(domain="beams", task=BeamCellTask(task), world=world, skills=registry,
+    return Runtime(domain="beams", task=BeamCellTask(task, observation="ground_truth"), world=world, skills=registry,
                    skill_context=SimpleNamespace(world=world), record=RunRecord(tmp_path / "run", lambda: world.time),
                    options=PlanOptions(), faults=FaultInjector({}, np.random.default_rng(0)))
 

@@ -18,7 +18,7 @@ SMALL = SimSettings(frame_width=96, frame_height=72)
 
 
 def _task() -> BeamCellTask:
-    return BeamCellTask(BeamTask.load(DATA / "d1.xml", DATA / "ramp_beams.xml"))
+    return BeamCellTask(BeamTask.load(DATA / "d1.xml", DATA / "ramp_beams.xml"), observation="ground_truth")
 
 
 def _moved(world: SimWorld) -> None:
