@@ -27,10 +27,12 @@ from joinery.skills.sim.panda import ARM, FINGERS
 
 from .test_settings import _read, _section
 
-SMALL = TrainSettings(instances=1, views=8, steps=40, batch=8, lr=3e-3, channels=16, depth=2, input_size=64,
+SMALL = TrainSettings(instances=1, views=8, steps=100, batch=8, lr=3e-3, channels=16, depth=2, input_size=64,
                       heatmap_size=32, sigma=2.0)
 """A keypoint network that trains in seconds, for classes whose default model is not trained yet:
-rough keypoints, but apart (a tinier one puts them all at one place, which perception refuses)."""
+rough keypoints, but apart (a tinier one puts them all at one place, which perception refuses).
+At 40 steps, on an AMD EPYC machine, a cup's keypoints came out so rough that synthesis found a
+single handover grasp, not from above; training's floats differ between processors."""
 
 
 def keypoint_model(object_class: str, directory: Path) -> TrainedModel:

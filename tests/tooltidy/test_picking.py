@@ -157,7 +157,8 @@ def test_a_failed_pick_up_at_its_pocket_looks_into_the_pocket_instead_of_forgett
     assert not outcome.success and cell.held() is None
     assert belief.explored and belief.at == f"above_pocket_{name}"  # looked into the pocket, the workbench kept
     if belief.done:
-        assert belief.done == {name: tooltidy.belief.STOWED} and cell.stowed(name), outcome.message
+        settled = cell.settled_stow_errors()[name]  # a round handle's contact chatter is no motion
+        assert belief.done == {name: tooltidy.belief.STOWED} and settled.stowed, (outcome.message, settled)
     else:  # the tries nudged it out: the belief has it where the look saw it
         seen, truth = belief.tools[name].placement, cell.pose(name).position
         assert np.hypot(seen.x - truth[0], seen.y - truth[1]) < 0.03, (seen, truth)  # propped on a wall: 2 cm
