@@ -29,11 +29,13 @@ import argparse
 import json
 import statistics
 import tempfile
+from collections import Counter
 from dataclasses import replace
 from pathlib import Path
 
 from joinery.domains.beams.plugin import DEFAULT_OBSERVATION, OBSERVATIONS
 from joinery.executive.config import load_task
+from joinery.executive.record import read_events
 from joinery.executive.report import plot_repeats
 from joinery.executive.run import run_task
 
@@ -62,22 +64,12 @@ def _run(task: Path, out: Path, observation: str | None, seed: int = 0, faults: 
     summary["beam_mm"] = estimates.get("beam_position_mm_median", float("nan"))
     summary["beam_deg"] = estimates.get("beam_angle_deg_median", float("nan"))
     summary["peg_mm"] = estimates.get("peg_position_mm_median", float("nan"))
-    summary["seen_misaligned"] = _seen_misaligned(out / "events.jsonl")
-    summary["curve"] = _completion_curve(out / "events.jsonl", summary.get("connections_total", 0))
-    summary["knocks"] = _knocks(out / "events.jsonl")
-    summary["faults_injected"] = _faults_by_skill(out / "events.jsonl")
+    events = list(read_events(out / "events.jsonl"))
+    summary["knocks"] = _knocks(events)
+    summary["seen_misaligned"] = summary["knocks"]["seen"]
+    summary["curve"] = _completion_curve(events, summary.get("connections_total", 0))
+    summary["faults_injected"] = dict(Counter(e["action"].split("(")[0] for e in events if e["kind"] == "fault"))
     return summary
-
-
-def _faults_by_skill(events: Path) -> dict[str, int]:
-    """Faults injected, by the skill of the action they followed."""
-    counts: dict[str, int] = {}
-    for line in events.read_text().splitlines():
-        event = json.loads(line)
-        if event["kind"] == "fault":
-            skill = event["action"].split("(")[0]
-            counts[skill] = counts.get(skill, 0) + 1
-    return counts
 
 
 def _at(curve: list[tuple[float, float]], seconds: float) -> float:
@@ -106,16 +98,11 @@ def _fig26_row(runs: list[dict]) -> dict:
     ends = [r["curve"][-1][0] for r in runs]
     final = [r["curve"][-1][1] for r in runs]
     at_580 = [_at(r["curve"], THESIS_SECONDS) for r in runs]
-    failures: dict[str, int] = {}
-    faults: dict[str, int] = {}
-    knocks = dict.fromkeys(runs[0]["knocks"], 0)
+    failures, faults, knocks = Counter(), Counter(), Counter()
     for r in runs:
-        for skill, n in r["failures"].items():
-            failures[skill] = failures.get(skill, 0) + n
-        for skill, n in r["faults_injected"].items():
-            faults[skill] = faults.get(skill, 0) + n
-        for key, n in r["knocks"].items():
-            knocks[key] += n
+        failures.update(r["failures"])
+        faults.update(r["faults_injected"])
+        knocks.update(r["knocks"])
     return {"runs": len(runs), "complete": sum(r["status"] == "complete" for r in runs),
             "truth_complete": sum(bool(r.get("audit", {}).get("truth_complete")) for r in runs),
             "completion_mean": statistics.mean(final), "completion_std": statistics.pstdev(final),
@@ -124,7 +111,7 @@ def _fig26_row(runs: list[dict]) -> dict:
             "replans_median": statistics.median(r["replans"] for r in runs),
             "wall_seconds_median": statistics.median(r["wall_seconds"] for r in runs),
             "failures_by_skill": dict(sorted(failures.items())), "faults_by_skill": dict(sorted(faults.items())),
-            "knocks": knocks}
+            "knocks": dict(knocks)}
 
 
 def _spread(mean: float, std: float, scale: float = 1.0, unit: str = "") -> str:
@@ -162,24 +149,11 @@ def _print_fig26(report: dict) -> None:
         print(f"{name}: completion against time in {row['plot']}")
 
 
-def _seen_misaligned(events: Path) -> int:
-    """Beams the observations showed misaligned, each once per stretch of observations showing it so."""
-    count, shown = 0, set()
-    for line in events.read_text().splitlines():
-        event = json.loads(line)
-        if event["kind"] == "observation":
-            now = set(event.get("misaligned", []))
-            count += len(now - shown)
-            shown = now
-    return count
-
-
-def _completion_curve(events: Path, connections: int) -> list[tuple[float, float]]:
+def _completion_curve(events: list[dict], connections: int) -> list[tuple[float, float]]:
     """(time, completion) after every observation: time is the simulated time plus the planning
     time so far (the thesis's "planning and execution"), completion the connections fastened."""
     curve, planning = [(0.0, 0.0)], 0.0
-    for line in events.read_text().splitlines():
-        event = json.loads(line)
+    for event in events:
         if event["kind"] == "plan":
             planning += event["seconds"]["total"]
         elif event["kind"] == "observation" and connections:
@@ -187,11 +161,11 @@ def _completion_curve(events: Path, connections: int) -> list[tuple[float, float
     return curve
 
 
-def _knocks(events: Path) -> dict[str, int]:
+def _knocks(events: list[dict]) -> dict[str, int]:
     """Knocks injected and seen, misalignments seen, pushes and those that fixed their beam.
 
     A knock is seen when an observation after it shows its beam misaligned; a misalignment
-    seen (a new stretch of observations showing a beam so) is true when a knock of that beam
+    seen (a beam in a new stretch of observations showing it so) is true when a knock of that beam
     came since it was last seen aligned (a lower bound: a neighbour moved by a clumsy
     insertion counts as false); a push fixed its beam when the next observation shows the beam
     aligned.
@@ -200,8 +174,7 @@ def _knocks(events: Path) -> dict[str, int]:
     knocked: set[str] = set()
     shown: set[str] = set()
     pushed: str | None = None
-    for line in events.read_text().splitlines():
-        event = json.loads(line)
+    for event in events:
         if event["kind"] == "fault" and "knocked" in event["message"]:
             knocked.add(event["message"].split()[0])
             counts["knocks"] += 1
@@ -245,7 +218,10 @@ def main() -> None:
     if args.fig26:
         with tempfile.TemporaryDirectory() as scratch:
             report = fig26(args.seeds, args.plots, Path(scratch))
-        print(json.dumps(report, indent=2)) if args.json else _print_fig26(report)
+        if args.json:
+            print(json.dumps(report, indent=2))
+        else:
+            _print_fig26(report)
         return
     seeds = 5 if args.quick else args.seeds
     tasks = [TASKS / f"{t}.yaml" for t in QUICK] if args.quick else sorted(TASKS.glob("*.yaml"))

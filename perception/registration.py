@@ -75,6 +75,11 @@ class ModelCloud:
         return cloud
 
     @cached_property
+    def centre(self) -> np.ndarray:
+        """The mean of the points (3,), own frame."""
+        return self.points.mean(axis=0)
+
+    @cached_property
     def tree(self) -> cKDTree:
         """A k-d tree of the points (built once)."""
         return cKDTree(self.points)

@@ -100,7 +100,7 @@ class BeamDomain:
             if not path.is_file():
                 problems.append(f"key {key}: {'is not a file' if path.exists() else 'file not found'}: {path}")
             paths[key] = path
-        cameras = _cameras(section.get("cameras", CAMERAS), problems)
+        cameras = _cameras(section["cameras"], problems) if "cameras" in section else CAMERAS
         if problems:
             raise ConfigError(source, problems)
         return BeamSettings(paths["assembly"], paths["beams"], observation, cameras)
@@ -120,32 +120,35 @@ class BeamDomain:
 
 
 def _cameras(value: Any, problems: list[str]) -> Placements:
-    """The ``cameras`` key: a list of ``{eye: [x, y, z], target: [x, y, z]}`` (m, world)."""
-    if value is CAMERAS:
-        return CAMERAS
+    """The ``cameras`` key: a list of ``{eye: [x, y, z], target: [x, y, z]}`` (m, world); the
+    defaults, and each problem added to ``problems``, when it is not."""
+    shape = "{eye: [x, y, z], target: [x, y, z]}"
     if not isinstance(value, list) or not value:
-        problems.append(f"key cameras: expected a list of {{eye: [x, y, z], target: [x, y, z]}}, found {value!r}")
+        problems.append(f"key cameras: expected a list of {shape}, found {value!r}")
         return CAMERAS
     cameras = []
     for index, camera in enumerate(value, 1):
         where = f"key cameras, camera {index}"
         if not isinstance(camera, dict) or set(camera) != {"eye", "target"}:
-            problems.append(f"{where}: expected {{eye: [x, y, z], target: [x, y, z]}}, found {camera!r}")
+            problems.append(f"{where}: expected {shape}, found {camera!r}")
             continue
-        points: list[tuple[float, float, float]] = []
-        for key in ("eye", "target"):
-            point = camera[key]
-            if not (isinstance(point, list) and len(point) == 3
-                    and all(isinstance(c, int | float) and not isinstance(c, bool) for c in point)):
-                problems.append(f"{where}: {key} must be three numbers (m), found {point!r}")
-                break
-            points.append((float(point[0]), float(point[1]), float(point[2])))
-        else:
-            if points[0] == points[1]:
-                problems.append(f"{where}: eye and target are the same point {list(points[0])}")
-            else:
-                cameras.append((points[0], points[1]))
+        eye, target = (_point(camera[key], f"{where}: {key}", problems) for key in ("eye", "target"))
+        if eye is None or target is None:
+            continue
+        if eye == target:
+            problems.append(f"{where}: eye and target are the same point {list(eye)}")
+            continue
+        cameras.append((eye, target))
     return tuple(cameras) if cameras else CAMERAS
+
+
+def _point(value: Any, where: str, problems: list[str]) -> tuple[float, float, float] | None:
+    """Three numbers (m) as a point, or None with a problem added."""
+    if not (isinstance(value, list) and len(value) == 3
+            and all(isinstance(c, int | float) and not isinstance(c, bool) for c in value)):
+        problems.append(f"{where} must be three numbers (m), found {value!r}")
+        return None
+    return float(value[0]), float(value[1]), float(value[2])
 
 
 @dataclass(frozen=True)

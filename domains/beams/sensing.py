@@ -107,7 +107,7 @@ class CameraPoses:
     def poses(self, world: SimWorld) -> dict[str, Pose]:
         """Every beam's and peg's pose as estimated now."""
         gripper, held = world.gripper_pose(), world.held()
-        moved = self._follow_hand(world)
+        moved = self._follow_hand(world, gripper, held)
         views = self.cameras.capture(world, self.rng)
         pegs = set(self.task.assembly.pegs)
         for index, name in enumerate(self.cameras.things):
@@ -125,11 +125,9 @@ class CameraPoses:
             else:
                 self.believed[name] = self._fused(name, seen, estimate.information, moved=name in moved)
             self._score(name, world, name in pegs)
-        if held is None:
-            self._grasp = None
         return dict(self.believed)
 
-    def _follow_hand(self, world: SimWorld) -> set[str]:
+    def _follow_hand(self, world: SimWorld, gripper: Pose, held: str | None) -> set[str]:
         """Carry the beliefs of what the hand took hold of since the last observation along with
         it (``Gripper.handled``, ``grasped_at``: the robot knows where its hand was); the things
         let go since, by name."""
@@ -143,11 +141,11 @@ class CameraPoses:
                 self.believed[name] = handling.released_at @ handling.grasped_at.inverse() @ self.believed[name]
             let_go.add(name)
         self._handled = len(world.gripper.handled)
-        held, grasped_at = world.held(), world.gripper.grasped_at
+        grasped_at = world.gripper.grasped_at
         if held is not None and grasped_at is not None:
             if self._grasp is None or self._grasp[0] != held:  # taken hold of since
                 self._grasp = (held, grasped_at.inverse() @ self.believed[held], 0)
-            self.believed[held] = world.gripper_pose() @ self._grasp[1]
+            self.believed[held] = gripper @ self._grasp[1]
         return let_go
 
     def _in_hand(self, name: str, gripper: Pose, seen: Pose) -> Pose:
@@ -222,7 +220,7 @@ def _relocated(model: ModelCloud, points: np.ndarray, believed: Pose) -> Pose:
     distance, _ = model.tree.query(local)
     if float(np.median(distance)) <= MAX_DISTANCE:
         return believed
-    centre = believed.position + believed.rotation_matrix @ model.points.mean(axis=0)
+    centre = believed.position + believed.rotation_matrix @ model.centre
     return Pose.from_rotation(believed.rotation_matrix, believed.position + points.mean(axis=0) - centre)
 
 

@@ -40,10 +40,9 @@ class Gripper:
 
     def __init__(self, physics: Physics, panda: Panda, robot: str) -> None:
         self.physics, self.panda, self.robot = physics, panda, robot
-        self._grasp: tuple[str, int] | None = None
+        self._grasp: tuple[str, int, Pose] | None = None
+        """What the hand holds, its constraint and the hand's pose when it took hold of it."""
         self._released: set[str] = set()
-        self.grasped_at: Pose | None = None
-        """The hand's pose when it took hold of what it holds now."""
         self.handled: list[Handling] = []
         """Every body let go so far, in order."""
 
@@ -51,6 +50,11 @@ class Gripper:
     def held(self) -> str | None:
         """The body in the hand, None when empty."""
         return self._grasp[0] if self._grasp else None
+
+    @property
+    def grasped_at(self) -> Pose | None:
+        """The hand's pose when it took hold of what it holds now (None when empty)."""
+        return self._grasp[2] if self._grasp else None
 
     def finger_distance(self, name: str) -> float:
         """Larger of the two fingers' distances to a body (0 when both touch it), metres."""
@@ -77,19 +81,17 @@ class Gripper:
         self._set_robot_collision(name, False)
         self._released.discard(name)
         self.panda.command_fingers(self.panda.finger_width())
-        self._grasp = (name, cid)
-        self.grasped_at = self.panda.ee_pose()
+        self._grasp = (name, cid, self.panda.ee_pose())
         return True
 
     def release(self) -> str | None:
         """Detach the held body (it rests where it is); returns its name."""
         if self._grasp is None:
             return None
-        name, cid = self._grasp
+        name, cid, grasped_at = self._grasp
         self.physics.bullet.removeConstraint(cid)
-        assert self.grasped_at is not None
-        self.handled.append(Handling(name, self.grasped_at, self.panda.ee_pose()))
-        self._grasp, self.grasped_at = None, None
+        self.handled.append(Handling(name, grasped_at, self.panda.ee_pose()))
+        self._grasp = None
         self._released.add(name)
         return name
 

@@ -193,7 +193,11 @@ class Physics:
         self._reset_base(uid, position, orientation)
         if at_rest:
             self._reset_velocity(uid, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0])
-        self.bullet.changeDynamics(uid, -1, activationState=self.bullet.ACTIVATION_STATE_WAKE_UP)
+        self.wake(name)
+
+    def wake(self, name: str) -> None:
+        """Wake a sleeping body (``allow_sleep``): a constraint moved under it does not."""
+        self.bullet.changeDynamics(self.uid(name), -1, activationState=self.bullet.ACTIVATION_STATE_WAKE_UP)
 
     def allow_sleep(self, name: str) -> None:
         """Let the body fall asleep once it has rested a while: a sleeping body is not

@@ -31,6 +31,7 @@ from __future__ import annotations
 import logging
 import math
 import time as _time
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -242,6 +243,17 @@ class SimWorld(PandaCell):
     def _is_fixed(self, name: str) -> bool:
         return name == self.task.assembly.base
 
+    def _hold_in_world(self, uid: int, position: Sequence[float], orientation: Sequence[float], force: float) -> int:
+        """A fixed constraint holding body ``uid``'s centre of mass at a world pose with at most ``force``."""
+        bullet = self.physics.bullet
+        cid = bullet.createConstraint(uid, -1, -1, -1, bullet.JOINT_FIXED, [0, 0, 0], [0, 0, 0], list(position),
+                                      childFrameOrientation=list(orientation))
+        bullet.changeConstraint(cid, maxForce=force)
+        return cid
+
+    def _move_hold(self, cid: int, position: Sequence[float], orientation: Sequence[float], force: float) -> None:
+        self.physics.bullet.changeConstraint(cid, jointChildPivot=list(position),
+                                             jointChildFrameOrientation=list(orientation), maxForce=force)
 
     def _fix_together(self, parent: int, child: int) -> int:
         bullet = self.physics.bullet
@@ -266,13 +278,8 @@ class SimWorld(PandaCell):
         if beam in self._seats or self._is_fixed(beam):
             return
         anchor = self.physics.pose(beam) if at is None else at @ body.frame_in_com.inverse()
-        bullet = self.physics.bullet
-        position, orientation = anchor.to_pybullet()
-        cid = bullet.createConstraint(body.uid, -1, -1, -1, bullet.JOINT_FIXED, [0, 0, 0], [0, 0, 0], position,
-                                      childFrameOrientation=orientation)
-        bullet.changeConstraint(cid, maxForce=SEAT_HOLD)
-        x, y, z = position
-        qx, qy, qz, qw = orientation
+        (x, y, z), (qx, qy, qz, qw) = anchor.to_pybullet()
+        cid = self._hold_in_world(body.uid, (x, y, z), (qx, qy, qz, qw), SEAT_HOLD)
         self._seats[beam] = Seat(body.uid, cid, (x, y, z), (qx, qy, qz, qw))
 
     def unseat(self, beam: str) -> None:
@@ -289,8 +296,7 @@ class SimWorld(PandaCell):
             (x, y, z), (a, b, c) = position, seat.position
             turn = abs(sum(p * q for p, q in zip(orientation, seat.orientation, strict=True)))
             if (x - a) ** 2 + (y - b) ** 2 + (z - c) ** 2 > SLIP**2 or turn < _SLIP_COS:
-                self.physics.bullet.changeConstraint(seat.constraint, jointChildPivot=position,
-                                                     jointChildFrameOrientation=orientation, maxForce=SEAT_HOLD)
+                self._move_hold(seat.constraint, position, orientation, SEAT_HOLD)
                 seat.position, seat.orientation = position, orientation
 
     def knock(self, beam: str, offset: np.ndarray) -> float:
@@ -300,20 +306,18 @@ class SimWorld(PandaCell):
         body = self.body(beam)
         if body.kind != "beam" or self._is_fixed(beam):
             raise SimulationError(f"{beam} is not a beam that can be knocked")
-        bullet, start = self.physics.bullet, self.physics.pose(beam)
-        bullet.changeDynamics(body.uid, -1, activationState=bullet.ACTIVATION_STATE_WAKE_UP)
+        start = self.physics.pose(beam)
+        self.physics.wake(beam)
         position, orientation = start.to_pybullet()
-        cid = bullet.createConstraint(body.uid, -1, -1, -1, bullet.JOINT_FIXED, [0, 0, 0], [0, 0, 0], position,
-                                      childFrameOrientation=orientation)
+        cid = self._hold_in_world(body.uid, position, orientation, KNOCK_FORCE)
         periods = max(1, round(KNOCK_TIME / self.dt))
         try:
             for period in range(1, periods + 1):
-                pivot = start.position + np.asarray(offset, dtype=float) * period / periods
-                bullet.changeConstraint(cid, jointChildPivot=pivot.tolist(), jointChildFrameOrientation=orientation,
-                                        maxForce=KNOCK_FORCE)
+                self._move_hold(cid, start.position + np.asarray(offset, dtype=float) * period / periods, orientation,
+                                KNOCK_FORCE)
                 self.step()
         finally:
-            bullet.removeConstraint(cid)
+            self.physics.bullet.removeConstraint(cid)
         for _ in range(round(0.2 / self.dt)):
             self.step()
         return float(np.linalg.norm(self.physics.position(beam) - start.position))
