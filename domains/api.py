@@ -182,3 +182,14 @@ class PddlExport(Protocol):
     def write_pddl(self, directory: Path) -> list[Path]:
         """Write the domain and problem files into ``directory``; return their paths."""
         ...
+
+
+@runtime_checkable
+class Preparable(Protocol):
+    """A domain task whose runs need something made once and kept (trained models, say) that a
+    run would otherwise make on first use: a sweep prepares it before its workers start, so that
+    parallel runs do not each make it."""
+
+    def prepare(self) -> None:
+        """Make (or load) what every run of the task needs; idempotent."""
+        ...

@@ -7,6 +7,7 @@ import json
 
 import pytest
 
+from joinery.domains.api import Preparable
 from joinery.executive.config import load_task
 from joinery.executive.record import read_events
 from joinery.executive.run import run_task
@@ -51,3 +52,9 @@ def test_a_two_tool_run_stows_one_hands_one_over_and_writes_its_record(tooltidy,
     assert next(e for e in ends if e["action"].startswith("pick_up_for_f(rob, hammer"))["data"]["task"] == "stability"
     assert json.loads((out / "summary.json").read_text())["handovers_done"] == 1
     assert any(line.startswith("round 2") for line in lines)
+
+
+def test_a_tool_tidy_task_makes_its_models_before_a_sweep_starts_its_workers(tooltidy, tmp_path):
+    path = tmp_path / "two.yaml"
+    path.write_text(TASK)
+    assert isinstance(load_task(path).load(), Preparable)  # each worker would otherwise train them on first use

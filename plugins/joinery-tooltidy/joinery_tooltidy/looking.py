@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import logging
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, replace
 from functools import cache
 
@@ -50,6 +50,14 @@ def _identifier() -> identification.Identifier:
 @cache
 def _keypoints(object_class: str) -> TrainedModel:
     return training.load_or_train(object_class)
+
+
+def prepare_models(handover: Iterable[str]) -> None:
+    """Load, or train and store, the default models a task's perceiver needs: the identifier and
+    the keypoint networks of the classes it hands over."""
+    _identifier()
+    for object_class in sorted(set(handover)):
+        _keypoints(object_class)
 
 
 def default_perceiver(context: TidyContext) -> Perceiver:

@@ -29,6 +29,7 @@ from joinery.skills.sim.settings import SimSettings
 from . import faults
 from .belief import Belief
 from .context import TidyContext, TidySkillSettings
+from .looking import prepare_models
 from .model import TidyModel
 from .observing import mismatches, observe
 from .placing import HANDLE_SHARE
@@ -98,6 +99,11 @@ class TidyCellTask:
     @property
     def skills(self) -> frozenset[str]:
         return SKILLS
+
+    def prepare(self) -> None:
+        """Train the default identifier and keypoint models now if they are not stored yet
+        (a sweep does this before its workers start, each of which would train them)."""
+        prepare_models(self.settings.handover)
 
     def build_world(self, settings: SimSettings, seed: int) -> TidyWorld:
         return TidyWorld(self.settings, settings, seed)
