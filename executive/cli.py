@@ -9,6 +9,7 @@ import os
 import sys
 import traceback
 from collections.abc import Sequence
+from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -61,6 +62,28 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--gui", action="store_true", help="open the pybullet GUI")
     run.add_argument("--faults", nargs="+", action="extend", default=[], metavar="SKILL=P",
                      help="make actions of SKILL fail with probability P (0..1)")
+
+    sweep = commands.add_parser("sweep", help="run a task once per seed on Ray, resumably",
+                                description="Run one episode of TASK per seed as a Ray task: a local Ray on "
+                                            "this machine's cores, or the cluster at --address. Each episode's "
+                                            "record goes to DIR/seed_N/; DIR/manifest.json says where each seed "
+                                            "stands (--resume runs the seeds not ended); DIR/sweep.json holds the "
+                                            "figures. Exit 0: every episode complete, 1: some incomplete, 2: bad "
+                                            "input, 3: some episode failed, 130: Ctrl-C.")
+    _task_arguments(sweep)
+    sweep.add_argument("--seeds", metavar="SEEDS", help="seeds to run: 0-99, 7 or 0-9,20,30-39 (to resume: "
+                                                         "the sweep's, unless more are given)")
+    sweep.add_argument("--faults", nargs="+", action="extend", default=[], metavar="SKILL=P",
+                       help="make actions of SKILL fail with probability P (0..1)")
+    sweep.add_argument("--workers", type=int, metavar="N", help="episodes at once (default: one per CPU of "
+                                                                "this machine, or of the cluster)")
+    sweep.add_argument("--address", metavar="ADDR", help="run on the Ray cluster whose head is ADDR (host:port, "
+                                                          "or auto) instead of a local Ray")
+    sweep.add_argument("--out", metavar="DIR", help="the sweep's directory (default runs/sweep-TASK)")
+    sweep.add_argument("--resume", action="store_true", help="continue the sweep in DIR: run the seeds that are "
+                                                             "pending, were running when it stopped, or failed")
+    sweep.add_argument("--gif", action="store_true", help="record each episode's GIF (off: the task file's gif "
+                                                          "setting is ignored)")
 
     tree = commands.add_parser("tree", help="print the behaviour tree of a task")
     _task_arguments(tree)
@@ -166,6 +189,25 @@ def _run(args: argparse.Namespace) -> int:
     return {"complete": EXIT_OK, "incomplete": EXIT_NO_PLAN}.get(data["status"], EXIT_FAILURE)
 
 
+def _sweep(args: argparse.Namespace) -> int:
+    from .cluster import ClusterOptions
+    from .sweep import SweepRequest, parse_seeds, run_sweep
+
+    seeds = parse_seeds(args.seeds) if args.seeds else None
+    cluster = ClusterOptions(workers=args.workers, address=args.address, log_to_driver=args.verbose > 0)
+    config = _task_config(args)
+    config = replace(config, simulation=replace(config.simulation, gif=args.gif))
+    out = Path(args.out) if args.out else Path("runs") / f"sweep-{config.name}"
+    figures = run_sweep(SweepRequest(config=config, out=out, seeds=seeds, resume=args.resume, cluster=cluster))
+    from .aggregate import render
+
+    print(render(config.name, figures))
+    print(f"records in {out}/seed_N, figures in {out}/sweep.json")
+    if figures["states"]["failed"] or figures["states"]["error"]:
+        return EXIT_FAILURE
+    return EXIT_OK if figures["complete"] == figures["seeds"] else EXIT_NO_PLAN
+
+
 def _tree(args: argparse.Namespace) -> int:
     config = _task_config(args)
     import py_trees
@@ -262,8 +304,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     level = {0: logging.WARNING, 1: logging.INFO}.get(args.verbose, logging.DEBUG)
     logging.basicConfig(level=level, format="%(levelname)s %(name)s: %(message)s")
-    commands = {"plan": _plan, "run": _run, "tree": _tree, "skills": _skills, "domains": _domains, "scan": _scan,
-                "grasp": _grasp, "train-keypoints": _train_keypoints}
+    commands = {"plan": _plan, "run": _run, "sweep": _sweep, "tree": _tree, "skills": _skills, "domains": _domains,
+                "scan": _scan, "grasp": _grasp, "train-keypoints": _train_keypoints}
     try:
         return commands[args.command](args)
     except InputError as exc:

@@ -1,0 +1,170 @@
+"""Many independent calls on Ray: an embedded local cluster by default, an existing one by address.
+
+``Cluster`` starts Ray (``ray.init(num_cpus=workers)``, the machine's cores unless told) or
+joins the cluster at ``address`` and runs calls of one function as Ray tasks of one CPU each,
+at most ``slots`` at once, handing results back as they finish. A worker that dies is
+retried by Ray (``RETRIES``); a call that raises, or whose worker died every time, comes
+back as a ``CallFailure`` with its error and traceback. Ctrl-C cancels what is running
+(each call gets a ``KeyboardInterrupt`` and ``STOP_GRACE`` seconds to finish its record,
+then its worker is killed) and the ``KeyboardInterrupt`` goes on to the caller.
+
+``run_calls`` is the benchmarks' form: every result in call order, in this process one after
+another when no ``ClusterOptions`` are given.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import re
+import time
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import dataclass
+from types import TracebackType
+from typing import Any
+
+from joinery.errors import ConfigError
+
+log = logging.getLogger(__name__)
+
+RETRIES = 2
+"""Times Ray runs a call again whose worker process died (a crash, the out-of-memory killer)."""
+COLOURS = re.compile(r"\x1b\[[0-9;]*m")
+STOP_GRACE = 15.0
+"""Seconds the calls running at Ctrl-C get to stop by themselves before their workers are killed."""
+
+
+@dataclass(frozen=True)
+class ClusterOptions:
+    """Where calls run: ``workers`` CPUs of a local Ray started here (None: the machine's
+    cores), or the Ray cluster at ``address`` (``host:port`` of its head, or ``auto``), at
+    most ``workers`` calls at once there (None: one per CPU of the cluster)."""
+
+    workers: int | None = None
+    address: str | None = None
+    log_to_driver: bool = False
+    """Show the workers' output and logging here (off: it stays in Ray's session logs)."""
+
+    def problems(self) -> list[str]:
+        """What is wrong with the options, as a command line's problems."""
+        if self.workers is not None and self.workers < 1:
+            return [f"--workers {self.workers}: must be at least 1"]
+        if self.address is not None and not self.address.strip():
+            return ["--address: expected host:port of a Ray cluster's head (or auto)"]
+        return []
+
+
+@dataclass(frozen=True)
+class CallFailure:
+    """A call that raised (or whose worker died on every try): what and where."""
+
+    error: str
+    traceback: str
+
+
+class Cluster:
+    """A context manager: Ray started (or joined) on entry and shut down on exit."""
+
+    def __init__(self, options: ClusterOptions = ClusterOptions()) -> None:
+        problems = options.problems()
+        if problems:
+            raise ConfigError("command line", problems)
+        self.options = options
+        self.slots = 0
+        """How many calls run at once."""
+        self.start_seconds = 0.0
+        """Wall seconds ``ray.init`` took."""
+
+    def __enter__(self) -> Cluster:
+        import ray  # Ray loads only when calls are to run on it
+
+        started = time.monotonic()
+        settings: dict[str, Any] = {"include_dashboard": False, "log_to_driver": self.options.log_to_driver,
+                                    "logging_level": logging.INFO if self.options.log_to_driver else logging.ERROR}
+        if self.options.address is None:
+            settings["num_cpus"] = self.options.workers or os.cpu_count() or 1
+        try:
+            ray.init(address=self.options.address, **settings)
+        except ConnectionError as exc:
+            raise ConfigError("command line", [f"--address {self.options.address}: no Ray cluster answers there "
+                                               f"({exc})"]) from exc
+        self.start_seconds = time.monotonic() - started
+        cpus = int(ray.cluster_resources().get("CPU", 1))  # type: ignore[no-untyped-call]
+        self.slots = min(cpus, self.options.workers) if self.options.workers else cpus
+        log.info("Ray %s: %d CPUs, %d calls at once (started in %.1f s)",
+                 "joined at " + self.options.address if self.options.address else "started here", cpus, self.slots,
+                 self.start_seconds)
+        return self
+
+    def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
+                 tb: TracebackType | None) -> None:
+        import ray
+
+        ray.shutdown()
+
+    def map_unordered(self, function: Callable[..., Any], calls: Sequence[tuple[Any, ...]],
+                      on_start: Callable[[int], None] = lambda index: None) -> Iterator[tuple[int, Any]]:
+        """``(index, function(*calls[index]))`` as each call finishes (a ``CallFailure`` when it
+        raised); ``on_start(index)`` as each is handed to a worker."""
+        import ray
+
+        remote = ray.remote(num_cpus=1, max_retries=RETRIES)(function)
+        waiting = list(range(len(calls)))
+        running: dict[Any, int] = {}
+        try:
+            while waiting or running:
+                while waiting and len(running) < self.slots:
+                    index = waiting.pop(0)
+                    on_start(index)
+                    running[remote.remote(*calls[index])] = index
+                done, _ = ray.wait(list(running), num_returns=1)
+                for ref in done:
+                    yield running.pop(ref), _result(ref)
+        except KeyboardInterrupt:
+            _stop(list(running))
+            raise
+
+
+def _result(ref: Any) -> Any:
+    import ray
+    from ray.exceptions import RayError, RayTaskError
+
+    try:
+        return ray.get(ref)
+    except RayTaskError as exc:  # the call raised: its own error and the worker's traceback
+        cause = exc.cause if isinstance(exc.cause, BaseException) else exc
+        return CallFailure(f"{type(cause).__name__}: {cause}", _plain(str(exc)))
+    except RayError as exc:  # the worker died on every try, the task was lost
+        return CallFailure(f"{type(exc).__name__}: {_plain(str(exc))}", _plain(str(exc)))
+
+
+def _plain(text: str) -> str:
+    """Ray's text without its terminal colours."""
+    return COLOURS.sub("", text)
+
+
+def _stop(refs: list[Any]) -> None:
+    """Interrupt the running calls, wait ``STOP_GRACE`` s for them, then kill their workers."""
+    import ray
+
+    for ref in refs:
+        ray.cancel(ref)
+    try:
+        _, left = ray.wait(refs, num_returns=len(refs), timeout=STOP_GRACE)
+    except KeyboardInterrupt:  # a second Ctrl-C: no grace
+        left = refs
+    for ref in left:
+        ray.cancel(ref, force=True)
+
+
+def run_calls(function: Callable[..., Any], calls: Sequence[tuple[Any, ...]],
+              options: ClusterOptions | None = None) -> list[Any]:
+    """Every ``function(*call)`` in call order: on Ray as ``options`` say, or here one after
+    another when they are None (then a call that raises raises here)."""
+    if options is None:
+        return [function(*call) for call in calls]
+    results: list[Any] = [None] * len(calls)
+    with Cluster(options) as cluster:
+        for index, result in cluster.map_unordered(function, calls):
+            results[index] = result
+    return results

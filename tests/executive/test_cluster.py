@@ -1,0 +1,49 @@
+"""Calls on a real local Ray (two CPUs): results, a call that raises, a worker that dies and is retried."""
+
+from __future__ import annotations
+
+import pytest
+
+from joinery.errors import ConfigError
+from joinery.executive.cluster import CallFailure, Cluster, ClusterOptions, run_calls
+from tests.executive import sweep_calls
+
+TWO = ClusterOptions(workers=2)
+
+
+def test_calls_come_back_in_call_order_on_ray_and_here():
+    calls = [(x,) for x in range(6)]
+    assert run_calls(sweep_calls.square, calls, TWO) == [0, 1, 4, 9, 16, 25]
+    assert run_calls(sweep_calls.square, calls) == [0, 1, 4, 9, 16, 25]
+
+
+def test_a_call_that_raises_comes_back_with_its_error_and_traceback():
+    results = run_calls(sweep_calls.refuse_two, [(1,), (2,), (3,)], TWO)
+    assert results[0] == 1 and results[2] == 3
+    failure = results[1]
+    assert isinstance(failure, CallFailure)
+    assert failure.error == "ValueError: two is refused"
+    assert 'sweep_calls.py", line' in failure.traceback and "in refuse_two" in failure.traceback
+    assert "\x1b[" not in failure.traceback
+
+
+def test_a_worker_that_dies_is_retried(tmp_path):
+    marker = tmp_path / "crashed"
+    assert run_calls(sweep_calls.crash_once, [(str(marker), 7)], TWO) == [7]
+    assert marker.exists()  # the first try died
+
+
+def test_at_most_workers_calls_run_at_once():
+    started = []
+    with Cluster(ClusterOptions(workers=1)) as cluster:
+        assert cluster.slots == 1 and cluster.start_seconds > 0
+        for index, _ in cluster.map_unordered(sweep_calls.square, [(1,), (2,), (3,)], on_start=started.append):
+            assert len(started) == index + 1  # the next is handed out only when one came back
+    assert started == [0, 1, 2]
+
+
+@pytest.mark.parametrize(("options", "problem"), [(ClusterOptions(workers=0), "--workers 0: must be at least 1"),
+                                                  (ClusterOptions(address=" "), "--address: expected host:port")])
+def test_bad_options_are_refused_before_ray_starts(options, problem):
+    with pytest.raises(ConfigError, match=problem):
+        Cluster(options)
