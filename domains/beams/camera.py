@@ -25,13 +25,14 @@ from functools import cached_property
 from pathlib import Path
 
 import numpy as np
+import open3d as o3d
 
 from joinery.perception.camera import D415, Camera, look_at
 from joinery.perception.grasping._meshfiles import read_obj
 from joinery.perception.mesh import Mesh
 from joinery.perception.noise import MAX_INCIDENCE, sigma_mm
 from joinery.perception.primitives import box, lathe
-from joinery.perception.render import Scene
+from joinery.perception.render import Scene, ray_tensor
 from joinery.se3 import Pose
 from joinery.skills.sim.scene import PEG_LENGTH, PEG_RADIUS, beam_boxes, beam_frame_in_com
 from joinery.skills.sim.world import ROBOT, SimWorld
@@ -54,28 +55,18 @@ MIN_IN_VIEW = 0.5
 
 @dataclass(frozen=True)
 class CellView:
-    """One noisy view: its depth (H, W, metres, 0 where nothing returned), the body each
-    pixel shows (index into ``CellCameras.things``, -1 for the table, the base beam and the
-    robot) and
-    the world point of every pixel (H, W, 3)."""
+    """One noisy view, as far as the things go: the pixels that returned a point on a thing, by
+    ``labels`` (index into ``CellCameras.things``, in order) and their world ``points`` (N, 3) in
+    that order."""
 
     camera: Camera
-    depth: np.ndarray
-    body: np.ndarray
+    labels: np.ndarray
     world_points: np.ndarray
 
     def points(self, index: int) -> np.ndarray:
         """The world points (N, 3) of body ``index`` in this view."""
-        start, end = np.searchsorted(self._by_body[0], [index, index + 1])
-        return self._by_body[1][start:end]
-
-    @cached_property
-    def _by_body(self) -> tuple[np.ndarray, np.ndarray]:
-        """The labels of the pixels that returned, sorted, and their world points in that order."""
-        returned = (self.body >= 0) & (self.depth > 0)
-        labels = self.body[returned]
-        order = np.argsort(labels, kind="stable")
-        return labels[order], self.world_points[returned][order]
+        start, end = np.searchsorted(self.labels, [index, index + 1])
+        return self.world_points[start:end]
 
 
 class CellCameras:
@@ -91,8 +82,8 @@ class CellCameras:
         self.cameras = tuple(Camera(intrinsics, look_at(np.array(eye), np.array(target))) for eye, target in cameras)
         v, u = np.mgrid[0:intrinsics.height, 0:intrinsics.width]
         pixels = np.stack([u.ravel(), v.ravel()], axis=1).astype(float)
-        self._rays = [camera.rays(pixels) for camera in self.cameras]
-        """Per camera: ray origins and unit directions (H·W, 3) of its pixels."""
+        self._rays = [(*rays, ray_tensor(*rays)) for rays in (camera.rays(pixels) for camera in self.cameras)]
+        """Per camera: ray origins and unit directions (H·W, 3) of its pixels, and both as open3d casts them."""
         centre = np.stack([(u - intrinsics.cx) / intrinsics.fx, (v - intrinsics.cy) / intrinsics.fy], axis=-1)
         self._depth_per_range = 1.0 / np.sqrt(1.0 + np.square(centre).sum(axis=-1))
         """z-depth of a pixel per metre along its ray."""
@@ -164,26 +155,28 @@ class CellCameras:
         return [self._view(scene, owner, camera, rays, rng) for camera, rays in zip(self.cameras, self._rays,
                                                                                    strict=True)]
 
-    def _view(self, scene: Scene, owner: np.ndarray, camera: Camera, rays: tuple[np.ndarray, np.ndarray],
-              rng: np.random.Generator) -> CellView:
-        origins, directions = rays
-        hits = scene.cast(origins, directions)
+    def _view(self, scene: Scene, owner: np.ndarray, camera: Camera,
+              rays: tuple[np.ndarray, np.ndarray, o3d.core.Tensor], rng: np.random.Generator) -> CellView:
+        origins, directions, cast = rays
+        hits = scene.cast_rays(cast)
         shape = self._depth_per_range.shape
         hit = np.isfinite(hits["t"])
-        distance = np.where(hit, hits["t"], 0.0)
-        depth = (distance.reshape(shape) * self._depth_per_range)
-        incidence = np.arccos(np.clip(np.abs(np.einsum("ij,ij->i", directions, hits["normal"])), 0.0, 1.0))
-        incidence = incidence.reshape(shape)
+        depth = np.where(hit, hits["t"], 0.0).reshape(shape) * self._depth_per_range
+        noise = rng.standard_normal(shape).ravel()  # drawn for every pixel: the same noise whatever is in view
+        # only the pixels on things are wanted (not the table, the base beam or the robot)
+        seen = np.flatnonzero(hit & scene.is_object(hits["geometry"]) & ~_silhouettes(depth).ravel())
+        body = owner[scene.mesh.parts[hits["triangle"][seen]]]
+        seen, body = seen[body >= 0], body[body >= 0]
+        incidence = np.arccos(np.clip(np.abs(np.einsum("ij,ij->i", directions[seen], hits["normal"][seen])), 0.0, 1.0))
+        true = depth.ravel()[seen]
         # the mean of FRAMES frames: 1/sqrt(FRAMES) of one frame's noise
-        sigma = sigma_mm(depth * 1000.0, incidence, camera.intrinsics.fx) / 1000.0 / np.sqrt(FRAMES)
-        noisy = depth + rng.standard_normal(shape) * sigma
-        returned = hit.reshape(shape) & (incidence <= MAX_INCIDENCE) & ~_silhouettes(depth)
-        noisy = np.where(returned, noisy, 0.0)
-        on_thing = hit & scene.is_object(hits["geometry"])
-        part = np.where(on_thing, scene.mesh.parts[np.where(on_thing, hits["triangle"], 0)], 0)
-        body = np.where(on_thing, owner[part], -1).reshape(shape)
-        points = origins + directions * (noisy.ravel() / self._depth_per_range.ravel())[:, None]
-        return CellView(camera, noisy.astype(np.float32), body, points.reshape(*shape, 3))
+        sigma = sigma_mm(true * 1000.0, incidence, camera.intrinsics.fx) / 1000.0 / np.sqrt(FRAMES)
+        noisy = true + noise[seen] * sigma
+        returned = (incidence <= MAX_INCIDENCE) & (noisy > 0)
+        order = np.argsort(body[returned], kind="stable")
+        shown, depths = seen[returned][order], noisy[returned][order]
+        points = origins[shown] + directions[shown] * (depths / self._depth_per_range.ravel()[shown])[:, None]
+        return CellView(camera, body[returned][order], points)
 
 
 def _in_image(camera: Camera, points: np.ndarray) -> np.ndarray:
