@@ -65,6 +65,8 @@ def aggregate(seeds: Mapping[int, SeedEntry]) -> dict[str, Any]:
                     for wall, seed in walls[:SLOWEST]],
         "failed": [{"seed": seed, "error": e.outcome.error if e.outcome else e.note}
                    for seed, e in sorted(seeds.items()) if e.state is SeedState.FAILED],
+        "episode_seconds_median": _median([o.seconds for o in outcomes if o.seconds]),
+        "overhead_seconds_median": _median([e.overhead for e in seeds.values() if e.overhead is not None]),
         "worker_memory_mb_max": max((o.max_rss_mb for o in outcomes), default=None),
         "hosts": dict(Counter(o.host for o in outcomes)),
     }
@@ -93,6 +95,8 @@ def render(name: str, figures: Mapping[str, Any]) -> str:
         ("failures by skill", ", ".join(f"{k} {v}" for k, v in figures["failures_by_skill"].items()) or "none"),
         ("slowest seeds", ", ".join(f"{r['seed']} ({r['wall_seconds']:.0f} s, {r['status']})"
                                     for r in figures["slowest"]) or "-"),
+        ("overhead per episode", f"{_number(figures['overhead_seconds_median'], 2)} s median beyond the episode's "
+                                 f"{_number(figures['episode_seconds_median'])} s in its worker"),
         ("worker memory", _number(figures["worker_memory_mb_max"], 0, " MiB at most")),
     ]
     width = max(len(label) for label, _ in rows)

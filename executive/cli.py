@@ -15,6 +15,9 @@ from typing import TYPE_CHECKING, Any
 
 from joinery.errors import ConfigError, InputError, JoineryError
 
+from .cluster import add_arguments as add_cluster_arguments
+from .cluster import options_from
+
 if TYPE_CHECKING:
     from joinery.plugins import PluginHost
 
@@ -75,10 +78,7 @@ def _parser() -> argparse.ArgumentParser:
                                                          "the sweep's, unless more are given)")
     sweep.add_argument("--faults", nargs="+", action="extend", default=[], metavar="SKILL=P",
                        help="make actions of SKILL fail with probability P (0..1)")
-    sweep.add_argument("--workers", type=int, metavar="N", help="episodes at once (default: one per CPU of "
-                                                                "this machine, or of the cluster)")
-    sweep.add_argument("--address", metavar="ADDR", help="run on the Ray cluster whose head is ADDR (host:port, "
-                                                          "or auto) instead of a local Ray")
+    add_cluster_arguments(sweep, "a local Ray on this machine's cores, one episode per core")
     sweep.add_argument("--out", metavar="DIR", help="the sweep's directory (default runs/sweep-TASK)")
     sweep.add_argument("--resume", action="store_true", help="continue the sweep in DIR: run the seeds that are "
                                                              "pending, were running when it stopped, or failed")
@@ -190,14 +190,14 @@ def _run(args: argparse.Namespace) -> int:
 
 
 def _sweep(args: argparse.Namespace) -> int:
-    from .cluster import ClusterOptions
     from .sweep import SweepRequest, parse_seeds, run_sweep
 
     seeds = parse_seeds(args.seeds) if args.seeds else None
-    cluster = ClusterOptions(workers=args.workers, address=args.address, log_to_driver=args.verbose > 0)
+    cluster = options_from(args, always=True)
     config = _task_config(args)
     config = replace(config, simulation=replace(config.simulation, gif=args.gif))
     out = Path(args.out) if args.out else Path("runs") / f"sweep-{config.name}"
+    assert cluster is not None
     figures = run_sweep(SweepRequest(config=config, out=out, seeds=seeds, resume=args.resume, cluster=cluster))
     from .aggregate import render
 

@@ -8,28 +8,32 @@ back as a ``CallFailure`` with its error and traceback. Ctrl-C cancels what is r
 (each call gets a ``KeyboardInterrupt`` and ``STOP_GRACE`` seconds to finish its record,
 then its worker is killed) and the ``KeyboardInterrupt`` goes on to the caller.
 
-``run_calls`` is the benchmarks' form: every result in call order, in this process one after
-another when no ``ClusterOptions`` are given.
+``run_calls`` is the benchmarks' form: every result in call order (a failure raises), in this
+process one after another when no ``ClusterOptions`` are given.
 """
 
 from __future__ import annotations
 
+import argparse
 import logging
 import os
 import re
+import socket
 import time
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from types import TracebackType
 from typing import Any
 
-from joinery.errors import ConfigError
+from joinery.errors import ClusterError, ConfigError
 
 log = logging.getLogger(__name__)
 
 RETRIES = 2
 """Times Ray runs a call again whose worker process died (a crash, the out-of-memory killer)."""
 COLOURS = re.compile(r"\x1b\[[0-9;]*m")
+CONNECT_TIMEOUT = 5.0
+"""Seconds to wait for a cluster's head to answer before Ray is asked to join it."""
 STOP_GRACE = 15.0
 """Seconds the calls running at Ctrl-C get to stop by themselves before their workers are killed."""
 
@@ -78,6 +82,8 @@ class Cluster:
     def __enter__(self) -> Cluster:
         import ray  # Ray loads only when calls are to run on it
 
+        if self.options.address is not None:
+            _check_reachable(self.options.address)
         started = time.monotonic()
         settings: dict[str, Any] = {"include_dashboard": False, "log_to_driver": self.options.log_to_driver,
                                     "logging_level": logging.INFO if self.options.log_to_driver else logging.ERROR}
@@ -125,6 +131,19 @@ class Cluster:
             raise
 
 
+def _check_reachable(address: str) -> None:
+    """Refuse a ``host:port`` address where nothing answers (``ray.init`` would wait for it for good)."""
+    host, _, port = address.rpartition(":")
+    if not host or not port.isdigit() or "://" in address:
+        return  # auto, or a form Ray resolves itself
+    try:
+        socket.create_connection((host, int(port)), timeout=CONNECT_TIMEOUT).close()
+    except OSError as exc:
+        raise ConfigError("command line", [f"--address {address}: nothing answers there within "
+                                           f"{CONNECT_TIMEOUT:g} s ({exc.strerror or exc}); is the head started "
+                                           "(ray start --head)?"]) from exc
+
+
 def _result(ref: Any) -> Any:
     import ray
     from ray.exceptions import RayError, RayTaskError
@@ -157,14 +176,38 @@ def _stop(refs: list[Any]) -> None:
         ray.cancel(ref, force=True)
 
 
-def run_calls(function: Callable[..., Any], calls: Sequence[tuple[Any, ...]],
-              options: ClusterOptions | None = None) -> list[Any]:
-    """Every ``function(*call)`` in call order: on Ray as ``options`` say, or here one after
-    another when they are None (then a call that raises raises here)."""
-    if options is None:
-        return [function(*call) for call in calls]
+def add_arguments(parser: argparse.ArgumentParser, without: str) -> None:
+    """Add ``--workers`` and ``--address`` to a command; ``without`` says what it does without them."""
+    parser.add_argument("--workers", type=int, metavar="N",
+                        help=f"run on Ray, N at once (without --workers and --address: {without})")
+    parser.add_argument("--address", metavar="ADDR", help="run on the Ray cluster whose head is ADDR (host:port, or "
+                                                          "auto) instead of a local Ray")
+
+
+def options_from(arguments: argparse.Namespace, always: bool = False) -> ClusterOptions | None:
+    """The ``ClusterOptions`` of parsed ``add_arguments`` (None: neither given and not ``always``)."""
+    if not always and arguments.workers is None and arguments.address is None:
+        return None
+    return ClusterOptions(workers=arguments.workers, address=arguments.address,
+                          log_to_driver=getattr(arguments, "verbose", 0) > 0)
+
+
+def run_calls(function: Callable[..., Any], calls: Sequence[tuple[Any, ...]], options: ClusterOptions | None = None,
+              on_result: Callable[[int, Any], None] = lambda index, result: None) -> list[Any]:
+    """Every ``function(*call)`` in call order: on Ray as ``options`` say, or here one after another
+    when they are None; ``on_result(index, result)`` as each comes back. A call that raised raises
+    (``ClusterError`` with the worker's traceback on Ray)."""
     results: list[Any] = [None] * len(calls)
+    if options is None:
+        for index, call in enumerate(calls):
+            results[index] = function(*call)
+            on_result(index, results[index])
+        return results
     with Cluster(options) as cluster:
         for index, result in cluster.map_unordered(function, calls):
+            if isinstance(result, CallFailure):
+                raise ClusterError(f"{getattr(function, '__name__', function)} call {index} failed: {result.error}\n"
+                                   f"{result.traceback}")
             results[index] = result
+            on_result(index, result)
     return results

@@ -15,6 +15,7 @@ import hashlib
 import json
 import logging
 import subprocess
+import time
 from collections.abc import Iterable, Mapping
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
@@ -109,6 +110,10 @@ class SeedEntry:
     outcome: EpisodeOutcome | None = None
     note: str | None = None
     """Why it stands where it does, when that is not in its outcome (interrupted, say)."""
+    handed_out: float | None = None
+    """Wall clock (``time.time()``, the driver's) when its last attempt was handed to a worker."""
+    returned: float | None = None
+    """Wall clock when the outcome of its last attempt came back."""
 
     def as_dict(self) -> dict[str, Any]:
         return {**asdict(self), "state": str(self.state)}
@@ -118,7 +123,16 @@ class SeedEntry:
         outcome = data.get("outcome")
         return SeedEntry(state=SeedState(data["state"]), attempts=data["attempts"],
                          code_version=data.get("code_version"), note=data.get("note"),
-                         outcome=EpisodeOutcome.from_dict(outcome) if outcome else None)
+                         outcome=EpisodeOutcome.from_dict(outcome) if outcome else None,
+                         handed_out=data.get("handed_out"), returned=data.get("returned"))
+
+    @property
+    def overhead(self) -> float | None:
+        """Seconds the last attempt took beyond the episode's own in its worker: handing it out,
+        starting or reaching the worker, bringing the outcome back (None: not known)."""
+        if self.outcome is None or self.handed_out is None or self.returned is None or not self.outcome.seconds:
+            return None
+        return self.returned - self.handed_out - self.outcome.seconds
 
 
 @dataclass
@@ -141,10 +155,11 @@ class Manifest:
     def started(self, seed: int) -> None:
         entry = self.seeds[seed]
         self.seeds[seed] = replace(entry, state=SeedState.RUNNING, attempts=entry.attempts + 1,
-                                   code_version=self.code_version, note=None)
+                                   code_version=self.code_version, note=None, handed_out=time.time(), returned=None)
 
     def ended(self, seed: int, outcome: EpisodeOutcome) -> None:
-        self.seeds[seed] = replace(self.seeds[seed], state=SeedState(outcome.status), outcome=outcome)
+        self.seeds[seed] = replace(self.seeds[seed], state=SeedState(outcome.status), outcome=outcome,
+                                   returned=time.time())
 
     def interrupted(self) -> None:
         """Ctrl-C: every running seed is pending again."""

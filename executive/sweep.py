@@ -6,7 +6,8 @@ starts and ends) and, at its end or on Ctrl-C, ``DIR/sweep.json`` (``executive.a
 the figures, and the manifest's seeds). Everything is checked before Ray starts: the task
 (loaded, with its skills and faults), the seeds, the output directory and, to resume,
 that the manifest's task, faults and GIF setting are the ones given; a domain task that
-needs models made first makes them then (``Preparable``).
+needs models made first makes them then (``Preparable``). Nothing is written before Ray is
+up: a cluster that cannot be reached leaves no sweep behind.
 """
 
 from __future__ import annotations
@@ -69,8 +70,8 @@ class SweepRequest:
 
 
 def open_sweep(request: SweepRequest) -> tuple[Manifest, list[int]]:
-    """Check the request (``ConfigError``, before anything is written), make the task's models,
-    write the manifest; return it and the seeds to run."""
+    """Check the request (``ConfigError``) and make the task's models; return the manifest (not
+    written yet) and the seeds to run."""
     config, out = request.config, request.out
     source = str(config.path or "command line")
     problems = list(request.cluster.problems())
@@ -100,8 +101,6 @@ def open_sweep(request: SweepRequest) -> tuple[Manifest, list[int]]:
     if isinstance(task, Preparable):
         log.info("%s: preparing the task's models before the workers start", source)
         task.prepare()
-    out.mkdir(parents=True, exist_ok=True)
-    manifest.save(out)
     return manifest, manifest.to_run(seeds)
 
 
@@ -125,6 +124,8 @@ def run_sweep(request: SweepRequest, episode: Episode = run_episode, progress: b
 
     try:
         with Cluster(request.cluster) as cluster:
+            out.mkdir(parents=True, exist_ok=True)  # Ray is there: the sweep starts
+            manifest.save(out)
             if shown is not None:
                 shown.began(len(todo), cluster.slots, request.cluster.address or "this machine", cluster.start_seconds)
             for index, result in cluster.map_unordered(episode, calls, on_start=started):
@@ -134,9 +135,10 @@ def run_sweep(request: SweepRequest, episode: Episode = run_episode, progress: b
                 if shown is not None:
                     shown.ended(outcome)
     except KeyboardInterrupt:
-        manifest.interrupted()
-        manifest.save(out)
-        write_figures(out, manifest)
+        if (out / MANIFEST).is_file():  # else Ray was still starting: nothing was written
+            manifest.interrupted()
+            manifest.save(out)
+            write_figures(out, manifest)
         raise
     finally:
         if shown is not None:

@@ -56,3 +56,7 @@ class ConfigError(InputError):
 class PerceptionError(JoineryError):
     """Perception or grasping cannot go on: unknown class or task, empty masks, views that
     miss the object, degenerate rays, an unusable hand description or exemplar."""
+
+
+class ClusterError(JoineryError):
+    """Work handed to Ray failed: a call raised, or its worker died on every try (names the call)."""

@@ -23,8 +23,9 @@ def _entry(seed: int, status: str, wall: float, replans: int = 0, failures: dict
     summary = {"status": status, "completion": 1.0 if status == "complete" else 0.25, "replans": replans,
                "failures": failures or {}, "sim_seconds": 100.0, "wall_seconds": wall, "seed": seed,
                "audit": {"truth_complete": status == "complete"}}
-    return SeedEntry(state=SeedState(status), attempts=1,
-                     outcome=EpisodeOutcome(seed=seed, summary=summary, host="a", max_rss_mb=500.0 + seed))
+    return SeedEntry(state=SeedState(status), attempts=1, handed_out=1000.0, returned=1000.0 + wall + 3.0 + seed,
+                     outcome=EpisodeOutcome(seed=seed, summary=summary, host="a", seconds=wall + 2.0,
+                                            max_rss_mb=500.0 + seed))
 
 
 def test_figures_count_the_episodes_that_ran_and_list_the_failed_apart():
@@ -44,8 +45,10 @@ def test_figures_count_the_episodes_that_ran_and_list_the_failed_apart():
     assert [r["seed"] for r in figures["slowest"]] == [1, 2, 0]
     assert figures["failed"] == [{"seed": 3, "error": "RuntimeError: boom"}]
     assert figures["worker_memory_mb_max"] == 900.0 and figures["hosts"] == {"a": 3, "b": 1}
+    assert figures["episode_seconds_median"] == 22.0 and figures["overhead_seconds_median"] == pytest.approx(2.0)
     table = render("d1", figures)
     assert "2/3 = 67 %, 95 % Wilson interval 21-94 %" in table
+    assert "2.00 s median beyond the episode's 22.0 s in its worker" in table
     assert "failed seed 3: RuntimeError: boom" in table and "1 (30 s, complete)" in table
 
 

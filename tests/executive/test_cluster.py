@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from joinery.errors import ConfigError
+from joinery.errors import ClusterError, ConfigError
 from joinery.executive.cluster import CallFailure, Cluster, ClusterOptions, run_calls
 from tests.executive import sweep_calls
 
@@ -18,13 +18,24 @@ def test_calls_come_back_in_call_order_on_ray_and_here():
 
 
 def test_a_call_that_raises_comes_back_with_its_error_and_traceback():
-    results = run_calls(sweep_calls.refuse_two, [(1,), (2,), (3,)], TWO)
+    with Cluster(TWO) as cluster:
+        results = dict(cluster.map_unordered(sweep_calls.refuse_two, [(1,), (2,), (3,)]))
     assert results[0] == 1 and results[2] == 3
     failure = results[1]
     assert isinstance(failure, CallFailure)
     assert failure.error == "ValueError: two is refused"
     assert 'sweep_calls.py", line' in failure.traceback and "in refuse_two" in failure.traceback
     assert "\x1b[" not in failure.traceback
+
+
+def test_the_benchmarks_form_raises_a_failed_call_with_its_traceback_and_reports_each_result():
+    seen = []
+    with pytest.raises(ClusterError, match="(?s)refuse_two call 1 failed: ValueError: two is refused.*sweep_calls.py"):
+        run_calls(sweep_calls.refuse_two, [(1,), (2,)], ClusterOptions(workers=1),
+                  on_result=lambda index, result: seen.append(result))
+    assert seen == [1]
+    with pytest.raises(ValueError, match="two is refused"):
+        run_calls(sweep_calls.refuse_two, [(2,)])
 
 
 def test_a_worker_that_dies_is_retried(tmp_path):
@@ -47,3 +58,13 @@ def test_at_most_workers_calls_run_at_once():
 def test_bad_options_are_refused_before_ray_starts(options, problem):
     with pytest.raises(ConfigError, match=problem):
         Cluster(options)
+
+
+def test_an_address_where_nothing_answers_is_refused_at_once():
+    import socket
+
+    with socket.socket() as free:  # a port nothing listens on
+        free.bind(("127.0.0.1", 0))
+        port = free.getsockname()[1]
+    with pytest.raises(ConfigError, match=f"--address 127.0.0.1:{port}: nothing answers there"):
+        Cluster(ClusterOptions(address=f"127.0.0.1:{port}")).__enter__()

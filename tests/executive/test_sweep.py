@@ -4,6 +4,7 @@ raise or lose their worker, what a resume runs again, and the input it refuses b
 from __future__ import annotations
 
 import json
+import socket
 from dataclasses import replace
 
 import pytest
@@ -64,6 +65,16 @@ def test_a_bad_task_file_is_refused_before_ray_starts_and_nothing_is_written(tmp
     error = capsys.readouterr().err
     assert f"{bad}: 1 problem" in error and "unknown key max_replanz (did you mean max_replans?)" in error
     assert not out.exists() and not ray.is_initialized()
+
+
+def test_a_cluster_that_cannot_be_reached_leaves_no_sweep_behind(tmp_path, capsys):
+    with socket.socket() as free:  # a port nothing listens on
+        free.bind(("127.0.0.1", 0))
+        address = f"127.0.0.1:{free.getsockname()[1]}"
+    out = tmp_path / "sweep"
+    assert main(["sweep", str(D1), "--seeds", "0-3", "--address", address, "--out", str(out)]) == 2
+    assert f"--address {address}: nothing answers there" in capsys.readouterr().err
+    assert not out.exists()
 
 
 def test_an_earlier_sweep_or_other_files_are_never_overwritten(tmp_path, capsys):
