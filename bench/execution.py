@@ -3,6 +3,8 @@ thesis Fig. 26.
 
     .venv/bin/python bench/execution.py [--quick] [--seeds N] [--observation camera|ground_truth] [--json]
     .venv/bin/python bench/execution.py --fig26 [--seeds N] [--plots DIR] [--json]
+    (either with [--workers N] [--address ADDR]: the runs on Ray, the main job still alone here;
+    the runs' wall times and real-time factors are then those of runs sharing the machine)
 
 Prints the main job (D1 with its GIF, as ``./install.sh`` runs it), then completion,
 wall and simulated time, the real-time factor and replans per task (headless), then
@@ -34,6 +36,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from joinery.domains.beams.plugin import DEFAULT_OBSERVATION, OBSERVATIONS
+from joinery.executive.cluster import ClusterOptions, add_arguments, options_from, run_calls
 from joinery.executive.config import load_task
 from joinery.executive.record import read_events
 from joinery.executive.report import plot_repeats
@@ -72,20 +75,27 @@ def _run(task: Path, out: Path, observation: str | None, seed: int = 0, faults: 
     return summary
 
 
+def _episode(task: Path, observation: str | None, seed: int = 0, faults: dict[str, float] | None = None,
+             gif: bool = False) -> dict:
+    """``_run`` with a scratch record directory of its own (it may run in a Ray worker)."""
+    with tempfile.TemporaryDirectory() as scratch:
+        return _run(task, Path(scratch) / "run", observation, seed, faults, gif)
+
+
 def _at(curve: list[tuple[float, float]], seconds: float) -> float:
     """A completion curve's value at ``seconds`` (its last value before then)."""
     return max((c for t, c in curve if t <= seconds), default=0.0)
 
 
-def fig26(seeds: int, plots: Path, scratch: Path) -> dict:
+def fig26(seeds: int, plots: Path, cluster: ClusterOptions | None = None) -> dict:
     """Thesis Fig. 26 in simulation: each Easy assembly, ``seeds`` seeded runs by camera with
-    ``CELL_FAULTS``; completion against time, the failures by skill, the knocks seen."""
+    ``CELL_FAULTS`` (on Ray when ``cluster`` says); completion against time, the failures by
+    skill, the knocks seen."""
     report: dict = {"faults": CELL_FAULTS, "seeds": seeds, "assemblies": {}}
-    everything = []
-    for name in EASY:
-        runs = [_run(TASKS / f"{name}.yaml", scratch / f"{name}_{s}", None, seed=s, faults=CELL_FAULTS)
-                for s in range(seeds)]
-        everything += runs
+    calls = [(TASKS / f"{name}.yaml", None, s, CELL_FAULTS) for name in EASY for s in range(seeds)]
+    everything = run_calls(_episode, calls, cluster)
+    for index, name in enumerate(EASY):
+        runs = everything[index * seeds:(index + 1) * seeds]
         plot = plot_repeats([r["curve"] for r in runs], plots / f"fig26_{name}.png",
                             f"{name}: {seeds} seeds by camera, with the cell's faults",
                             "time: planning and execution (s)")
@@ -214,10 +224,11 @@ def main() -> None:
                         help="only thesis Fig. 26: each Easy assembly, --seeds seeds, camera, the cell's faults")
     parser.add_argument("--plots", type=Path, default=Path("runs/bench"), help="where Fig. 26's plots go")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
+    add_arguments(parser, "one run after another in this process")
     args = parser.parse_args()
+    cluster = options_from(args)
     if args.fig26:
-        with tempfile.TemporaryDirectory() as scratch:
-            report = fig26(args.seeds, args.plots, Path(scratch))
+        report = fig26(args.seeds, args.plots, cluster)
         if args.json:
             print(json.dumps(report, indent=2))
         else:
@@ -225,12 +236,11 @@ def main() -> None:
         return
     seeds = 5 if args.quick else args.seeds
     tasks = [TASKS / f"{t}.yaml" for t in QUICK] if args.quick else sorted(TASKS.glob("*.yaml"))
-    with tempfile.TemporaryDirectory() as scratch:
-        seen = args.observation
-        main_job = _run(TASKS / "d1.yaml", Path(scratch) / "main", seen, gif=True)
-        shipped = [_run(t, Path(scratch) / t.stem, seen) for t in tasks]
-        faulty = [_run(TASKS / "d1.yaml", Path(scratch) / f"faulty_{s}", seen, seed=s, faults={"fasten": 0.3})
-                  for s in range(seeds)]
+    seen = args.observation
+    main_job = _episode(TASKS / "d1.yaml", seen, gif=True)  # alone in this process: its wall time is a figure
+    calls = [(t, seen) for t in tasks] + [(TASKS / "d1.yaml", seen, s, {"fasten": 0.3}) for s in range(seeds)]
+    runs = run_calls(_episode, calls, cluster)
+    shipped, faulty = runs[:len(tasks)], runs[len(tasks):]
     completed = sum(1 for r in faulty if r["status"] == "complete")
     report = {
         "observation": args.observation or DEFAULT_OBSERVATION,

@@ -1,6 +1,7 @@
 """Grasping benchmark: thesis Table 2 in simulation, plus the transfer and hammer cases.
 
     .venv/bin/python bench/grasping.py [--trials N] [--instances M] [--classes C ...] [--json]
+                                       [--workers N] [--address ADDR]    (trials on Ray)
 
 For every class of Table 2 (brush, cup, dustpan, screwdriver, spoon), M held-out
 instances (1000..) and N trials each (a new pose, camera placement and noise per
@@ -25,6 +26,7 @@ import sys
 import time
 
 from joinery.errors import PerceptionError
+from joinery.executive.cluster import ClusterOptions, add_arguments, options_from, run_calls
 from joinery.perception.grasping.hand import Hand
 from joinery.perception.grasping.planner import BASELINE
 from joinery.perception.grasping.regions import TASKS
@@ -39,35 +41,49 @@ MODELS = (BASELINE, "handover", "tool_use")
 TRANSFER = ("brush", "dustpan")
 
 
-def _trials(object_class: str, models: tuple[str, ...], instances: int, trials: int, hand: Hand,
-            transfer_from: str | None = None) -> list[dict]:
-    """Every (instance, trial, model) grasp of one class as a record."""
-    keypoints = load_or_train(object_class)
+def _trial(object_class: str, index: int, trial: int, models: tuple[str, ...],
+           transfer_from: str | None = None) -> list[dict]:
+    """One trial of an instance (a pose, camera placement and noise): the scan, then each model's
+    grasp planned on it and lifted; one record per model (it may run in a Ray worker)."""
+    hand = Hand.load("panda")
+    keypoints = load_or_train(object_class)  # stored by the driver beforehand: here only loaded
+    instance = make_instance(object_class, index)
+    seed = 1000 * index + trial
+    scanned = scan(instance, keypoints, seed=seed)
     records = []
-    for index in held_out_indices(instances):
-        instance = make_instance(object_class, index)
-        for trial in range(trials):
-            seed = 1000 * index + trial
-            scanned = scan(instance, keypoints, seed=seed)
-            for model in models:
-                start = time.perf_counter()
-                try:
-                    result = run_trial(instance, model, hand, keypoints, seed, transfer_from=transfer_from,
-                                       scanned=scanned)
-                except PerceptionError as error:  # no valid grasp: a failed trial
-                    took = time.perf_counter() - start
-                    records.append({"class": object_class, "instance": index, "trial": trial, "model": model,
-                                    "stable": False, "reason": f"not planned ({error})",
-                                    "suits": {t: False for t in TASKS[object_class]}, "plan_s": took,
-                                    "trial_s": took})
-                    continue
-                records.append({"class": object_class, "instance": index, "trial": trial, "model": model,
-                                "stable": result.stable, "reason": result.lift.reason, "suits": result.suits,
-                                "plan_s": result.plan.seconds, "trial_s": time.perf_counter() - start})
-            print(f"{object_class} {index} trial {trial}: "
-                  + ", ".join(f"{r['model']} {r['reason']}" for r in records[-len(models):]), file=sys.stderr,
-                  flush=True)
+    for model in models:
+        start = time.perf_counter()
+        try:
+            result = run_trial(instance, model, hand, keypoints, seed, transfer_from=transfer_from, scanned=scanned)
+        except PerceptionError as error:  # no valid grasp: a failed trial
+            took = time.perf_counter() - start
+            records.append({"class": object_class, "instance": index, "trial": trial, "model": model,
+                            "stable": False, "reason": f"not planned ({error})",
+                            "suits": {t: False for t in TASKS[object_class]}, "plan_s": took, "trial_s": took})
+            continue
+        records.append({"class": object_class, "instance": index, "trial": trial, "model": model,
+                        "stable": result.stable, "reason": result.lift.reason, "suits": result.suits,
+                        "plan_s": result.plan.seconds, "trial_s": time.perf_counter() - start})
     return records
+
+
+def _show(records: list[dict]) -> None:
+    first = records[0]
+    print(f"{first['class']} {first['instance']} trial {first['trial']}: "
+          + ", ".join(f"{r['model']} {r['reason']}" for r in records), file=sys.stderr, flush=True)
+
+
+def _all_trials(groups: dict[str, tuple[str, tuple[str, ...], str | None]], instances: int, trials: int,
+                cluster: ClusterOptions | None) -> dict[str, list[dict]]:
+    """Every trial of each group (name: class, models, transfer source) as records, per group."""
+    for object_class in sorted({c for c, _, _ in groups.values()}):
+        load_or_train(object_class)  # train what is missing once, here, before any worker loads it
+    calls = [(c, index, trial, models, transfer) for c, models, transfer in groups.values()
+             for index in held_out_indices(instances) for trial in range(trials)]
+    results = run_calls(_trial, calls, cluster, on_result=lambda index, records: _show(records))
+    per_group = instances * trials
+    return {name: [r for records in results[i * per_group:(i + 1) * per_group] for r in records]
+            for i, name in enumerate(groups)}
 
 
 def _share(values: list[bool]) -> float | None:
@@ -96,12 +112,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--instances", type=int, default=3, help="held-out instances per class (default 3)")
     parser.add_argument("--classes", nargs="+", default=list(TABLE_CLASSES), choices=TABLE_CLASSES)
     parser.add_argument("--json", action="store_true", help="print one JSON object with the headline figures")
+    add_arguments(parser, "one trial after another in this process")
     args = parser.parse_args(argv)
-    hand = Hand.load("panda")
-    table = {c: _trials(c, MODELS, args.instances, args.trials, hand) for c in args.classes}
-    transfer = {c: _trials(c, ("tool_use",), args.instances, args.trials, hand, transfer_from="screwdriver")
-                for c in TRANSFER}
-    hammer = _trials("hammer", MODELS, args.instances, args.trials, hand)
+    groups = {**{c: (c, MODELS, None) for c in args.classes},
+              **{f"transfer {c}": (c, ("tool_use",), "screwdriver") for c in TRANSFER},
+              "hammer": ("hammer", MODELS, None)}
+    records = _all_trials(groups, args.instances, args.trials, options_from(args))
+    table = {c: records[c] for c in args.classes}
+    transfer = {c: records[f"transfer {c}"] for c in TRANSFER}
+    hammer = records["hammer"]
     rates = {c: {m: _rates(records, m) for m in MODELS} for c, records in table.items()}
     own = [(c, t) for c in rates for t in ("handover", "tool_use") if t in TASKS[c]]
     everything = [r for records in (*table.values(), *transfer.values(), hammer) for r in records]

@@ -1,6 +1,7 @@
 """Tool Tidy benchmark: whole seeded tasks through the executive, judged by the simulation's truth.
 
     .venv/bin/python bench/tooltidy.py [--scenes N] [--first K] [--json] [--runs FILE] [--from FILE ...]
+                                       [--workers N] [--address ADDR]    (scenes on Ray)
 
 Six sets of N seeded scenes (default 20): four tools stowed (``tidy_4``) and two handed
 over (``handover_2``), each with the task-oriented grasps, with the baseline grasp (no task
@@ -42,6 +43,7 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
+from joinery.executive.cluster import add_arguments, options_from, run_calls
 from joinery.executive.config import load_task
 from joinery.executive.record import read_events
 from joinery.executive.run import run_task
@@ -57,6 +59,12 @@ LEVEL = math.radians(10.0)
 SUITED_HANDLE = 0.8
 
 
+def _scene(task: str, seed: int, grasping: str = "task", faults: dict[str, float] | None = None) -> dict[str, Any]:
+    """``_run`` with a scratch record directory of its own (it may run in a Ray worker)."""
+    with tempfile.TemporaryDirectory() as scratch:
+        return _run(task, seed, Path(scratch) / "run", grasping, faults)
+
+
 def _run(task: str, seed: int, out: Path, grasping: str = "task", faults: dict[str, float] | None = None
          ) -> dict[str, Any]:
     config = load_task(TASKS / f"{task}.yaml")
@@ -66,14 +74,16 @@ def _run(task: str, seed: int, out: Path, grasping: str = "task", faults: dict[s
     summary = run_task(config).as_dict()
     summary.setdefault("audit", {"tools_stowed": 0, "handovers_done": 0, "tools": {}, "identified": {}})
     events = [e for e in read_events(out / "events.jsonl") if e["kind"] == "action_end"]
-    record = {"task": task, "seed": seed, "grasping": grasping, "faulty": bool(faults), **summary,
-              **_grasps(events)}
-    print(f"  {task} seed {seed} {grasping}{' faulty' if faults else ''}: {summary['status']}, "
-          f"truth {summary['audit']['tools_stowed']}/{summary['tools_total']} stowed, "
-          f"{summary['audit']['handovers_done']}/{summary['handovers_total']} handed, "
-          f"{summary['replans']} replans, {summary['sim_seconds']:.0f} s sim, {summary['wall_seconds']:.0f} s wall",
-          file=sys.stderr, flush=True)
-    return record
+    return {"task": task, "seed": seed, "grasping": grasping, "faulty": bool(faults), **summary, **_grasps(events)}
+
+
+def _show(run: dict[str, Any]) -> None:
+    """One line on a run that ended."""
+    audit = run["audit"]
+    print(f"  {run['task']} seed {run['seed']} {run['grasping']}{' faulty' if run['faulty'] else ''}: "
+          f"{run['status']}, truth {audit['tools_stowed']}/{run['tools_total']} stowed, "
+          f"{audit['handovers_done']}/{run['handovers_total']} handed, {run['replans']} replans, "
+          f"{run['sim_seconds']:.0f} s sim, {run['wall_seconds']:.0f} s wall", file=sys.stderr, flush=True)
 
 
 def _grasps(ends: list[dict[str, Any]]) -> dict[str, int]:
@@ -175,20 +185,25 @@ def main() -> None:
     parser.add_argument("--runs", type=Path, help="append every run's record to this JSON-lines file as it ends")
     parser.add_argument("--from", dest="sources", type=Path, nargs="+",
                         help="report on the runs of such files (runs of one seed and set counted once), run nothing")
+    add_arguments(parser, "one scene after another in this process")
     args = parser.parse_args()
     if args.sources:
         read = [json.loads(line) for source in args.sources for line in source.read_text().splitlines() if line]
         runs = list({(r["task"], r["grasping"], r["faulty"], r["seed"]): r for r in read}.values())
     else:
-        runs = []
-        with tempfile.TemporaryDirectory() as scratch:
-            for seed in range(args.first, args.first + args.scenes):  # seed by seed: a partial record covers every set
-                for task, grasping, faults in SETS:
-                    label = f"{task}-{grasping}-{'faulty' if faults else 'clean'}-{seed}"
-                    runs.append(_run(task, seed, Path(scratch) / label, grasping, faults))
-                    if args.runs is not None:
-                        with args.runs.open("a") as log:
-                            log.write(json.dumps(runs[-1], default=str) + "\n")
+        for task in {task for task, _, _ in SETS}:  # the default models, trained here if missing, before any worker
+            load_task(TASKS / f"{task}.yaml").load().prepare()
+
+        def keep(index: int, run: dict[str, Any]) -> None:
+            _show(run)
+            if args.runs is not None:
+                with args.runs.open("a") as log:
+                    log.write(json.dumps(run, default=str) + "\n")
+
+        # seed by seed: a partial record covers every set
+        calls = [(task, seed, grasping, faults) for seed in range(args.first, args.first + args.scenes)
+                 for task, grasping, faults in SETS]
+        runs = run_calls(_scene, calls, options_from(args), on_result=keep)
     figures = report(runs)
     if args.json:
         print(json.dumps({**figures, "runs": runs}, indent=2, default=str))
