@@ -25,14 +25,13 @@ from functools import cached_property
 from pathlib import Path
 
 import numpy as np
-import open3d as o3d
 
 from joinery.perception.camera import D415, Camera, look_at
 from joinery.perception.grasping._meshfiles import read_obj
 from joinery.perception.mesh import Mesh
 from joinery.perception.noise import MAX_INCIDENCE, sigma_mm
 from joinery.perception.primitives import box, lathe
-from joinery.perception.render import Scene, ray_tensor
+from joinery.perception.render import Scene
 from joinery.se3 import Pose
 from joinery.skills.sim.scene import PEG_LENGTH, PEG_RADIUS, beam_boxes, beam_frame_in_com
 from joinery.skills.sim.world import ROBOT, SimWorld
@@ -49,6 +48,8 @@ FRAMES = 4
 """Depth frames averaged per view (the D415's temporal filter; the cell is at rest when observed)."""
 EDGE = 0.004
 """A pixel whose depth differs from a neighbour's by more than this (m) is a mixed pixel."""
+MARGIN = 2
+"""Pixels cast around each thing's projected box, beyond the one its silhouette test looks at."""
 MIN_IN_VIEW = 0.5
 """Share of a thing's corners that must lie inside some camera's image where it starts and ends."""
 
@@ -82,8 +83,8 @@ class CellCameras:
         self.cameras = tuple(Camera(intrinsics, look_at(np.array(eye), np.array(target))) for eye, target in cameras)
         v, u = np.mgrid[0:intrinsics.height, 0:intrinsics.width]
         pixels = np.stack([u.ravel(), v.ravel()], axis=1).astype(float)
-        self._rays = [(*rays, ray_tensor(*rays)) for rays in (camera.rays(pixels) for camera in self.cameras)]
-        """Per camera: ray origins and unit directions (H·W, 3) of its pixels, and both as open3d casts them."""
+        self._rays = [camera.rays(pixels) for camera in self.cameras]
+        """Per camera: ray origins and unit directions (H·W, 3) of its pixels."""
         centre = np.stack([(u - intrinsics.cx) / intrinsics.fx, (v - intrinsics.cy) / intrinsics.fy], axis=-1)
         self._depth_per_range = 1.0 / np.sqrt(1.0 + np.square(centre).sum(axis=-1))
         """z-depth of a pixel per metre along its ray."""
@@ -145,6 +146,13 @@ class CellCameras:
 
     def capture(self, world: SimWorld, rng: np.random.Generator) -> list[CellView]:
         """A noisy view from every camera of the cell as it is now."""
+        scene, owner, corners = self._scene(world)
+        return [self._view(scene, owner, camera, rays, _near_things(camera, corners), rng)
+                for camera, rays in zip(self.cameras, self._rays, strict=True)]
+
+    def _scene(self, world: SimWorld) -> tuple[Scene, np.ndarray, list[np.ndarray]]:
+        """The cell as it is now to cast rays at; the thing each of its parts belongs to (-1: the base
+        beam's and the robot's), and the corners (8, 3) of each thing's box."""
         parts = [self.meshes[name].transformed(world.pose(name).matrix()) for name in self.things]
         owner = np.concatenate([np.full(len(m.part_names), i) for i, m in enumerate(parts)])
         base = self.task.assembly.base
@@ -152,22 +160,26 @@ class CellCameras:
         joined = Mesh.joined([*parts, *unlabelled])
         owner = np.concatenate([owner, np.full(sum(len(m.part_names) for m in unlabelled), -1)])
         scene = Scene(joined, np.eye(4), np.full((len(joined.part_names), 3), 0.7))
-        return [self._view(scene, owner, camera, rays, rng) for camera, rays in zip(self.cameras, self._rays,
-                                                                                   strict=True)]
+        return scene, owner, [_box_corners(part.vertices) for part in parts]
 
-    def _view(self, scene: Scene, owner: np.ndarray, camera: Camera,
-              rays: tuple[np.ndarray, np.ndarray, o3d.core.Tensor], rng: np.random.Generator) -> CellView:
-        origins, directions, cast = rays
-        hits = scene.cast_rays(cast)
+    def _view(self, scene: Scene, owner: np.ndarray, camera: Camera, rays: tuple[np.ndarray, np.ndarray],
+              cast: np.ndarray, rng: np.random.Generator) -> CellView:
+        """The view through ``camera``, casting the rays of the pixels ``cast`` (flat indices: every
+        pixel that may show a thing, and its neighbours)."""
+        origins, directions = rays
+        hits = scene.cast(origins[cast], directions[cast])
         shape = self._depth_per_range.shape
         hit = np.isfinite(hits["t"])
-        depth = np.where(hit, hits["t"], 0.0).reshape(shape) * self._depth_per_range
+        depth = np.zeros(shape)  # the true depth; 0 where nothing returned, or no ray was cast
+        depth.ravel()[cast] = np.where(hit, hits["t"], 0.0) * self._depth_per_range.ravel()[cast]
         noise = rng.standard_normal(shape).ravel()  # drawn for every pixel: the same noise whatever is in view
         # only the pixels on things are wanted (not the table, the base beam or the robot)
-        seen = np.flatnonzero(hit & scene.is_object(hits["geometry"]) & ~_silhouettes(depth).ravel())
-        body = owner[scene.mesh.parts[hits["triangle"][seen]]]
-        seen, body = seen[body >= 0], body[body >= 0]
-        incidence = np.arccos(np.clip(np.abs(np.einsum("ij,ij->i", directions[seen], hits["normal"][seen])), 0.0, 1.0))
+        local = np.flatnonzero(hit & scene.is_object(hits["geometry"]) & ~_silhouettes(depth).ravel()[cast])
+        body = owner[scene.mesh.parts[hits["triangle"][local]]]
+        local, body = local[body >= 0], body[body >= 0]
+        seen = cast[local]
+        incidence = np.arccos(np.clip(np.abs(np.einsum("ij,ij->i", directions[seen], hits["normal"][local])), 0.0,
+                                      1.0))
         true = depth.ravel()[seen]
         # the mean of FRAMES frames: 1/sqrt(FRAMES) of one frame's noise
         sigma = sigma_mm(true * 1000.0, incidence, camera.intrinsics.fx) / 1000.0 / np.sqrt(FRAMES)
@@ -177,6 +189,28 @@ class CellCameras:
         shown, depths = seen[returned][order], noisy[returned][order]
         points = origins[shown] + directions[shown] * (depths / self._depth_per_range.ravel()[shown])[:, None]
         return CellView(camera, body[returned][order], points)
+
+
+def _box_corners(vertices: np.ndarray) -> np.ndarray:
+    """The 8 corners (8, 3) of the axis-aligned box around ``vertices``."""
+    low, high = vertices.min(axis=0), vertices.max(axis=0)
+    return np.array([[x, y, z] for x in (low[0], high[0]) for y in (low[1], high[1]) for z in (low[2], high[2])])
+
+
+def _near_things(camera: Camera, corners: list[np.ndarray]) -> np.ndarray:
+    """The pixels (flat indices, in order) that may show a thing whose box has ``corners``, with
+    ``MARGIN`` pixels around (a pixel's silhouette test looks at its neighbours); the whole image
+    for a box that reaches behind the camera."""
+    k = camera.intrinsics
+    near = np.zeros((int(k.height), int(k.width)), dtype=bool)
+    for box_corners in corners:
+        uv, z = camera.project(box_corners)
+        if np.any(z <= 0.0):
+            near[:] = True
+            break
+        (u0, v0), (u1, v1) = np.floor(uv.min(axis=0)) - MARGIN, np.ceil(uv.max(axis=0)) + MARGIN
+        near[max(int(v0), 0):max(int(v1) + 1, 0), max(int(u0), 0):max(int(u1) + 1, 0)] = True
+    return np.flatnonzero(near)
 
 
 def _in_image(camera: Camera, points: np.ndarray) -> np.ndarray:

@@ -57,6 +57,25 @@ def test_two_beams_within_a_millimetre_and_a_degree_and_a_half_and_a_peg_within_
                 assert 0 < estimate.position_sigma < 0.001 and 0 < estimate.angle_sigma < np.radians(1)
 
 
+def test_casting_only_the_rays_near_things_gives_the_view_every_ray_gives(d1):
+    """A beam at its target, the others at their inputs: each camera's view, cast
+    near the things only, holds the same points, bit for bit, as the view of every pixel's ray."""
+    with _settled(d1) as world:
+        graph = d1.graph
+        world.set_pose("b4", graph.object_poses[("b4", graph.owned("b4", LocationKind.TARGET))])
+        for _ in range(60):
+            world.step()
+        cameras = CellCameras(d1)
+        near = cameras.capture(world, np.random.default_rng(3))
+        every = np.arange(len(cameras._depth_per_range.ravel()))
+        scene, owner, _ = cameras._scene(world)
+        rng = np.random.default_rng(3)
+        for view, camera, rays in zip(near, cameras.cameras, cameras._rays, strict=True):
+            whole = cameras._view(scene, owner, camera, rays, every, rng)
+            assert np.array_equal(view.labels, whole.labels) and np.array_equal(view.world_points, whole.world_points)
+            assert len(view.labels) > 0
+
+
 def test_too_few_points_give_no_estimate(d1):
     model = ModelCloud.of(CellCameras(d1).meshes["b4"], 0.003, np.random.default_rng(0))
     assert register(model, np.zeros((5, 3)), np.eye(4)) is None
