@@ -67,12 +67,15 @@ class SweepSpec:
 
     @staticmethod
     def of(config: TaskConfig) -> SweepSpec:
-        settings = {k: v for k, v in config.as_dict().items() if k not in ("seed", "output")}
+        """The spec of a sweep of ``config`` (the task file however it was named: its contents count)."""
+        settings = {k: v for k, v in config.as_dict().items() if k not in ("path", "seed", "output")}
         digest = hashlib.sha256(json.dumps(settings, sort_keys=True, default=str).encode())
+        if config.path is not None:
+            digest.update(b"task file\0" + config.path.read_bytes())
         for path in sorted(_named_files(settings)):
             digest.update(path.encode() + b"\0" + Path(path).read_bytes())
-        return SweepSpec(task=str(config.path or config.task.as_dict()), digest=digest.hexdigest(),
-                         faults=dict(config.faults), gif=config.simulation.gif)
+        return SweepSpec(task=str(config.path.resolve() if config.path else config.task.as_dict()),
+                         digest=digest.hexdigest(), faults=dict(config.faults), gif=config.simulation.gif)
 
     def differences(self, other: SweepSpec) -> list[str]:
         """Why a sweep of ``other`` cannot continue this one (empty: it can)."""

@@ -45,6 +45,7 @@ def test_the_spec_changes_with_the_faults_and_with_a_file_the_task_names(task_co
     config = load_task(task_copy)
     spec = SweepSpec.of(config)
     assert spec == SweepSpec.of(replace(config, seed=5, output=task_copy.parent / "elsewhere"))
+    assert spec == SweepSpec.of(load_task(task_copy.parent / ".." / task_copy.parent.name / "d1.yaml"))  # named so
     assert spec.differences(SweepSpec.of(replace(config, faults={"fasten": 0.3}))) == [
         "faults {'fasten': 0.3} differ from the sweep's {}"]
     xml = task_copy.parent / "d1.xml"
