@@ -50,6 +50,7 @@ def serial(seeds: int, faults: dict[str, float], scratch: Path) -> dict:
     outcomes = [run_episode(config, s, seed_directory(scratch / "serial", s)) for s in range(seeds)]
     return {"mode": "serial", "wall_seconds": time.monotonic() - started,
             "episode_seconds": [o.seconds for o in outcomes], "statuses": [o.status for o in outcomes],
+            "short": {o.seed: _why(o.summary, o.error) for o in outcomes if o.status != "complete"},
             "overhead_seconds_median": 0.0,
             "worker_memory_mb_max": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
 
@@ -66,8 +67,17 @@ def swept(seeds: int, faults: dict[str, float], workers: int, scratch: Path) -> 
     return {"mode": f"ray, {workers} worker{'s' * (workers > 1)}", "workers": workers, "wall_seconds": wall,
             "episode_seconds": [entries[s].outcome.seconds for s in range(seeds)],  # type: ignore[union-attr]
             "statuses": [entries[s].state.value for s in range(seeds)],
+            "short": {s: _why(e.outcome.summary, e.outcome.error) for s, e in entries.items()
+                      if e.outcome is not None and e.state.value != "complete"},
             "overhead_seconds_median": figures["overhead_seconds_median"],
             "worker_memory_mb_max": figures["worker_memory_mb_max"]}
+
+
+def _why(summary: dict | None, error: str | None) -> str:
+    """Why an episode did not complete, in a few words."""
+    if summary is None:
+        return str(error)
+    return f"{summary['status']}: {summary['reason']}"
 
 
 def ray_start(times: int = 3) -> dict:
@@ -127,6 +137,9 @@ def main() -> None:
     widths = [max(len(r[i]) for r in rows) for i in range(len(header))]
     for row in rows:
         print("  ".join(c.rjust(w) for c, w in zip(row, widths, strict=True)))
+    for mode in modes:
+        for seed, why in mode["short"].items():
+            print(f"{mode['mode']}: seed {seed} did not complete ({why})")
     print(f"Ray: start {start['start_seconds']:.2f} s, shut-down {start['shutdown_seconds']:.2f} s (medians of 3)")
     print(f"projected from {widest['mode']}'s episode times, overhead and the start, as speedup over serial: "
           + ", ".join(f"{w} workers {s:.1f}x" for w, s in projection.items()))
