@@ -29,16 +29,22 @@ def _settled(task: BeamTask, seconds: float = 0.5) -> SimWorld:
     return world
 
 
+def _b4_at_its_target(task: BeamTask) -> SimWorld:
+    """D1 settled with b4 at its target, the other beams and the pegs at their inputs."""
+    world = _settled(task)
+    graph = task.graph
+    world.set_pose("b4", graph.object_poses[("b4", graph.owned("b4", LocationKind.TARGET))])
+    for _ in range(60):
+        world.step()
+    return world
+
+
 def test_two_beams_within_a_millimetre_and_a_degree_and_a_half_and_a_peg_within_three_millimetres(d1):
     """A beam at its target and one at its input, and a peg at its input, registered from 4 mm
     and 3 mm off, from one view of each camera. Over eight noise draws a beam's single-view angle
     error ran 0.1 to 1.5°, and the peg, some 50 points at the input, 1.2 to 6.5 mm off; the
     observer averages views and believes a thing moved only when two views agree."""
-    with _settled(d1) as world:
-        graph = d1.graph
-        world.set_pose("b4", graph.object_poses[("b4", graph.owned("b4", LocationKind.TARGET))])
-        for _ in range(60):
-            world.step()
+    with _b4_at_its_target(d1) as world:
         cameras = CellCameras(d1)
         views = cameras.capture(world, np.random.default_rng(1))
         rng = np.random.default_rng(0)
@@ -60,11 +66,7 @@ def test_two_beams_within_a_millimetre_and_a_degree_and_a_half_and_a_peg_within_
 def test_casting_only_the_rays_near_things_gives_the_view_every_ray_gives(d1):
     """A beam at its target, the others at their inputs: each camera's view, cast
     near the things only, holds the same points, bit for bit, as the view of every pixel's ray."""
-    with _settled(d1) as world:
-        graph = d1.graph
-        world.set_pose("b4", graph.object_poses[("b4", graph.owned("b4", LocationKind.TARGET))])
-        for _ in range(60):
-            world.step()
+    with _b4_at_its_target(d1) as world:
         cameras = CellCameras(d1)
         near = cameras.capture(world, np.random.default_rng(3))
         every = np.arange(len(cameras._depth_per_range.ravel()))
