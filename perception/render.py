@@ -35,11 +35,6 @@ class View:
     rgb: np.ndarray
 
 
-def ray_tensor(origins: np.ndarray, directions: np.ndarray) -> o3d.core.Tensor:
-    """Rays (N, 3 origins and directions) as the float32 (N, 6) tensor open3d casts."""
-    return tensor(np.concatenate([origins, directions], axis=1).astype(np.float32))
-
-
 class Scene:
     """An object mesh placed in the world by ``pose`` (4x4), optionally on a table top at z = 0."""
 
@@ -56,10 +51,7 @@ class Scene:
     def cast(self, origins: np.ndarray, directions: np.ndarray) -> dict[str, np.ndarray]:
         """Cast rays (N, 3): hit distance in units of the direction's length, geometry id,
         triangle id and the hit triangle's unit normal."""
-        return self.cast_rays(ray_tensor(origins, directions))
-
-    def cast_rays(self, rays: o3d.core.Tensor) -> dict[str, np.ndarray]:
-        """``cast`` of rays made by ``ray_tensor`` (made once for rays cast again and again)."""
+        rays = tensor(np.concatenate([origins, directions], axis=1).astype(np.float32))
         hits = self._raycaster.cast_rays(rays)
         return {"t": hits["t_hit"].numpy(), "geometry": hits["geometry_ids"].numpy(),
                 "triangle": hits["primitive_ids"].numpy(), "normal": hits["primitive_normals"].numpy()}
