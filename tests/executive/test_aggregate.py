@@ -56,3 +56,10 @@ def test_a_sweep_with_nothing_ended_has_empty_figures():
     figures = aggregate({0: SeedEntry(), 1: SeedEntry()})
     assert figures["ran"] == 0 and figures["completion_fraction"] is None and figures["replans_median"] is None
     assert "0/0 = -" in render("d1", figures)
+
+
+def test_a_seed_stopped_while_it_ran_again_does_not_count_its_earlier_outcome():
+    earlier = _entry(0, "error", 10.0)
+    figures = aggregate({0: SeedEntry(state=SeedState.PENDING, attempts=2, outcome=earlier.outcome),
+                         1: _entry(1, "complete", 10.0)})
+    assert figures["ran"] == 1 and figures["complete"] == 1 and figures["states"]["pending"] == 1
