@@ -54,32 +54,29 @@ THESIS_COMPLETION, THESIS_SECONDS = 0.84, 580.0
 """Thesis Fig. 26: on average 84 % of the Easy assemblies completed in 580 s of planning and execution."""
 
 
-def _run(task: Path, out: Path, observation: str | None, seed: int = 0, faults: dict[str, float] | None = None,
-         gif: bool = False) -> dict:
+def _episode(task: Path, observation: str | None, seed: int = 0, faults: dict[str, float] | None = None,
+             gif: bool = False) -> dict:
+    """One run of ``task`` and its figures, its record in a scratch directory of its own (it may run
+    in a Ray worker)."""
     config = load_task(task)
-    config = replace(config, output=out, seed=seed, simulation=replace(config.simulation, gif=gif),
-                     task=replace(config.task, observation=observation or config.task.observation),
-                     **({"faults": faults} if faults is not None else {}))
-    summary = run_task(config).as_dict()
+    with tempfile.TemporaryDirectory() as scratch:
+        out = Path(scratch) / "run"
+        config = replace(config, output=out, seed=seed, simulation=replace(config.simulation, gif=gif),
+                         task=replace(config.task, observation=observation or config.task.observation),
+                         **({"faults": faults} if faults is not None else {}))
+        summary = run_task(config).as_dict()
+        events = list(read_events(out / "events.jsonl"))
     summary["task"] = task.stem
     summary["realtime_factor"] = summary["sim_seconds"] / max(summary["wall_seconds"], 1e-9)
     estimates = summary.get("audit", {}).get("pose_estimates", {})
     summary["beam_mm"] = estimates.get("beam_position_mm_median", float("nan"))
     summary["beam_deg"] = estimates.get("beam_angle_deg_median", float("nan"))
     summary["peg_mm"] = estimates.get("peg_position_mm_median", float("nan"))
-    events = list(read_events(out / "events.jsonl"))
     summary["knocks"] = _knocks(events)
     summary["seen_misaligned"] = summary["knocks"]["seen"]
     summary["curve"] = _completion_curve(events, summary.get("connections_total", 0))
     summary["faults_injected"] = dict(Counter(e["action"].split("(")[0] for e in events if e["kind"] == "fault"))
     return summary
-
-
-def _episode(task: Path, observation: str | None, seed: int = 0, faults: dict[str, float] | None = None,
-             gif: bool = False) -> dict:
-    """``_run`` with a scratch record directory of its own (it may run in a Ray worker)."""
-    with tempfile.TemporaryDirectory() as scratch:
-        return _run(task, Path(scratch) / "run", observation, seed, faults, gif)
 
 
 def _at(curve: list[tuple[float, float]], seconds: float) -> float:

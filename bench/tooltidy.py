@@ -60,20 +60,17 @@ SUITED_HANDLE = 0.8
 
 
 def _scene(task: str, seed: int, grasping: str = "task", faults: dict[str, float] | None = None) -> dict[str, Any]:
-    """``_run`` with a scratch record directory of its own (it may run in a Ray worker)."""
-    with tempfile.TemporaryDirectory() as scratch:
-        return _run(task, seed, Path(scratch) / "run", grasping, faults)
-
-
-def _run(task: str, seed: int, out: Path, grasping: str = "task", faults: dict[str, float] | None = None
-         ) -> dict[str, Any]:
+    """One seeded scene of ``task`` and its grasps, its record in a scratch directory of its own (it
+    may run in a Ray worker)."""
     config = load_task(TASKS / f"{task}.yaml")
     settings = replace(config.task, instance_set=seed % INSTANCE_SETS, grasping=grasping)
-    config = replace(config, task=settings, output=out, seed=seed, faults=faults or {},
-                     simulation=replace(config.simulation, gif=False))
-    summary = run_task(config).as_dict()
+    with tempfile.TemporaryDirectory() as scratch:
+        out = Path(scratch) / "run"
+        config = replace(config, task=settings, output=out, seed=seed, faults=faults or {},
+                         simulation=replace(config.simulation, gif=False))
+        summary = run_task(config).as_dict()
+        events = [e for e in read_events(out / "events.jsonl") if e["kind"] == "action_end"]
     summary.setdefault("audit", {"tools_stowed": 0, "handovers_done": 0, "tools": {}, "identified": {}})
-    events = [e for e in read_events(out / "events.jsonl") if e["kind"] == "action_end"]
     return {"task": task, "seed": seed, "grasping": grasping, "faulty": bool(faults), **summary, **_grasps(events)}
 
 

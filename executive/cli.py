@@ -15,8 +15,8 @@ from typing import TYPE_CHECKING, Any
 
 from joinery.errors import ConfigError, InputError, JoineryError
 
+from .cluster import ClusterOptions
 from .cluster import add_arguments as add_cluster_arguments
-from .cluster import options_from
 
 if TYPE_CHECKING:
     from joinery.plugins import PluginHost
@@ -63,8 +63,7 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--out", metavar="DIR", help="write the run record to DIR (default: the task's output)")
     run.add_argument("--seed", type=int, help="random seed of the world and the faults")
     run.add_argument("--gui", action="store_true", help="open the pybullet GUI")
-    run.add_argument("--faults", nargs="+", action="extend", default=[], metavar="SKILL=P",
-                     help="make actions of SKILL fail with probability P (0..1)")
+    _fault_arguments(run)
 
     sweep = commands.add_parser("sweep", help="run a task once per seed on Ray, resumably",
                                 description="Run one episode of TASK per seed as a Ray task: a local Ray on "
@@ -76,8 +75,7 @@ def _parser() -> argparse.ArgumentParser:
     _task_arguments(sweep)
     sweep.add_argument("--seeds", metavar="SEEDS", help="seeds to run: 0-99, 7 or 0-9,20,30-39 (to resume: "
                                                          "the sweep's, unless more are given)")
-    sweep.add_argument("--faults", nargs="+", action="extend", default=[], metavar="SKILL=P",
-                       help="make actions of SKILL fail with probability P (0..1)")
+    _fault_arguments(sweep)
     add_cluster_arguments(sweep, "a local Ray on this machine's cores, one episode per core")
     sweep.add_argument("--out", metavar="DIR", help="the sweep's directory (default runs/sweep-TASK)")
     sweep.add_argument("--resume", action="store_true", help="continue the sweep in DIR: run the seeds that are "
@@ -147,6 +145,11 @@ def _task_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--beams", help="beam-set XML file (only with an assembly file)")
 
 
+def _fault_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--faults", nargs="+", action="extend", default=[], metavar="SKILL=P",
+                        help="make actions of SKILL fail with probability P (0..1)")
+
+
 def _task_config(args: argparse.Namespace) -> TaskConfig:
     """The task named on the command line, with its overrides (``ConfigError`` on bad input)."""
     from .config import Overrides, load_task, parse_faults, task_for
@@ -193,11 +196,10 @@ def _sweep(args: argparse.Namespace) -> int:
     from .sweep import SweepRequest, parse_seeds, run_sweep
 
     seeds = parse_seeds(args.seeds) if args.seeds else None
-    cluster = options_from(args, always=True)
+    cluster = ClusterOptions.of(args)
     config = _task_config(args)
     config = replace(config, simulation=replace(config.simulation, gif=args.gif))
     out = Path(args.out) if args.out else Path("runs") / f"sweep-{config.name}"
-    assert cluster is not None
     figures = run_sweep(SweepRequest(config=config, out=out, seeds=seeds, resume=args.resume, cluster=cluster))
     from .aggregate import render
 

@@ -49,6 +49,12 @@ class ClusterOptions:
     log_to_driver: bool = False
     """Show the workers' output and logging here (off: it stays in Ray's session logs)."""
 
+    @staticmethod
+    def of(arguments: argparse.Namespace) -> ClusterOptions:
+        """The options of parsed ``add_arguments`` (the workers' output shown with ``-v``)."""
+        return ClusterOptions(workers=arguments.workers, address=arguments.address,
+                              log_to_driver=getattr(arguments, "verbose", 0) > 0)
+
     def problems(self) -> list[str]:
         """What is wrong with the options, as a command line's problems."""
         if self.workers is not None and self.workers < 1:
@@ -184,12 +190,11 @@ def add_arguments(parser: argparse.ArgumentParser, without: str) -> None:
                                                           "auto) instead of a local Ray")
 
 
-def options_from(arguments: argparse.Namespace, always: bool = False) -> ClusterOptions | None:
-    """The ``ClusterOptions`` of parsed ``add_arguments`` (None: neither given and not ``always``)."""
-    if not always and arguments.workers is None and arguments.address is None:
+def options_from(arguments: argparse.Namespace) -> ClusterOptions | None:
+    """The ``ClusterOptions`` of parsed ``add_arguments``; None (in this process) when neither is given."""
+    if arguments.workers is None and arguments.address is None:
         return None
-    return ClusterOptions(workers=arguments.workers, address=arguments.address,
-                          log_to_driver=getattr(arguments, "verbose", 0) > 0)
+    return ClusterOptions.of(arguments)
 
 
 def run_calls(function: Callable[..., Any], calls: Sequence[tuple[Any, ...]], options: ClusterOptions | None = None,

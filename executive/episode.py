@@ -31,8 +31,6 @@ class EpisodeOutcome:
     traceback: str | None = None
     host: str = ""
     pid: int = 0
-    started: float = 0.0
-    """Wall clock (``time.time()``) when the worker began the episode."""
     seconds: float = 0.0
     """Wall seconds of the whole episode in the worker: loading the task and building the world too."""
     max_rss_mb: float = 0.0
@@ -55,7 +53,7 @@ def run_episode(config: TaskConfig, seed: int, out: Path) -> EpisodeOutcome:
     """Run ``config``'s task with ``seed``, its record in ``out``; an exception (but Ctrl-C) is an outcome."""
     from .run import run_task  # the simulation stack loads in the worker, not in the sweep's driver
 
-    started, clock = time.time(), time.monotonic()
+    clock = time.monotonic()
     summary: dict[str, Any] | None = None
     error = trace = None
     try:
@@ -63,5 +61,5 @@ def run_episode(config: TaskConfig, seed: int, out: Path) -> EpisodeOutcome:
     except Exception as exc:
         error, trace = f"{type(exc).__name__}: {exc}", traceback.format_exc()
     return EpisodeOutcome(seed=seed, summary=summary, error=error, traceback=trace, host=platform.node(),
-                          pid=os.getpid(), started=started, seconds=round(time.monotonic() - clock, 3),
+                          pid=os.getpid(), seconds=round(time.monotonic() - clock, 3),
                           max_rss_mb=round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, 1))

@@ -26,6 +26,7 @@ from joinery.errors import ConfigError
 
 from .config import TaskConfig
 from .episode import EpisodeOutcome
+from .output import replace_text
 
 log = logging.getLogger(__name__)
 
@@ -59,7 +60,7 @@ class SweepSpec:
     """What a resumed sweep must share with the one it continues."""
 
     task: str
-    """The task file (or assembly file) as given."""
+    """The task file's absolute path (a task given by its assembly file: the task's settings)."""
     digest: str
     """sha256 of the task's settings (but seed and output) and of every file they name."""
     faults: dict[str, float]
@@ -180,11 +181,7 @@ class Manifest:
                 "counts": self.counts(), "seeds": {str(s): e.as_dict() for s, e in sorted(self.seeds.items())}}
 
     def save(self, directory: Path) -> Path:
-        path = Path(directory) / MANIFEST
-        partial = path.with_name(f".{MANIFEST}.partial")
-        partial.write_text(json.dumps(self.as_dict(), indent=1) + "\n", encoding="utf-8")
-        partial.replace(path)
-        return path
+        return replace_text(Path(directory) / MANIFEST, json.dumps(self.as_dict(), indent=1) + "\n")
 
     @staticmethod
     def load(directory: Path, code_version: str) -> Manifest:

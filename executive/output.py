@@ -45,6 +45,15 @@ def record_problems(label: str, out: Path, marker: str, what: str) -> list[str]:
     return directory_problems(label, out)
 
 
+def replace_text(path: Path, text: str) -> Path:
+    """Write ``text`` to ``path`` through a sibling ``.partial`` file and a rename: never half a
+    file under the real name."""
+    partial = path.with_name(f".{path.name}.partial")
+    partial.write_text(text, encoding="utf-8")
+    partial.replace(path)
+    return path
+
+
 def fresh_directory(out: Path, state: str) -> Path:
     """An empty sibling of ``out`` for a record being written (its parents made)."""
     fresh = out.parent / f".{out.name}.{state}-{os.getpid()}"

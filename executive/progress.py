@@ -44,9 +44,8 @@ class SweepProgress:
             self.bar.update(1)
             self._show()
             return
-        summary = outcome.summary or {}
-        how = (f"{summary.get('replans', 0)} replans, {summary.get('wall_seconds', 0):.1f} s" if outcome.summary
-               else outcome.error)
+        summary = outcome.summary
+        how = f"{summary['replans']} replans, {summary['wall_seconds']:.1f} s" if summary else outcome.error
         print(f"[{self.done}/{self.total}] seed {outcome.seed}: {outcome.status} ({how}); {self._tally()}",
               file=self.stream, flush=True)
 

@@ -31,7 +31,7 @@ from typing import Any, TextIO
 
 from joinery.errors import ConfigError
 
-from .output import fresh_directory, move_into_place, record_problems
+from .output import fresh_directory, move_into_place, record_problems, replace_text
 
 log = logging.getLogger(__name__)
 
@@ -223,9 +223,7 @@ class RunRecord:
         return self._write(self.summary_path, summary.as_dict() if isinstance(summary, Summary) else summary)
 
     def _write(self, path: Path, data: object) -> Path:
-        partial = path.with_suffix(".json.partial")
-        partial.write_text(_dump(data, indent=2) + "\n", encoding="utf-8")
-        partial.replace(path)  # never a half-written file under the real name
+        replace_text(path, _dump(data, indent=2) + "\n")
         log.debug("wrote %s", path)
         return path
 

@@ -29,7 +29,7 @@ from .cluster import CallFailure, Cluster, ClusterOptions
 from .config import TaskConfig
 from .episode import EpisodeOutcome, run_episode
 from .manifest import ENDED, MANIFEST, Manifest, SweepSpec, code_version
-from .output import record_problems
+from .output import record_problems, replace_text
 from .progress import SweepProgress
 from .run import check_skills
 
@@ -154,9 +154,5 @@ def _lost(seed: int, failure: CallFailure) -> EpisodeOutcome:
 def write_figures(out: Path, manifest: Manifest) -> dict[str, Any]:
     """Write ``sweep.json`` (the figures, and the manifest as it stands) and return the figures."""
     figures = aggregate(manifest.seeds)
-    path = out / FIGURES
-    partial = path.with_name(f".{FIGURES}.partial")
-    partial.write_text(json.dumps({"figures": figures, "manifest": manifest.as_dict()}, indent=1) + "\n",
-                       encoding="utf-8")
-    partial.replace(path)
+    replace_text(out / FIGURES, json.dumps({"figures": figures, "manifest": manifest.as_dict()}, indent=1) + "\n")
     return figures
