@@ -6,7 +6,11 @@ at most ``slots`` at once, handing results back as they finish. A worker that di
 retried by Ray (``RETRIES``); a call that raises, or whose worker died every time, comes
 back as a ``CallFailure`` with its error and traceback. Ctrl-C cancels what is running
 (each call gets a ``KeyboardInterrupt`` and ``STOP_GRACE`` seconds to finish its record,
-then its worker is killed) and the ``KeyboardInterrupt`` goes on to the caller.
+then its worker is killed) and the ``KeyboardInterrupt`` goes on to the caller. SIGTERM
+does the same and raises ``signals.Terminated``: Ray's own handler, which made SIGTERM
+``sys.exit`` out of the driver with the calls still running (and the driver abort in Ray's
+shut-down), is replaced as soon as Ray is up, and the handler from before Ray is put back
+when it is shut down. A local Ray gets at most one worker per core of this machine.
 
 ``run_calls`` is the benchmarks' form: every result in call order (a failure raises), in this
 process one after another when no ``ClusterOptions`` are given.
@@ -18,14 +22,19 @@ import argparse
 import logging
 import os
 import re
+import signal
 import socket
+import threading
 import time
+from collections import deque
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
-from types import TracebackType
+from types import FrameType, TracebackType
 from typing import Any
 
 from joinery.errors import ClusterError, ConfigError
+
+from .signals import Terminated
 
 log = logging.getLogger(__name__)
 
@@ -59,9 +68,20 @@ class ClusterOptions:
         """What is wrong with the options, as a command line's problems."""
         if self.workers is not None and self.workers < 1:
             return [f"--workers {self.workers}: must be at least 1"]
+        cores = local_cores()
+        if self.workers is not None and self.address is None and self.workers > cores:
+            return [f"--workers {self.workers}: this machine has {cores} cores and a local Ray runs one call per "
+                    f"core, so at most --workers {cores} (more runs on a cluster: --address)"]
         if self.address is not None and not self.address.strip():
             return ["--address: expected host:port of a Ray cluster's head (or auto)"]
         return []
+
+
+def local_cores() -> int:
+    """The cores this process may run on (its CPU affinity: a container's share, not the host's)."""
+    if hasattr(os, "sched_getaffinity"):
+        return len(os.sched_getaffinity(0))
+    return os.cpu_count() or 1
 
 
 @dataclass(frozen=True)
@@ -84,6 +104,10 @@ class Cluster:
         """How many calls run at once."""
         self.start_seconds = 0.0
         """Wall seconds ``ray.init`` took."""
+        self._sigterm: Any = None
+        """The SIGTERM handler from before Ray, put back at the end."""
+        self.terminated = False
+        """SIGTERM came while Ray was up."""
 
     def __enter__(self) -> Cluster:
         import ray  # Ray loads only when calls are to run on it
@@ -94,12 +118,21 @@ class Cluster:
         settings: dict[str, Any] = {"include_dashboard": False, "log_to_driver": self.options.log_to_driver,
                                     "logging_level": logging.INFO if self.options.log_to_driver else logging.ERROR}
         if self.options.address is None:
-            settings["num_cpus"] = self.options.workers or os.cpu_count() or 1
+            settings["num_cpus"] = self.options.workers or local_cores()
+        self._sigterm = signal.getsignal(signal.SIGTERM)
         try:
             ray.init(address=self.options.address, **settings)
         except ConnectionError as exc:
             raise ConfigError("command line", [f"--address {self.options.address}: no Ray cluster answers there "
                                                f"({exc})"]) from exc
+        except SystemExit as exc:  # Ray's own SIGTERM handler, there while Ray starts
+            ray.shutdown()
+            self._restore()
+            if exc.code == signal.SIGTERM:
+                raise Terminated(f"signal {signal.SIGTERM.name}") from None
+            raise
+        if threading.current_thread() is threading.main_thread():
+            signal.signal(signal.SIGTERM, self._on_sigterm)
         self.start_seconds = time.monotonic() - started
         cpus = int(ray.cluster_resources().get("CPU", 1))  # type: ignore[no-untyped-call]
         self.slots = min(cpus, self.options.workers) if self.options.workers else cpus
@@ -112,7 +145,20 @@ class Cluster:
                  tb: TracebackType | None) -> None:
         import ray
 
-        ray.shutdown()
+        try:
+            ray.shutdown()
+        finally:
+            self._restore()
+
+    def _on_sigterm(self, signum: int, frame: FrameType | None) -> None:
+        """SIGTERM: ``Terminated``, and remembered (Ray makes an exception raised in a signal handler while
+        it waits a plain ``KeyboardInterrupt``)."""
+        self.terminated = True
+        raise Terminated(f"signal {signal.Signals(signum).name}")
+
+    def _restore(self) -> None:
+        if self._sigterm is not None and threading.current_thread() is threading.main_thread():
+            signal.signal(signal.SIGTERM, self._sigterm)
 
     def map_unordered(self, function: Callable[..., Any], calls: Sequence[tuple[Any, ...]],
                       on_start: Callable[[int], None] = lambda index: None) -> Iterator[tuple[int, Any]]:
@@ -121,19 +167,21 @@ class Cluster:
         import ray
 
         remote = ray.remote(num_cpus=1, max_retries=RETRIES)(function)
-        waiting = list(range(len(calls)))
+        waiting = deque(range(len(calls)))
         running: dict[Any, int] = {}
         try:
             while waiting or running:
                 while waiting and len(running) < self.slots:
-                    index = waiting.pop(0)
+                    index = waiting.popleft()
                     on_start(index)
                     running[remote.remote(*calls[index])] = index
                 done, _ = ray.wait(list(running), num_returns=1)
                 for ref in done:
                     yield running.pop(ref), _result(ref)
-        except KeyboardInterrupt:
+        except KeyboardInterrupt as stop:
             _stop(list(running))
+            if self.terminated and not isinstance(stop, Terminated):
+                raise Terminated(f"signal {signal.SIGTERM.name}") from stop
             raise
 
 

@@ -1,11 +1,18 @@
-"""Calls on a real local Ray (two CPUs): results, a call that raises, a worker that dies and is retried."""
+"""Calls on a real local Ray (two CPUs): results, a call that raises, a worker that dies and is retried,
+SIGTERM taken as Ctrl-C, no more workers than cores."""
 
 from __future__ import annotations
+
+import os
+import signal
+import threading
+import time
 
 import pytest
 
 from joinery.errors import ClusterError, ConfigError
-from joinery.executive.cluster import CallFailure, Cluster, ClusterOptions, run_calls
+from joinery.executive.cluster import CallFailure, Cluster, ClusterOptions, local_cores, run_calls
+from joinery.executive.signals import Terminated
 from tests.executive import sweep_calls
 
 TWO = ClusterOptions(workers=2)
@@ -58,6 +65,31 @@ def test_at_most_workers_calls_run_at_once():
 def test_bad_options_are_refused_before_ray_starts(options, problem):
     with pytest.raises(ConfigError, match=problem):
         Cluster(options)
+
+
+def test_more_local_workers_than_cores_are_refused_and_a_cluster_caps_calls_in_flight():
+    cores = local_cores()
+    assert ClusterOptions(workers=1000).problems() == [
+        f"--workers 1000: this machine has {cores} cores and a local Ray runs one call per core, so at most "
+        f"--workers {cores} (more runs on a cluster: --address)"]
+    assert ClusterOptions(workers=cores).problems() == []
+    assert ClusterOptions(workers=1000, address="head:6379").problems() == []
+
+
+def test_sigterm_stops_the_calls_as_ctrl_c_does_and_the_handler_from_before_ray_is_put_back(tmp_path):
+    before = signal.getsignal(signal.SIGTERM)
+
+    def terminate_once_started() -> None:
+        while not (tmp_path / "started").exists():
+            time.sleep(0.1)
+        os.kill(os.getpid(), signal.SIGTERM)
+
+    with pytest.raises(Terminated), Cluster(TWO) as cluster:  # noqa: PT012 (the signal comes while calls run)
+        threading.Thread(target=terminate_once_started, daemon=True).start()
+        for _ in cluster.map_unordered(sweep_calls.wait_for_stop, [(str(tmp_path), 120.0)]):
+            pass
+    assert (tmp_path / "stopped").exists()  # the call got its KeyboardInterrupt and finished
+    assert signal.getsignal(signal.SIGTERM) is before
 
 
 def test_an_address_where_nothing_answers_is_refused_at_once():
