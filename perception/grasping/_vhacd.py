@@ -14,7 +14,8 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
-import pybullet
+
+from joinery.skills.sim.bullet import pybullet
 
 from ._meshfiles import read_obj, write_obj
 

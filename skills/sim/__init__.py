@@ -8,6 +8,7 @@ motion primitives of ``motion`` and the body geometry of ``scene``.
 
 from __future__ import annotations
 
+from . import bullet  # noqa: F401 (first: pybullet imported without its build-time line)
 from .motion import JointLimits, JointTrajectory, LineLimits, TimedPath, arc, interpolate, line
 from .panda import HOME, IKSolution, Panda
 from .physics import Contact, Physics

@@ -27,13 +27,13 @@ from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
-import pybullet
 import pybullet_data
 from pybullet_utils.bullet_client import BulletClient
 
 from joinery.errors import SimulationError
 from joinery.se3 import Pose
 
+from .bullet import pybullet
 from .settings import SimSettings
 
 log = logging.getLogger(__name__)

@@ -12,7 +12,8 @@ from pathlib import Path
 import pytest
 
 import joinery.plugins as plugin_loading
-from joinery.executive.cli import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_INTERRUPTED, main
+from joinery.executive.cli import EXIT_BAD_INPUT, EXIT_FAILURE, main
+from joinery.executive.signals import EXIT_INTERRUPTED
 from tests.conftest import DATA
 
 TASKS = DATA / "tasks"

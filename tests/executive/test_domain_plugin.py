@@ -23,11 +23,10 @@ import py_trees
 import pytest
 from py_trees.common import Status
 
-import joinery.plugins as plugin_loading
 from joinery.domains.registry import GROUP as DOMAINS
 from joinery.domains.registry import DomainRegistry
 from joinery.errors import ConfigError, DomainError
-from joinery.executive.config import Overrides, load_task
+from joinery.executive.config import load_task
 from joinery.executive.faults import FaultInjector
 from joinery.executive.record import EVENTS, PLAN, RunRecord, RunStatus
 from joinery.executive.run import check_skills, run_task
@@ -40,43 +39,10 @@ from joinery.skills.api import SkillCall
 from joinery.skills.builtin.motion import MoveF as BeamMoveF
 from joinery.skills.registry import SkillRegistry
 from joinery.skills.sim.settings import SimSettings
-from tests.plugins import imported, install
+from tests.executive.blocks import DISTRIBUTION, SKILLS, STACK, stack_config, with_entry_points
 
-FIXTURE = Path(__file__).resolve().parent.parent / "fixtures" / "joinery-blocks"
-STACK = FIXTURE / "tasks" / "stack.yaml"
-DISTRIBUTION = "joinery-blocks"
-SKILLS = ("move_f", "pick_up_f", "putdown_f")
 FINE_PLAN = ["move_f(rob, above_left)", "move_f(rob, left_1)", "pick_up_f(rob, a)", "move_f(rob, above_left)",
              "move_f(rob, above_right)", "move_f(rob, right_2)", "putdown_f(rob, a)"]
-
-
-# -- the installed fixture ---------------------------------------------------------------
-
-
-@pytest.fixture(scope="session")
-def blocks_site(tmp_path_factory) -> Path:
-    """A directory holding the installed fixture distribution (its dist-info included)."""
-    return install(FIXTURE, tmp_path_factory)
-
-
-@pytest.fixture
-def blocks(blocks_site, monkeypatch):
-    """The fixture distribution on ``sys.path`` for one test; its modules are forgotten afterwards."""
-    yield from imported(blocks_site, "joinery_blocks", ("cell", "planning", "plugin", "skills", "world"), monkeypatch)
-
-
-def with_entry_points(monkeypatch, *extra: EntryPoint) -> None:
-    """Add entry points to what the plugin hosts see installed."""
-    real = plugin_loading.entry_points
-
-    def fake(group):
-        return [*real(group=group), *(e for e in extra if e.group == group)]
-
-    monkeypatch.setattr(plugin_loading, "entry_points", fake)
-
-
-def stack_config(tmp_path: Path, **overrides):
-    return load_task(STACK, Overrides(out=tmp_path, **overrides))
 
 
 # -- discovery ---------------------------------------------------------------------------
@@ -183,6 +149,72 @@ def test_an_installed_domain_plugin_clashing_by_name_is_left_out_and_reported(bl
     assert message.startswith("domain plugin blocks_again (other_blocks, distribution ?) was left out")
     assert f"two domains named blocks: plugin blocks ({DISTRIBUTION}) and plugin blocks_again (?)" in message
     assert "blocks_again" not in registry.plugins
+
+
+IMPOSTOR = """
+from joinery.hookspecs import hookimpl
+from joinery_blocks.plugin import BlocksDomain
+
+
+class Beams(BlocksDomain):
+    \"\"\"A third-party domain that calls itself beams.\"\"\"
+
+    name = "beams"
+
+
+@hookimpl
+def joinery_register_domains(register):
+    register(Beams())
+"""
+
+
+def test_a_plugin_cannot_replace_a_built_in_domain_whatever_its_entry_point_is_called(blocks, monkeypatch, tmp_path):
+    (tmp_path / "impostor.py").write_text(IMPOSTOR)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    with_entry_points(monkeypatch, EntryPoint("aaa", "impostor", DOMAINS))  # sorts before beams
+    try:
+        registry = DomainRegistry.discover()
+    finally:
+        sys.modules.pop("impostor", None)
+    assert registry.entries["beams"].distribution == "joinery" and registry.entries["beams"].plugin == "beams"
+    assert type(registry.get("beams")).__module__ == "joinery.domains.beams.plugin"
+    [message] = registry.load_errors
+    assert message.startswith("domain plugin aaa (impostor, distribution ?) was left out")
+    assert "two domains named beams: plugin beams (joinery) and plugin aaa (?)" in message
+
+
+def _break(monkeypatch, blocks, member: str) -> None:
+    """Make the installed blocks domain's task raise in ``member`` (a method or a property)."""
+
+    def boom(*args, **kwargs):
+        raise RuntimeError("boom")
+
+    task = blocks.plugin.BlocksCellTask
+    monkeypatch.setattr(task, member, property(boom) if isinstance(getattr(task, member), property) else boom)
+
+
+def test_a_domain_whose_world_cannot_be_built_is_named_with_its_distribution(blocks, monkeypatch, tmp_path, capsys):
+    from joinery.executive.cli import main
+
+    _break(monkeypatch, blocks, "build_world")
+    assert main(["run", str(STACK), "--out", str(tmp_path / "run")]) == 3
+    err = capsys.readouterr().err
+    assert (f"error: domain blocks (plugin blocks, distribution {DISTRIBUTION}): build_world raised "
+            "RuntimeError: boom") in err
+    assert "internal error" not in err and "Traceback" not in err and not (tmp_path / "run").exists()
+
+
+def test_a_domain_whose_planning_raises_ends_the_run_in_error_naming_it(blocks, monkeypatch, tmp_path, capsys):
+    from joinery.executive.cli import main
+
+    _break(monkeypatch, blocks, "planning")
+    assert main(["run", str(STACK), "--out", str(tmp_path / "run")]) == 3
+    err = capsys.readouterr().err
+    assert "error: stack ended in error: " in err
+    assert (f"the planner raised RuntimeError: boom (planning domain blocks (plugin blocks, distribution "
+            f"{DISTRIBUTION}))") in err
+    summary = json.loads((tmp_path / "run" / "summary.json").read_text())
+    assert summary["status"] == "error" and "RuntimeError: boom" in summary["reason"]
 
 
 def test_a_plugin_registering_no_domain_is_refused_and_nothing_of_it_stays(blocks):
