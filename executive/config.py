@@ -45,7 +45,7 @@ from joinery.domains.api import DomainTask, TaskSettings
 from joinery.domains.registry import DEFAULT, DomainRegistry
 from joinery.errors import ConfigError
 from joinery.planners.pipeline import PlanOptions
-from joinery.settings import kind, parse, read_yaml
+from joinery.settings import kind, parse, read_yaml, shown
 from joinery.skills.sim.settings import SimSettings
 
 TASK_PLANNER = PlanOptions(time_limit=60.0)
@@ -189,7 +189,8 @@ def load_task(path: Path, overrides: Overrides | None = None, domains: DomainReg
         raise ConfigError(source, [f"expected a mapping of keys at the top level, found {kind(data)}"])
     name = data.get("domain", DEFAULT)
     if not isinstance(name, str):
-        raise ConfigError(source, [f"key domain: expected a domain name (a string), found {kind(name)} ({name!r})"])
+        raise ConfigError(source, [f"key domain: expected a domain name (a string), "
+                                   f"found {kind(name)} ({shown(name)})"])
     definition = _domain(name, domains or DomainRegistry.discover(), source)
     problems = _unknown_keys(data, (*GENERIC_KEYS, *definition.keys))
     written = {k: v for k, v in data.items()

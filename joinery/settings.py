@@ -1,7 +1,9 @@
 """Settings files: one way to read YAML into frozen dataclasses, every problem named by its key.
 
 ``read_yaml`` reads a file with pyyaml's safe loader and also rejects a key given twice
-in one mapping (``safe_load`` keeps the last one silently). ``parse`` validates the data
+in one mapping (``safe_load`` keeps the last one silently), a file over ``MAX_BYTES`` and
+aliases that expand to more than ``MAX_VALUES`` values (a few hundred bytes of anchors can
+stand for billions), before building anything. ``parse`` validates the data
 into a standard-library frozen dataclass whose field types may carry ``annotated_types``
 constraints (``Annotated[float, Gt(0)]``), with pydantic::
 
@@ -34,6 +36,7 @@ from __future__ import annotations
 import datetime
 import difflib
 import json
+import reprlib
 import types
 from collections.abc import Hashable
 from dataclasses import fields, is_dataclass
@@ -47,7 +50,12 @@ from joinery.errors import ConfigError
 
 T = TypeVar("T")
 
-__all__ = ["kind", "parse", "read_yaml"]
+__all__ = ["MAX_BYTES", "MAX_VALUES", "kind", "parse", "read_yaml", "shown"]
+
+MAX_BYTES = 1 << 20
+"""Largest settings file read (bytes): a task file is a few hundred."""
+MAX_VALUES = 100_000
+"""Most values (mappings, lists, scalars) a file may hold once its aliases are expanded."""
 
 
 # -- reading ------------------------------------------------------------------------------
@@ -61,14 +69,22 @@ def read_yaml(path: Path) -> Any:
     """
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        with open(path, "rb") as file:
+            raw = file.read(MAX_BYTES + 1)
+        text = raw.decode("utf-8")
     except OSError as exc:
         raise ConfigError(str(path), [f"cannot read file: {exc.strerror or exc}"]) from exc
     except UnicodeDecodeError as exc:
         raise ConfigError(str(path), [f"not UTF-8 text: {exc.reason} at byte {exc.start}"]) from exc
+    if len(raw) > MAX_BYTES:
+        raise ConfigError(str(path), [f"the file is larger than {MAX_BYTES // 1024} KiB: not a settings file"])
     loader = _Loader(text)
     try:
-        data = loader.get_single_data()
+        node = loader.get_single_node()
+        problem = _expansion_problem(node)
+        if problem:
+            raise ConfigError(str(path), [problem])
+        data = None if node is None else loader.construct_document(node)
     except yaml.YAMLError as exc:
         raise ConfigError(str(path), [_yaml_problem(exc)]) from exc
     finally:
@@ -76,6 +92,48 @@ def read_yaml(path: Path) -> Any:
     if loader.duplicates:
         raise ConfigError(str(path), [problem for _, problem in sorted(loader.duplicates)])
     return data
+
+
+def _expansion_problem(root: yaml.Node | None) -> str | None:
+    """Why the document is too big once its aliases are expanded, or holds itself (None: neither).
+
+    The composed graph shares an anchored node among its aliases; each node's expanded size
+    is counted once (memoised), so this costs the graph's size, not the expansion's."""
+    sizes: dict[int, int] = {}
+    open_nodes: set[int] = set()
+    stack: list[tuple[yaml.Node, bool]] = [(root, False)] if root is not None else []
+    while stack:
+        node, children_done = stack.pop()
+        if id(node) in sizes:
+            continue
+        children = _children(node)
+        if children_done:
+            open_nodes.discard(id(node))
+            sizes[id(node)] = 1 + sum(sizes[id(child)] for child in children)
+            if sizes[id(node)] > MAX_VALUES:
+                line = node.start_mark.line + 1
+                return (f"line {line}: its aliases expand to more than {MAX_VALUES} values: "
+                        f"not a settings file")
+            continue
+        if id(node) in open_nodes:
+            return f"line {node.start_mark.line + 1}: a value that contains itself (an alias of its own anchor)"
+        open_nodes.add(id(node))
+        stack.append((node, True))
+        for child in children:
+            if id(child) in open_nodes:
+                return (f"line {child.start_mark.line + 1}: a value that contains itself "
+                        f"(an alias of its own anchor)")
+            if id(child) not in sizes:
+                stack.append((child, False))
+    return None
+
+
+def _children(node: yaml.Node) -> list[yaml.Node]:
+    if isinstance(node, yaml.MappingNode):
+        return [part for pair in node.value for part in pair]
+    if isinstance(node, yaml.SequenceNode):
+        return list(node.value)
+    return []
 
 
 class _Loader(yaml.SafeLoader):
@@ -182,7 +240,7 @@ def _jsonable(value: Any, loc: tuple[Any, ...], prefix: str, problems: list[str]
         return value
     key = _key(prefix, loc)
     bad.add(key)
-    problems.append(f"key {key}: unsupported value, found {kind(value)} ({_show(value)})")
+    problems.append(f"key {key}: unsupported value, found {kind(value)} ({shown(value)})")
     return None
 
 
@@ -215,15 +273,15 @@ def _problems(cls: type, exc: pydantic.ValidationError, prefix: str, bad: set[st
             problems.append(f"{_where(prefix, loc)}: {ctx.get('error', error['msg'])}")
         else:
             if error_type in _CONSTRAINTS:
-                shown = _show(found)
+                text = shown(found)
             elif error_type in ("too_short", "too_long"):
-                shown = _items(found)
+                text = _items(found)
             else:
-                shown = "null" if found is None else f"{kind(found)} ({_show(found)})"
-            if (key, shown) not in found_at:
-                found_at[(key, shown)] = []
-                problems.append((key, shown))
-            found_at[(key, shown)].append(_expected(error_type, ctx, error["msg"], at))
+                text = "null" if found is None else f"{kind(found)} ({shown(found)})"
+            if (key, text) not in found_at:
+                found_at[(key, text)] = []
+                problems.append((key, text))
+            found_at[(key, text)].append(_expected(error_type, ctx, error["msg"], at))
     return [p if isinstance(p, str) else
             f"{_where(p[0], ())}: expected {' or '.join(dict.fromkeys(found_at[p]))}, found {p[1]}"
             for p in problems]
@@ -284,8 +342,8 @@ def _count(n: int) -> str:
 
 def _items(found: object) -> str:
     if not isinstance(found, list):
-        return f"{kind(found)} ({_show(found)})"
-    return f"{_count(len(found))} ({_show(found)})" if found else "an empty list"
+        return f"{kind(found)} ({shown(found)})"
+    return f"{_count(len(found))} ({shown(found)})" if found else "an empty list"
 
 
 def _resolve(cls: type, loc: tuple[Any, ...]) -> tuple[tuple[Any, ...], list[str], Any, Any]:
@@ -365,6 +423,13 @@ def _where(prefix: str, loc: tuple[Any, ...]) -> str:
     return f"key {key}" if key else "the file"
 
 
-def _show(value: object, limit: int = 60) -> str:
-    text = repr(value)
+_REPR = reprlib.Repr()
+_REPR.maxlevel, _REPR.maxdict, _REPR.maxlist, _REPR.maxtuple, _REPR.maxset = 3, 4, 6, 6, 6
+_REPR.maxstring, _REPR.maxother, _REPR.maxlong = 48, 48, 40
+
+
+def shown(value: object, limit: int = 60) -> str:
+    """``value`` for a message: its repr, at most ``limit`` characters, never built whole first
+    (a shared-alias structure can stand for billions of values)."""
+    text = _REPR.repr(value)
     return text if len(text) <= limit else text[:limit - 3] + "..."

@@ -13,7 +13,7 @@ from annotated_types import Ge, Gt, MinLen
 from pydantic import AllowInfNan
 
 from joinery.errors import ConfigError, InputError
-from joinery.settings import kind, parse, read_yaml
+from joinery.settings import MAX_BYTES, MAX_VALUES, kind, parse, read_yaml, shown
 from joinery.skills.sim.settings import SimSettings
 
 
@@ -212,3 +212,62 @@ def test_a_field_written_under_an_alias_is_named_by_its_alias():
         parse(Aliased, {"frm": 0.5, "to": "x"}, "a.yaml", "range")
     assert sorted(caught.value.problems) == ["key range.to: expected a number, found a string ('x')",
                                              "unknown key range.frm (did you mean range.from?)"]
+
+
+# -- files that are too big, and aliases that stand for billions -----------------------------
+
+
+BOMB = """domain: beams
+beams:
+  assembly: &a ["lol","lol","lol","lol","lol","lol","lol","lol","lol"]
+  b: &b [*a,*a,*a,*a,*a,*a,*a,*a,*a]
+  c: &c [*b,*b,*b,*b,*b,*b,*b,*b,*b]
+  d: &d [*c,*c,*c,*c,*c,*c,*c,*c,*c]
+  e: &e [*d,*d,*d,*d,*d,*d,*d,*d,*d]
+  f: &f [*e,*e,*e,*e,*e,*e,*e,*e,*e]
+  g: &g [*f,*f,*f,*f,*f,*f,*f,*f,*f]
+  h: &h [*g,*g,*g,*g,*g,*g,*g,*g,*g]
+"""
+
+
+def test_an_alias_bomb_is_refused_before_it_is_built(tmp_path):
+    path = _file(tmp_path, BOMB)
+    assert len(BOMB) < 400  # 9 ** 8 values once expanded; line 8 (f) is the first past the bound
+    assert _problems(read_yaml, path) == [f"line 8: its aliases expand to more than {MAX_VALUES} values: "
+                                          "not a settings file"]
+
+
+def test_aliases_that_stay_small_are_read(tmp_path):
+    data = read_yaml(_file(tmp_path, "a: &point [1, 2, 3]\nb: *point\nc: [*point, *point]\n"))
+    assert data == {"a": [1, 2, 3], "b": [1, 2, 3], "c": [[1, 2, 3], [1, 2, 3]]}
+
+
+def test_a_value_that_contains_itself_is_refused(tmp_path):
+    assert _problems(read_yaml, _file(tmp_path, "top: &x\n  inner: *x\n")) == [
+        "line 1: a value that contains itself (an alias of its own anchor)"]
+
+
+def test_a_file_larger_than_a_settings_file_is_refused_unread(tmp_path):
+    path = tmp_path / "big.yaml"
+    with open(path, "w") as file:
+        file.write("x: [")
+        file.write("1," * (MAX_BYTES // 2))
+        file.write("1]\n")
+    assert _problems(read_yaml, path) == [f"the file is larger than {MAX_BYTES // 1024} KiB: not a settings file"]
+
+
+def test_a_shared_structure_is_shown_without_being_expanded():
+    value: list = ["lol"] * 9
+    for _ in range(30):  # 9 ** 30 strings, were it expanded
+        value = [value] * 9
+    text = shown(value)
+    assert len(text) <= 60 and text.startswith("[[[")
+
+
+def test_the_alias_bomb_under_a_beams_key_exits_2_at_once_through_the_command_line(tmp_path, capsys):
+    from joinery.executive.cli import main
+
+    path = _file(tmp_path, BOMB)
+    assert main(["run", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert f"{path}: 1 problem(s)" in err and "aliases expand to more than" in err and len(err) < 300
