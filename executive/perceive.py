@@ -38,7 +38,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from joinery.errors import ConfigError, InputError, PerceptionError
-from joinery.executive.output import directory_problems, fresh_directory, move_into_place, record_problems
+from joinery.executive.output import directory_problems, fresh_directory, move_into_place, record_problems, resolved
 
 if TYPE_CHECKING:
     from joinery.perception.grasping.hand import Hand
@@ -301,6 +301,7 @@ def _write_record(out: Path, names: tuple[str, ...], write: Callable[[Path], dic
     """Let ``write`` fill a fresh directory, then move its files (``names``) into ``out``
     (an earlier record's file that this one lacks goes); the files' places in ``out``."""
     fresh: Path | None = None
+    out = resolved(out)
     try:
         fresh = fresh_directory(out, "partial")
         paths = write(fresh)

@@ -11,6 +11,9 @@ A run's directory holds
 While the run goes, these are written into a fresh sibling directory
 (``.<name>.running-<pid>``), moved into place when the run ends: an earlier record in the
 same place is replaced only then, and never by a run that fails to start or is killed.
+A file that cannot be written (a full disk) does not stop the run: the record notes it
+(``unwritten``), keeps what was written and is moved into place all the same; the caller
+reports it.
 
 ``t_sim`` is simulated seconds since the world was built, ``t_wall`` wall-clock seconds
 since the record was opened.
@@ -31,7 +34,8 @@ from typing import Any, TextIO
 
 from joinery.errors import ConfigError
 
-from .output import fresh_directory, move_into_place, record_problems, replace_text
+from .output import fresh_directory, move_into_place, record_problems, replace_text, resolved
+from .signals import deferred
 
 log = logging.getLogger(__name__)
 
@@ -166,13 +170,15 @@ class RunRecord:
     """
 
     def __init__(self, out_dir: Path, sim_clock: Callable[[], float] | None = None) -> None:
-        self.out_dir = Path(out_dir)
+        self.out_dir = resolved(out_dir)
         check_output(self.out_dir)
         self.work_dir = fresh_directory(self.out_dir, "running")
         self.sim_clock = sim_clock
         self._started = time.monotonic()
         self._events: TextIO | None = open(self.work_dir / EVENTS, "w", encoding="utf-8")  # noqa: SIM115 (closed in close())
         self.count = 0
+        self.unwritten: dict[str, str] = {}
+        """Files of the record that could not be written (or not whole), and why."""
 
     def path(self, name: str) -> Path:
         """Where the record's file ``name`` is: the fresh directory while open, then its place."""
@@ -209,8 +215,12 @@ class RunRecord:
         if "t_wall" in fields:
             raise ValueError("t_wall is set by the run record, not by the caller")
         event.update(fields)
-        self._events.write(_dump(event) + "\n")
-        self._events.flush()
+        if EVENTS not in self.unwritten:
+            try:
+                self._events.write(_dump(event) + "\n")
+                self._events.flush()
+            except OSError as error:  # the events so far stay; the run goes on without more
+                self.note_unwritten(EVENTS, error)
         self.count += 1
         return event
 
@@ -223,18 +233,44 @@ class RunRecord:
         return self._write(self.summary_path, summary.as_dict() if isinstance(summary, Summary) else summary)
 
     def _write(self, path: Path, data: object) -> Path:
-        replace_text(path, _dump(data, indent=2) + "\n")
-        log.debug("wrote %s", path)
+        return self.write_file(path.name, lambda target: replace_text(target, _dump(data, indent=2) + "\n"))
+
+    def write_file(self, name: str, write: Callable[[Path], object]) -> Path:
+        """Let ``write`` make the record's file ``name`` (a picture, say); one that fails for want of
+        disk or permission is noted in ``unwritten`` and leaves no part of itself."""
+        path = self.path(name)
+        try:
+            write(path)
+        except OSError as error:
+            path.unlink(missing_ok=True)
+            self.note_unwritten(name, error)
+        else:
+            self.unwritten.pop(name, None)
+            log.debug("wrote %s", path)
         return path
+
+    def note_unwritten(self, name: str, why: OSError | str) -> None:
+        """Note that the record's file ``name`` could not be written (or not whole)."""
+        text = why if isinstance(why, str) else (why.strerror or str(why))
+        self.unwritten.setdefault(name, text)
+        log.info("cannot write %s: %s", self.path(name), text)  # the caller names every such file
+
+    def problems(self) -> list[str]:
+        """The files that could not be written, each with its place and why."""
+        return [f"cannot write {self.path(name)}: {why}" for name, why in self.unwritten.items()]
 
     def close(self) -> None:
         """Close the events file and move the record into place (replacing an earlier one)."""
         if self._events is None:
             return
-        self._events.close()
+        try:
+            self._events.close()
+        except OSError as error:
+            self.note_unwritten(EVENTS, error)
         self._events = None
         check_output(self.out_dir)  # still a record (or empty): replace it
-        move_into_place(self.work_dir, self.out_dir)
+        with deferred():
+            move_into_place(self.work_dir, self.out_dir)
         log.info("%s: %d events", self.events_path, self.count)
 
     def __enter__(self) -> RunRecord:

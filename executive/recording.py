@@ -11,16 +11,20 @@ there; at the end the process writes the GIF and reports its frames and seconds.
 world that is not posable is rendered in the run itself (:class:`InlineRecorder`).
 
 A render process that fails never stops the run: its error is returned by ``finish``
-(and logged), and the run goes on without a GIF.
+(and logged), and the run goes on without a GIF. It leaves Ctrl-C and SIGTERM to the run
+(which then calls ``finish``), writes nothing to the run's standard output or error (a
+reader of ``joinery run ... | tee log`` waits for those to close), and is killed by the
+kernel when the run dies, however it dies.
 """
 
 from __future__ import annotations
 
 import logging
 import multiprocessing
-import signal
+import os
 import time
 import traceback
+from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from multiprocessing.connection import Connection
 from pathlib import Path
@@ -33,6 +37,7 @@ from joinery.domains.api import DomainTask, Posable, World
 from joinery.skills.sim.settings import SimSettings
 
 from .report import write_gif
+from .signals import die_with_parent
 
 log = logging.getLogger(__name__)
 
@@ -49,6 +54,8 @@ class GifResult:
     frames: int
     render_seconds: float
     error: str | None = None
+    unwritten: str | None = None
+    """Why the GIF file could not be written (a full disk, say); None when that is not what failed."""
 
 
 class Recorder(Protocol):
@@ -78,14 +85,31 @@ class InlineRecorder:
     def finish(self, path: Path) -> GifResult:
         if not self.frames:
             return GifResult(None, 0, self.seconds)
-        started = time.perf_counter()
-        write_gif(self.frames, path, self.seconds_per_frame)
-        return GifResult(path, len(self.frames), self.seconds + time.perf_counter() - started)
+        return _written(self.frames, path, self.seconds_per_frame, time.perf_counter() - self.seconds)
 
 
-def _render(task: DomainTask, sim: SimSettings, seed: int, frames: Connection, results: Connection) -> None:
+def _written(frames: Sequence[np.ndarray | Image.Image], path: Path, seconds_per_frame: float,
+             started: float) -> GifResult:
+    """Write the GIF (``started``: when its rendering started, ``perf_counter``); a file that cannot
+    be written leaves no part of itself and says why."""
+    try:
+        write_gif(frames, path, seconds_per_frame)
+    except OSError as error:
+        path.unlink(missing_ok=True)
+        why = error.strerror or str(error)
+        return GifResult(None, len(frames), time.perf_counter() - started, f"cannot write {path}: {why}", why)
+    return GifResult(path, len(frames), time.perf_counter() - started)
+
+
+def _render(task: DomainTask, sim: SimSettings, seed: int, frames: Connection, results: Connection,
+            parent: int) -> None:
     """The render process: a copy of the world, posed and rendered per snapshot received."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the run's to handle; it then calls finish
+    die_with_parent()
+    if os.getppid() != parent:  # the run died before the kernel was told to end this process with it
+        os._exit(1)
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    for stream in (1, 2):
+        os.dup2(devnull, stream)
     started = time.perf_counter()
     images: list[Image.Image] = []
     size = (sim.frame_width, sim.frame_height)
@@ -99,9 +123,8 @@ def _render(task: DomainTask, sim: SimSettings, seed: int, frames: Connection, r
         finally:
             world.close()
         path = frames.recv()
-        if images:
-            write_gif(images, path, sim.frame_every)
-        results.send(GifResult(path if images else None, len(images), time.perf_counter() - started))
+        results.send(_written(images, path, sim.frame_every, started) if images else
+                     GifResult(None, 0, time.perf_counter() - started))
     except Exception:  # the run must hear why, whatever went wrong here
         results.send(GifResult(None, len(images), time.perf_counter() - started, traceback.format_exc()))
 
@@ -113,8 +136,8 @@ class RenderProcess:
         context = multiprocessing.get_context("fork")
         receive_frames, self._frames = context.Pipe(duplex=False)
         self._results, send_results = context.Pipe(duplex=False)
-        self._process = context.Process(target=_render, args=(task, sim, seed, receive_frames, send_results),
-                                        name="joinery-render", daemon=True)
+        self._process = context.Process(target=_render, name="joinery-render", daemon=True,
+                                        args=(task, sim, seed, receive_frames, send_results, os.getpid()))
         self._process.start()
         receive_frames.close()
         send_results.close()
@@ -152,7 +175,7 @@ class RenderProcess:
         self._frames.close()
         self._process.join(timeout=5)
         if self._process.is_alive():
-            self._process.terminate()
+            self._process.kill()  # it ignores SIGTERM, which is the run's
             self._process.join()
         self._results.close()
 

@@ -60,3 +60,14 @@ class PerceptionError(JoineryError):
 
 class ClusterError(JoineryError):
     """Work handed to Ray failed: a call raised, or its worker died on every try (names the call)."""
+
+
+class RecordError(JoineryError):
+    """Files of a command's record could not be written (a full disk, say): names each file and why.
+
+    What could be written stays in place; ``problems`` lists the files that are missing."""
+
+    def __init__(self, where: str, problems: list[str]):
+        self.where = where
+        self.problems = list(problems)
+        super().__init__(f"{where}: " + "; ".join(self.problems))

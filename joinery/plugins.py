@@ -6,7 +6,9 @@ the others down: a plugin that fails to import (or exits at import), whose hook
 raises, that registers something of the wrong kind, or whose name clashes with
 another, is reported once by plugin and distribution in ``load_errors`` and left
 out whole (what it registered before failing is taken back); the built-ins and the
-other plugins still load.
+other plugins still load. The built-ins (the entry points of Joinery's own distribution)
+load first, so a plugin can never replace one: a name that clashes with a built-in is
+the plugin's problem, whatever its entry point is called.
 """
 
 from __future__ import annotations
@@ -45,9 +47,18 @@ class Entry(Generic[T]):
     distribution: str
 
 
+BUILT_IN = "joinery"
+"""The distribution whose entry points are the built-ins."""
+
+
 def installed(group: str) -> list[EntryPoint]:
-    """The entry points of ``group`` in every installed distribution, sorted by name."""
-    return sorted(entry_points(group=group), key=lambda e: e.name)
+    """The entry points of ``group`` in every installed distribution: the built-ins first, then
+    the others by name."""
+    return sorted(entry_points(group=group), key=lambda e: (_distribution(e) != BUILT_IN, e.name))
+
+
+def _distribution(ep: EntryPoint) -> str:
+    return ep.dist.name if ep.dist else "?"
 
 
 class PluginHost(Generic[T]):
@@ -92,7 +103,7 @@ class PluginHost(Generic[T]):
         for ep in installed(self.group):
             if ep.name in blocked:
                 continue
-            distribution = ep.dist.name if ep.dist else "?"
+            distribution = _distribution(ep)
             where = f"{self.kind} plugin {ep.name} ({ep.value}, distribution {distribution})"
             try:
                 plugin = ep.load()
@@ -105,7 +116,7 @@ class PluginHost(Generic[T]):
                 self._report(f"{where} was left out: {exc}")
 
     def _report(self, message: str) -> None:
-        log.error("%s", message)
+        log.info("%s", message)  # the command shows load_errors once
         self.load_errors.append(message)
 
     def add(self, plugin: object, name: str, distribution: str = "local") -> None:
@@ -162,6 +173,12 @@ class PluginHost(Generic[T]):
         except KeyError:
             known = ", ".join(sorted(self.entries)) or "none"
             raise self.error(f"no {self.kind} {name} (registered: {known})") from None
+
+    def origin(self, name: str) -> str:
+        """``name`` with the plugin and distribution it comes from, for messages."""
+        entry = self.entries.get(name)
+        where = f"plugin {entry.plugin}, distribution {entry.distribution}" if entry else "not registered"
+        return f"{self.kind} {name} ({where})"
 
     def listing(self) -> list[dict[str, str]]:
         """Every item with its plugin and distribution, sorted by name."""
