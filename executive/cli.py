@@ -17,6 +17,8 @@ from joinery.errors import ConfigError, InputError, JoineryError
 
 from .cluster import ClusterOptions
 from .cluster import add_arguments as add_cluster_arguments
+from .signals import Terminated, exit_status, stop_on_sigterm
+from .streams import ReaderGone
 
 if TYPE_CHECKING:
     from joinery.plugins import PluginHost
@@ -25,15 +27,24 @@ if TYPE_CHECKING:
 
 log = logging.getLogger(__name__)
 
-EXIT_OK, EXIT_NO_PLAN, EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
-"""Every command: 0 done, 1 no plan / incomplete, 2 bad input, 3 an internal or plugin failure, 130 Ctrl-C."""
+EXIT_OK, EXIT_NO_PLAN, EXIT_BAD_INPUT, EXIT_FAILURE = 0, 1, 2, 3
+"""Every command: 0 done, 1 no plan / incomplete, 2 bad input, 3 an internal or plugin failure, 130 Ctrl-C,
+143 SIGTERM (``executive.signals``)."""
 
 
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="joinery", description=__doc__)
+    parser.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
+    verbosity = argparse.ArgumentParser(add_help=False)  # -v before or after the command
+    verbosity.add_argument("-v", "--verbose", action="count", default=argparse.SUPPRESS,
+                           help="log more (-v info, -vv debug)")
     parser.add_argument("-v", "--verbose", action="count", default=0, help="log more (-v info, -vv debug)")
-    commands = parser.add_subparsers(dest="command", required=True)
-    plan = commands.add_parser("plan", help="plan an assembly in three ASP layers")
+    subparsers = parser.add_subparsers(dest="command", required=True)
+
+    def command(name: str, **options: Any) -> argparse.ArgumentParser:
+        return subparsers.add_parser(name, parents=[verbosity], **options)
+
+    plan = command("plan", help="plan an assembly in three ASP layers")
     plan.add_argument("assembly", help="assembly XML file")
     plan.add_argument("--beams", required=True, help="beam-set XML file")
     plan.add_argument("--layers", type=int, choices=(2, 3), default=3,
@@ -55,7 +66,7 @@ def _parser() -> argparse.ArgumentParser:
     plan.add_argument("--json", action="store_true", help="print one JSON object")
     plan.add_argument("--pddl", metavar="DIR", help="also write the coarse task as PDDL domain and problem to DIR")
 
-    run = commands.add_parser("run", help="plan and build an assembly in simulation",
+    run = command("run", help="plan and build an assembly in simulation",
                               description="Run a task file (TASK.yaml), or an assembly (ASSEMBLY.xml --beams "
                                           "BEAMSET.xml) with the default settings. Exit 0: complete, "
                                           "1: incomplete, 2: bad input, 3: the run failed with an error.")
@@ -65,7 +76,7 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--gui", action="store_true", help="open the pybullet GUI")
     _fault_arguments(run)
 
-    sweep = commands.add_parser("sweep", help="run a task once per seed on Ray, resumably",
+    sweep = command("sweep", help="run a task once per seed on Ray, resumably",
                                 description="Run one episode of TASK per seed as a Ray task: a local Ray on "
                                             "this machine's cores, or the cluster at --address. Each episode's "
                                             "record goes to DIR/seed_N/; DIR/manifest.json says where each seed "
@@ -83,10 +94,10 @@ def _parser() -> argparse.ArgumentParser:
     sweep.add_argument("--gif", action="store_true", help="record each episode's GIF (off: the task file's gif "
                                                           "setting is ignored)")
 
-    tree = commands.add_parser("tree", help="print the behaviour tree of a task")
+    tree = command("tree", help="print the behaviour tree of a task")
     _task_arguments(tree)
 
-    scan = commands.add_parser("scan", help="perceive a synthetic object: pSDF surface, keypoints, frames",
+    scan = command("scan", help="perceive a synthetic object: pSDF surface, keypoints, frames",
                                description="Render noisy D415 views of an instance of CLASS, fuse them into a "
                                            "pSDF surface with per-point uncertainty, detect and triangulate its "
                                            "keypoints; write cloud.ply, keypoints.json, uncertainty.png and "
@@ -101,7 +112,7 @@ def _parser() -> argparse.ArgumentParser:
     scan.add_argument("--model", metavar="PATH", help="keypoint model file (default: the trained model for "
                                                       "CLASS, trained first when missing)")
 
-    grasp = commands.add_parser("grasp", help="plan a task grasp on a perceived object and lift it in simulation",
+    grasp = command("grasp", help="plan a task grasp on a perceived object and lift it in simulation",
                                 description="Scan an instance of CLASS, plan a grasp for TASK on the scan "
                                             "(Algorithm 1, Eq. 4-8), execute it in pybullet (approach 10 cm, "
                                             "close, lift 10 cm, hold 10 s); write heatmap.png and grasp.json "
@@ -117,7 +128,7 @@ def _parser() -> argparse.ArgumentParser:
                                                     "(default runs/grasp-CLASS-TASK-K)")
     grasp.add_argument("--model", metavar="PATH", help="keypoint model file (default: the class's trained model)")
 
-    train = commands.add_parser("train-keypoints", help="train the keypoint networks of object classes",
+    train = command("train-keypoints", help="train the keypoint networks of object classes",
                                 description="Train, save and evaluate (on held-out instances) the keypoint "
                                             "network of each CLASS. Exit 0, 2 on bad input.")
     train.add_argument("classes", nargs="+", metavar="CLASS", help="screwdriver, cup, hammer, spoon, brush or dustpan")
@@ -130,14 +141,23 @@ def _parser() -> argparse.ArgumentParser:
     train.add_argument("--eval-views", type=int, default=4, metavar="V",
                        help="full images of each held-out instance (>= 1, default 4)")
 
-    skills = commands.add_parser("skills", help="list the installed skills and the plugins that failed to load",
+    skills = command("skills", help="list the installed skills and the plugins that failed to load",
                                  description="Exit 0, or 3 when a plugin failed to load.")
     skills.add_argument("--json", action="store_true", help="print one JSON object")
 
-    domains = commands.add_parser("domains", help="list the installed task domains and the plugins that failed to load",
+    domains = command("domains", help="list the installed task domains and the plugins that failed to load",
                                   description="Exit 0, or 3 when a plugin failed to load.")
     domains.add_argument("--json", action="store_true", help="print one JSON object")
     return parser
+
+
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("joinery")
+    except PackageNotFoundError:
+        return "(not installed)"
 
 
 def _task_arguments(parser: argparse.ArgumentParser) -> None:
@@ -189,6 +209,8 @@ def _run(args: argparse.Namespace) -> int:
     width = max(map(len, data))
     for key, value in data.items():
         print(f"  {key:<{width}}  {value}")
+    if data["status"] not in ("complete", "incomplete"):
+        print(f"error: {config.name} ended in error: {data['reason']}", file=sys.stderr)
     return {"complete": EXIT_OK, "incomplete": EXIT_NO_PLAN}.get(data["status"], EXIT_FAILURE)
 
 
@@ -266,7 +288,9 @@ def _plan(args: argparse.Namespace) -> int:
                                                                else f"cannot be created: {existing} is a file")])
         if not os.access(existing, os.W_OK | os.X_OK):
             raise InputError(str(pddl), [f"--pddl {pddl}: cannot be written: no permission to write in {existing}"])
-    task = task_for("beams", {"assembly": args.assembly, "beams": args.beams}, Path.cwd()).load()
+    # planning observes nothing: the task loads as for a run that reads the truth, without the cameras' check
+    section = {"assembly": args.assembly, "beams": args.beams, "observation": "ground_truth"}
+    task = task_for("beams", section, Path.cwd()).load()
     if pddl is not None and isinstance(task, PddlExport):
         try:
             written = task.write_pddl(pddl)
@@ -303,9 +327,21 @@ def _train_keypoints(args: argparse.Namespace) -> int:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """The command line; SIGTERM is taken as Ctrl-C, and a reader that goes away stops no work."""
+    streams = sys.stdout, sys.stderr
+    sys.stdout, sys.stderr = ReaderGone(sys.stdout), ReaderGone(sys.stderr)
+    stop_on_sigterm()
+    try:
+        return _main(argv)
+    finally:
+        sys.stdout.flush()
+        sys.stdout, sys.stderr = streams
+
+
+def _main(argv: Sequence[str] | None) -> int:
     args = _parser().parse_args(argv)
     level = {0: logging.WARNING, 1: logging.INFO}.get(args.verbose, logging.DEBUG)
-    logging.basicConfig(level=level, format="%(levelname)s %(name)s: %(message)s")
+    logging.basicConfig(level=level, format="%(levelname)s %(name)s: %(message)s", force=True)
     commands = {"plan": _plan, "run": _run, "sweep": _sweep, "tree": _tree, "skills": _skills, "domains": _domains,
                 "scan": _scan, "grasp": _grasp, "train-keypoints": _train_keypoints}
     try:
@@ -316,12 +352,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except JoineryError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_FAILURE
-    except KeyboardInterrupt:
-        print("interrupted", file=sys.stderr)
-        return EXIT_INTERRUPTED
-    except BrokenPipeError:  # the reader went away (joinery skills | head): nothing more to say
-        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-        return EXIT_OK
+    except KeyboardInterrupt as stop:
+        print("terminated (SIGTERM)" if isinstance(stop, Terminated) else "interrupted", file=sys.stderr)
+        return exit_status(stop)
     except Exception as exc:  # a bug: say what and where, the traceback only when asked for (-v)
         if args.verbose:
             traceback.print_exc()

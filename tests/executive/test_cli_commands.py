@@ -135,6 +135,7 @@ def test_skills_table_and_broken_plugins(capsys, monkeypatch):
     captured = capsys.readouterr()
     assert captured.out.splitlines()[0].split() == ["skill", "domain", "plugin", "distribution"]
     assert "error: skill plugin broken (nonexistent.module" in captured.err
+    assert captured.err.count("nonexistent.module") == 1  # said once, not logged and printed
 
 
 def test_domains_json_lists_beams_and_its_distribution(capsys):
@@ -176,6 +177,23 @@ def test_console_script_skills_json():
     run = subprocess.run([str(script), "skills", "--json"], capture_output=True, text=True, timeout=120)
     assert run.returncode == 0, run.stderr
     assert "skills" in json.loads(run.stdout)
+    assert run.stderr == ""  # pybullet's build-time line included
+
+
+def test_version_is_printed(capsys):
+    with pytest.raises(SystemExit) as done:
+        main(["--version"])
+    assert done.value.code == 0 and capsys.readouterr().out.strip() == "joinery 0.1.0"
+
+
+def test_verbosity_may_follow_the_command(capsys):
+    assert main(["domains", "--json", "-v"]) == 0
+    assert "beams" in capsys.readouterr().out
+    import logging
+
+    assert logging.getLogger().level == logging.INFO
+    assert main(["-vv", "domains", "--json"]) == 0 and logging.getLogger().level == logging.DEBUG
+    assert main(["domains", "--json"]) == 0 and logging.getLogger().level == logging.WARNING
 
 
 def test_two_domains_with_one_name_are_reported_naming_both_plugins(capsys, monkeypatch):
