@@ -5,10 +5,12 @@ asks for a plan by switching on ``query(t)``; learned nogoods survive between
 horizons. No clingo symbol leaves this module: plans come back as ``Action`` values
 and states as fluent tuples.
 
-A search stops early at a ``deadline`` (``time.monotonic()`` seconds) or when a
-``cancel`` event is set from another thread: both are checked between grounding
-batches and while a solve runs (the solve is asynchronous and is cancelled through
-its handle), and the outcome says which (``TIMEOUT``, ``CANCELLED``).
+A search stops at a ``deadline`` (``time.monotonic()`` seconds) or when a ``cancel`` event
+is set from another thread, and the outcome says which (``TIMEOUT``, ``CANCELLED``). Such a
+search runs in a child process (``planners/child.py``) that is killed when it does not stop
+by itself: clingo looks at the deadline only between ground calls and while solving (the
+solve is asynchronous and is cancelled through its handle), and one ground call of a large
+instance outlasts any limit. A search without either runs in this process.
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ import logging
 import re
 import threading
 import time
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TypeAlias
@@ -28,6 +30,7 @@ from clingo import ast
 
 from joinery.errors import ProgramError
 
+from . import child
 from .problem import Problem
 from .result import Action, Fluent, PlanStatus, State, Term
 
@@ -38,9 +41,7 @@ Part: TypeAlias = tuple[str, Sequence[clingo.Symbol]]
 _IDENTIFIER = re.compile(r"[a-z_][A-Za-z0-9_']*")
 _PARSED: dict[Path, list[ast.AST]] = {}
 _GROUND_BATCH = 16
-"""Steps grounded per call up to the lower bound (deadline and cancel are checked in between)."""
-_POLL_S = 0.05
-"""How often a running solve looks at the cancel event (seconds)."""
+"""Steps grounded per call up to the lower bound (the deadline is checked in between)."""
 _MAX_WAIT_S = 1e6
 """Longest single wait on a solve: ``SolveHandle.wait`` returns False at once for timeouts
 beyond about 9e9 s (the clock overflows), so a huge deadline is waited for in pieces."""
@@ -160,7 +161,7 @@ def _steps(t: int) -> list[Part]:
 _START: list[Part] = [("base", []), ("state", [clingo.Number(0)]), ("check", [clingo.Number(0)])]
 
 
-def _stopped(deadline: float | None, cancel: threading.Event | None) -> PlanStatus | None:
+def _stopped(deadline: float | None, cancel: threading.Event | None = None) -> PlanStatus | None:
     """CANCELLED once ``cancel`` is set, TIMEOUT once ``deadline`` has passed, else None."""
     if cancel is not None and cancel.is_set():
         return PlanStatus.CANCELLED
@@ -169,12 +170,44 @@ def _stopped(deadline: float | None, cancel: threading.Event | None) -> PlanStat
     return None
 
 
+def _bounded(search: Callable[..., Outcome], args: tuple[object, ...], deadline: float | None,
+             cancel: threading.Event | None) -> Outcome:
+    """``search(*args, deadline)``: here without a deadline or cancel event, else in a child
+    process that is killed if it has not stopped by itself (``child.run``)."""
+    started = time.monotonic()
+    stop = _stopped(deadline, cancel)
+    if stop is not None:
+        return Outcome(stop)
+    if deadline is None and cancel is None:
+        return search(*args, None)
+    answer = child.run(search, args, deadline, cancel)
+    return Outcome(answer, seconds=time.monotonic() - started) if isinstance(answer, PlanStatus) else answer
+
+
+def plan(problem: Problem, deadline: float | None = None, *, cancel: threading.Event | None = None) -> Outcome:
+    """Shortest plan with length in ``problem.lower..upper``.
+
+    Stops with TIMEOUT at ``deadline`` (``time.monotonic()`` seconds) and with CANCELLED as
+    soon as ``cancel`` is set, in the middle of grounding or solving too.
+    """
+    return _bounded(_plan, (problem,), deadline, cancel)
+
+
+def optimise(problem: Problem, horizon: int, extra: Iterable[Term], external: str,
+             deadline: float | None = None, *, cancel: threading.Event | None = None) -> Outcome:
+    """Best model at a fixed ``horizon`` with ``external(horizon)`` true (weak constraints).
+
+    ``deadline`` and ``cancel`` stop it as in :func:`plan`.
+    """
+    return _bounded(_optimise, (problem, horizon, tuple(extra), external), deadline, cancel)
+
+
 def _ground_steps(control: clingo.Control, messages: _Messages, problem: Problem, last: int,
-                  deadline: float | None, cancel: threading.Event | None) -> tuple[PlanStatus | None, int]:
-    """Ground steps 1..``last`` in batches (grounding cannot be interrupted), checking for a stop
-    before each batch: (why it stopped or None, the last step grounded)."""
+                  deadline: float | None) -> tuple[PlanStatus | None, int]:
+    """Ground steps 1..``last`` in batches, checking the deadline before each batch: (TIMEOUT or
+    None, the last step grounded)."""
     for first in range(1, last + 1, _GROUND_BATCH):
-        stop = _stopped(deadline, cancel)
+        stop = _stopped(deadline)
         if stop is not None:
             return stop, first - 1
         _ground(control, messages, problem,
@@ -182,19 +215,12 @@ def _ground_steps(control: clingo.Control, messages: _Messages, problem: Problem
     return None, last
 
 
-def plan(problem: Problem, deadline: float | None = None, *, cancel: threading.Event | None = None) -> Outcome:
-    """Shortest plan with length in ``problem.lower..upper``.
-
-    Stops with TIMEOUT at ``deadline`` (``time.monotonic()`` seconds) and with CANCELLED as
-    soon as ``cancel`` is set (also in the middle of a solve).
-    """
+def _plan(problem: Problem, deadline: float | None) -> Outcome:
+    """:func:`plan` in this process, stopping at ``deadline`` between ground calls and while solving."""
     started = time.monotonic()
-    stop = _stopped(deadline, cancel)
-    if stop is not None:
-        return Outcome(stop)
     control, messages = _control(problem)
     _ground(control, messages, problem, _START)
-    stop, grounded = _ground_steps(control, messages, problem, max(problem.lower, 0), deadline, cancel)
+    stop, grounded = _ground_steps(control, messages, problem, max(problem.lower, 0), deadline)
     if stop is not None:
         return Outcome(stop, horizon=grounded, seconds=time.monotonic() - started)
     horizon, tried = grounded, 0
@@ -204,7 +230,7 @@ def plan(problem: Problem, deadline: float | None = None, *, cancel: threading.E
         query = clingo.Function("query", [clingo.Number(horizon)])
         control.assign_external(query, True)
         tried += 1
-        found = _solve(control, deadline, cancel, stop_at_first=True)
+        found = _solve(control, deadline, stop_at_first=True)
         if isinstance(found, PlanStatus):
             return Outcome(found, horizon=horizon, seconds=time.monotonic() - started, horizons_tried=tried)
         if found is not None:
@@ -215,7 +241,7 @@ def plan(problem: Problem, deadline: float | None = None, *, cancel: threading.E
         control.release_external(query)
         horizon += 1
         if horizon <= problem.upper:
-            stop = _stopped(deadline, cancel)
+            stop = _stopped(deadline)
             if stop is not None:
                 return Outcome(stop, horizon=horizon - 1, seconds=time.monotonic() - started, horizons_tried=tried)
             _ground(control, messages, problem, _steps(horizon))
@@ -224,25 +250,19 @@ def plan(problem: Problem, deadline: float | None = None, *, cancel: threading.E
                    horizons_tried=tried)
 
 
-def optimise(problem: Problem, horizon: int, extra: Iterable[Term], external: str,
-             deadline: float | None = None, *, cancel: threading.Event | None = None) -> Outcome:
-    """Best model at a fixed ``horizon`` with ``external(horizon)`` true (weak constraints).
-
-    ``deadline`` and ``cancel`` stop it as in :func:`plan`.
-    """
+def _optimise(problem: Problem, horizon: int, extra: tuple[Term, ...], external: str,
+              deadline: float | None) -> Outcome:
+    """:func:`optimise` in this process, stopping at ``deadline`` as :func:`_plan` does."""
     started = time.monotonic()
-    stop = _stopped(deadline, cancel)
-    if stop is not None:
-        return Outcome(stop)
     control, messages = _control(problem, extra)
     _ground(control, messages, problem, _START)
-    stop, _ = _ground_steps(control, messages, problem, horizon, deadline, cancel)
+    stop, _ = _ground_steps(control, messages, problem, horizon, deadline)
     if stop is not None:
         return Outcome(stop, seconds=time.monotonic() - started)
     for s in range(horizon + 1):
         control.assign_external(clingo.Function("within", [clingo.Number(s)]), True)
     control.assign_external(clingo.Function(external, [clingo.Number(horizon)]), True)
-    found = _solve(control, deadline, cancel, stop_at_first=False)
+    found = _solve(control, deadline, stop_at_first=False)
     if isinstance(found, PlanStatus):
         return Outcome(found, seconds=time.monotonic() - started, horizons_tried=1)
     if found is None:
@@ -251,39 +271,35 @@ def optimise(problem: Problem, horizon: int, extra: Iterable[Term], external: st
     return Outcome(PlanStatus.SOLVED, actions, final, horizon, time.monotonic() - started, 1)
 
 
-def _solve(control: clingo.Control, deadline: float | None, cancel: threading.Event | None,
+def _solve(control: clingo.Control, deadline: float | None,
            stop_at_first: bool) -> list[clingo.Symbol] | PlanStatus | None:
     """Shown symbols of the first model (``stop_at_first``) or of the last (the best when
-    optimising); None when unsatisfiable; TIMEOUT or CANCELLED when the solve was stopped."""
+    optimising); None when unsatisfiable; TIMEOUT when the deadline stopped the solve."""
     found: list[clingo.Symbol] = []
 
     def keep(model: clingo.Model) -> bool:
         found[:] = model.symbols(shown=True)
         return not stop_at_first
 
-    if deadline is None and cancel is None:
+    if deadline is None:
         result = control.solve(on_model=keep)
     else:
         with control.solve(on_model=keep, async_=True) as handle:
-            stop = _wait(handle, deadline, cancel)
-            if stop is not None:
+            if not _wait(handle, deadline):
                 handle.cancel()
-                return stop
+                return PlanStatus.TIMEOUT
             result = handle.get()
     return found if result.satisfiable else None
 
 
-def _wait(handle: clingo.SolveHandle, deadline: float | None, cancel: threading.Event | None) -> PlanStatus | None:
-    """Wait for a running solve: None once it has finished, else why it must stop. Waits in
-    pieces of at most ``_MAX_WAIT_S``, and of ``_POLL_S`` when it can be cancelled."""
-    piece = _POLL_S if cancel is not None else _MAX_WAIT_S
+def _wait(handle: clingo.SolveHandle, deadline: float) -> bool:
+    """Wait for a running solve until ``deadline``, in pieces of at most ``_MAX_WAIT_S``: whether it finished."""
     while True:
-        left = piece if deadline is None else max(0.0, deadline - time.monotonic())
-        if handle.wait(min(left, piece)):
-            return None
-        stop = _stopped(deadline, cancel)
-        if stop is not None:
-            return stop
+        left = deadline - time.monotonic()
+        if left <= 0:
+            return handle.wait(0)
+        if handle.wait(min(left, _MAX_WAIT_S)):
+            return True
 
 
 def _read(symbols: list[clingo.Symbol]) -> tuple[tuple[Action, ...], State]:
