@@ -14,11 +14,9 @@ from typing import Any
 
 from scipy.stats import binomtest
 
-from .manifest import SeedEntry, SeedState
+from .manifest import RAN, SeedEntry, SeedState
 
 CONFIDENCE = 0.95
-RAN = frozenset({SeedState.COMPLETE, SeedState.INCOMPLETE, SeedState.ERROR})
-"""Seeds whose last attempt ran the task (a pending seed may keep the outcome of an earlier one)."""
 SLOWEST = 5
 """Seeds named in the slowest list."""
 
@@ -37,7 +35,7 @@ def _median(values: list[float]) -> float | None:
 
 def aggregate(seeds: Mapping[int, SeedEntry]) -> dict[str, Any]:
     """The sweep's figures (JSON-ready) from every seed's manifest entry."""
-    ran = {s: e.outcome.summary for s, e in seeds.items()
+    ran = {s: e.outcome.summary for s, e in seeds.items()  # a pending seed may keep an earlier attempt's outcome
            if e.state in RAN and e.outcome is not None and e.outcome.summary is not None}
     outcomes = [e.outcome for e in seeds.values() if e.outcome is not None]
     complete = sum(summary["status"] == "complete" for summary in ran.values())

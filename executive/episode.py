@@ -19,6 +19,12 @@ from pathlib import Path
 from typing import Any
 
 from .config import TaskConfig
+from .record import RunStatus
+
+SUMMARY_FIGURES: dict[str, tuple[type, ...]] = {"status": (str,), "completion": (int, float), "replans": (int,),
+                                                "failures": (dict,), "sim_seconds": (int, float),
+                                                "wall_seconds": (int, float)}
+"""The keys of a run's summary that a sweep's figures read, and their types."""
 
 
 @dataclass(frozen=True)
@@ -35,6 +41,19 @@ class EpisodeOutcome:
     """Wall seconds of the whole episode in the worker: loading the task and building the world too."""
     max_rss_mb: float = 0.0
     """Peak resident memory of the worker process so far (MiB)."""
+
+    def __post_init__(self) -> None:
+        if self.summary is None:
+            if self.error is None:
+                raise ValueError("an outcome holds the run's summary or the episode's error, found neither")
+            return
+        wrong = [key for key, types in SUMMARY_FIGURES.items()
+                 if not isinstance(self.summary.get(key), types) or isinstance(self.summary.get(key), bool)]
+        if wrong:
+            raise ValueError(f"the summary lacks {', '.join(wrong)} (or holds a value of another type)")
+        if self.summary["status"] not in set(RunStatus):
+            raise ValueError(f"the summary's status {self.summary['status'][:40]!r} is none of "
+                             f"{', '.join(RunStatus)}")
 
     @property
     def status(self) -> str:

@@ -1,28 +1,43 @@
 """A sweep's manifest: what was asked and where each seed stands, so that a killed sweep resumes.
 
-``DIR/manifest.json`` holds the ``SweepSpec`` (the task, a digest of its settings and of the
-files they name, the faults), the code version, and per seed its ``SeedState``, attempts and
-the outcome that came back. It is rewritten (through a temporary file and a rename) after
-every change, by the sweep's driver only: a sweep killed at any moment leaves a manifest
-that was whole at its last change. A resumed sweep runs the seeds that have not ended
-(``ENDED``): pending, running when the sweep was killed, failed or ended in an error.
+The manifest is two files in the sweep's directory, both written by the sweep's driver only:
+
+- ``manifest.json``: the ``SweepSpec`` (the task, a digest of its settings and of the files
+  they name, the faults), the code version, and per seed its ``SeedEntry`` (state, attempts,
+  the outcome that came back). It is written whole (through a temporary file and a rename)
+  when a sweep starts recording and when it stops, never once per episode;
+- ``manifest.jsonl``: while a sweep records, one line per change of a seed's entry
+  (``{"seed": N, "entry": {...}}``, the whole entry), appended and fsynced as it happens: an
+  episode costs the same whatever the sweep's size. It is gone once ``manifest.json`` holds
+  its changes.
+
+Loading reads ``manifest.json`` and replays the log over it (a later line wins; a last line
+torn by a kill is dropped), every key checked as a task file's are (``settings.parse``): any
+problem is a ``ConfigError`` naming the file, the line and the key. A resumed sweep runs the
+seeds that have not ended (``ENDED``): pending, running when the sweep was killed, failed or
+ended in an error.
 """
 
 from __future__ import annotations
 
+import contextlib
 import enum
 import hashlib
 import json
 import logging
+import os
 import subprocess
 import time
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
-from typing import Any
+from typing import IO, Annotated, Any, Literal
+
+from annotated_types import Ge
 
 import joinery
 from joinery.errors import ConfigError
+from joinery.settings import kind, parse
 
 from .config import TaskConfig
 from .episode import EpisodeOutcome
@@ -30,15 +45,18 @@ from .output import replace_text
 
 log = logging.getLogger(__name__)
 
-MANIFEST = "manifest.json"
-FORMAT = 1
+MANIFEST, LOG = "manifest.json", "manifest.jsonl"
+FORMAT = 2
+"""1: ``manifest.json`` rewritten on every change, no log (still read); 2: with the log."""
+MAX_SEEDS = 100_000
+"""Seeds one sweep holds at most (the driver keeps every seed's outcome in memory)."""
 
 
 class SeedState(enum.StrEnum):
     """Where one seed of a sweep stands."""
 
     PENDING = "pending"
-    """Not run yet, or stopped by Ctrl-C."""
+    """Not run yet, stopped by Ctrl-C or SIGTERM, or its record went missing."""
     RUNNING = "running"
     """Handed to a worker (a sweep killed outright leaves it so)."""
     COMPLETE = "complete"
@@ -52,7 +70,9 @@ class SeedState(enum.StrEnum):
 
 
 ENDED = frozenset({SeedState.COMPLETE, SeedState.INCOMPLETE})
-"""Seeds a resumed sweep leaves as they are."""
+"""Seeds a resumed sweep leaves as they are (while their records are there)."""
+RAN = frozenset({SeedState.COMPLETE, SeedState.INCOMPLETE, SeedState.ERROR})
+"""Seeds whose last attempt ran the task: their outcome holds its summary."""
 
 
 @dataclass(frozen=True)
@@ -104,10 +124,10 @@ def _named_files(value: Any) -> Iterable[str]:
 
 @dataclass(frozen=True)
 class SeedEntry:
-    """One seed in the manifest."""
+    """One seed in the manifest (``ValueError`` when its state and outcome disagree)."""
 
     state: SeedState = SeedState.PENDING
-    attempts: int = 0
+    attempts: Annotated[int, Ge(0)] = 0
     """Times a sweep handed the seed to a worker."""
     code_version: str | None = None
     """The code version of its last attempt."""
@@ -119,16 +139,17 @@ class SeedEntry:
     returned: float | None = None
     """Wall clock when the outcome of its last attempt came back."""
 
+    def __post_init__(self) -> None:
+        if self.state is not SeedState.PENDING and self.attempts < 1:
+            raise ValueError(f"a {self.state} seed was handed out at least once, found attempts {self.attempts}")
+        if self.state in RAN and (self.outcome is None or self.outcome.status != self.state):
+            found = "no outcome" if self.outcome is None else f"an outcome of status {self.outcome.status}"
+            raise ValueError(f"a {self.state} seed needs the outcome of a run that ended so, found {found}")
+        if self.state is SeedState.FAILED and (self.outcome is None or self.outcome.error is None):
+            raise ValueError("a failed seed needs an outcome that holds its error")
+
     def as_dict(self) -> dict[str, Any]:
         return {**asdict(self), "state": str(self.state)}
-
-    @staticmethod
-    def from_dict(data: Mapping[str, Any]) -> SeedEntry:
-        outcome = data.get("outcome")
-        return SeedEntry(state=SeedState(data["state"]), attempts=data["attempts"],
-                         code_version=data.get("code_version"), note=data.get("note"),
-                         outcome=EpisodeOutcome.from_dict(outcome) if outcome else None,
-                         handed_out=data.get("handed_out"), returned=data.get("returned"))
 
     @property
     def overhead(self) -> float | None:
@@ -139,13 +160,33 @@ class SeedEntry:
         return self.returned - self.handed_out - self.outcome.seconds
 
 
+@dataclass(frozen=True)
+class _Stored:
+    """``manifest.json`` as written (``counts`` is for its readers: it is derived)."""
+
+    format: Literal[1, 2]
+    spec: SweepSpec
+    code_version: str
+    seeds: dict[str, SeedEntry]
+    counts: dict[str, int] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class _Change:
+    """A line of ``manifest.jsonl``: a seed's whole entry after a change."""
+
+    seed: Annotated[int, Ge(0)]
+    entry: SeedEntry
+
+
 @dataclass
 class Manifest:
-    """The driver's copy of ``manifest.json`` (``save`` writes it)."""
+    """The driver's copy of the manifest; changes are appended to its log while ``recording``."""
 
     spec: SweepSpec
     code_version: str
     seeds: dict[int, SeedEntry] = field(default_factory=dict)
+    _log: IO[str] | None = field(default=None, repr=False, compare=False)
 
     def include(self, seeds: Iterable[int]) -> None:
         """Add seeds the sweep did not have yet (pending)."""
@@ -156,20 +197,31 @@ class Manifest:
         """Those of ``seeds`` that have not ended, in order."""
         return [s for s in sorted(set(seeds)) if self.seeds[s].state not in ENDED]
 
+    def _set(self, seed: int, entry: SeedEntry) -> None:
+        self.seeds[seed] = entry
+        if self._log is not None:
+            self._log.write(json.dumps({"seed": seed, "entry": entry.as_dict()}) + "\n")
+            self._log.flush()
+            os.fsync(self._log.fileno())
+
     def started(self, seed: int) -> None:
         entry = self.seeds[seed]
-        self.seeds[seed] = replace(entry, state=SeedState.RUNNING, attempts=entry.attempts + 1,
-                                   code_version=self.code_version, note=None, handed_out=time.time(), returned=None)
+        self._set(seed, replace(entry, state=SeedState.RUNNING, attempts=entry.attempts + 1,
+                                code_version=self.code_version, note=None, handed_out=time.time(), returned=None))
 
     def ended(self, seed: int, outcome: EpisodeOutcome) -> None:
-        self.seeds[seed] = replace(self.seeds[seed], state=SeedState(outcome.status), outcome=outcome,
-                                   returned=time.time())
+        self._set(seed, replace(self.seeds[seed], state=SeedState(outcome.status), outcome=outcome,
+                                returned=time.time()))
 
-    def interrupted(self) -> None:
-        """Ctrl-C: every running seed is pending again."""
-        for seed, entry in self.seeds.items():
+    def interrupted(self, why: str = "Ctrl-C") -> None:
+        """The sweep was stopped (``why``: Ctrl-C, SIGTERM): every running seed is pending again."""
+        for seed, entry in list(self.seeds.items()):
             if entry.state is SeedState.RUNNING:
-                self.seeds[seed] = replace(entry, state=SeedState.PENDING, note="interrupted (Ctrl-C)")
+                self._set(seed, replace(entry, state=SeedState.PENDING, note=f"interrupted ({why})"))
+
+    def again(self, seed: int, why: str) -> None:
+        """Run ``seed`` again (pending) although it ended: ``why`` (its record is missing, say)."""
+        self._set(seed, replace(self.seeds[seed], state=SeedState.PENDING, note=why))
 
     def counts(self) -> dict[str, int]:
         """Seeds per state (every state, in the enum's order)."""
@@ -181,25 +233,95 @@ class Manifest:
                 "counts": self.counts(), "seeds": {str(s): e.as_dict() for s, e in sorted(self.seeds.items())}}
 
     def save(self, directory: Path) -> Path:
-        return replace_text(Path(directory) / MANIFEST, json.dumps(self.as_dict(), indent=1) + "\n")
+        """Write ``manifest.json`` whole; the log's changes are in it then, and the log goes."""
+        path = replace_text(Path(directory) / MANIFEST, json.dumps(self.as_dict(), indent=1) + "\n")
+        (Path(directory) / LOG).unlink(missing_ok=True)
+        return path
+
+    @contextlib.contextmanager
+    def recording(self, directory: Path) -> Iterator[Manifest]:
+        """Save the manifest in ``directory`` (made), append each change to its log, save it again at
+        the end (an error saving it then is logged, the error that ended the block goes on)."""
+        directory = Path(directory)
+        directory.mkdir(parents=True, exist_ok=True)
+        self.save(directory)
+        self._log = open(directory / LOG, "a", encoding="utf-8")  # noqa: SIM115 (closed at the end of the block)
+        failed = True
+        try:
+            yield self
+            failed = False
+        finally:
+            self._log.close()
+            self._log = None
+            try:
+                self.save(directory)
+            except OSError as exc:
+                if not failed:
+                    raise
+                log.error("%s: cannot write it (%s); its log %s holds every change", directory / MANIFEST,
+                          exc.strerror or exc, directory / LOG)
 
     @staticmethod
     def load(directory: Path, code_version: str) -> Manifest:
-        """The manifest in ``directory`` (``ConfigError`` when it cannot be read); the sweep now
-        runs ``code_version``."""
+        """The manifest in ``directory``, its log replayed (``ConfigError`` naming the file, line and
+        key of every problem); the sweep now runs ``code_version``."""
         path = Path(directory) / MANIFEST
-        try:
-            data = json.loads(path.read_text(encoding="utf-8"))
-            if data.get("format") != FORMAT:
-                raise ValueError(f"format {data.get('format')!r}, expected {FORMAT}")
-            seeds = {int(s): SeedEntry.from_dict(e) for s, e in data["seeds"].items()}
-            spec = SweepSpec(**data["spec"])
-        except (OSError, ValueError, KeyError, TypeError) as exc:
-            raise ConfigError(str(path), [f"not a readable sweep manifest: {exc}"]) from exc
-        if data["code_version"] != code_version:
-            log.warning("%s: the sweep began with joinery %s, it goes on with %s", path, data["code_version"],
+        data = _read_json(path)
+        if not isinstance(data, dict):
+            raise ConfigError(str(path), [f"not a sweep manifest: expected a JSON object, found {kind(data)}"])
+        stored = parse(_Stored, data, str(path))
+        wrong = [s for s in stored.seeds if not (s.isascii() and s.isdigit())]
+        if wrong:
+            raise ConfigError(str(path), [f"key seeds: seeds are numbers 0 and up, found "
+                                          f"{', '.join(repr(s[:20]) for s in wrong[:5])}"])
+        if len(stored.seeds) > MAX_SEEDS:
+            raise ConfigError(str(path), [f"key seeds: {len(stored.seeds)} seeds, more than a sweep holds "
+                                          f"(at most {MAX_SEEDS})"])
+        seeds = {int(s): e for s, e in stored.seeds.items()}
+        seeds.update(_replay(Path(directory) / LOG))
+        if stored.code_version != code_version:
+            log.warning("%s: the sweep began with joinery %s, it goes on with %s", path, stored.code_version,
                         code_version)
-        return Manifest(spec=spec, code_version=code_version, seeds=seeds)
+        return Manifest(spec=stored.spec, code_version=code_version, seeds=seeds)
+
+
+def _read_json(path: Path) -> Any:
+    try:
+        return json.loads(path.read_bytes())
+    except OSError as exc:
+        raise ConfigError(str(path), [f"cannot read the sweep manifest: {exc.strerror or exc}"]) from exc
+    except ValueError as exc:  # JSON, or UTF-8
+        raise ConfigError(str(path), [f"not a readable sweep manifest: {exc}"]) from exc
+
+
+def _replay(path: Path) -> dict[int, SeedEntry]:
+    """The last entry of each seed in the log at ``path`` (none when there is no log)."""
+    try:
+        lines = path.read_bytes().split(b"\n")
+    except FileNotFoundError:
+        return {}
+    except OSError as exc:
+        raise ConfigError(str(path), [f"cannot read the sweep's log: {exc.strerror or exc}"]) from exc
+    tail = lines.pop()  # empty after a whole last line
+    changes = []
+    for number, line in enumerate(lines, 1):
+        try:
+            changes.append((number, json.loads(line)))
+        except ValueError as exc:
+            raise ConfigError(f"{path} line {number}", [f"not a JSON line: {exc}"]) from None
+    if tail:  # a line without its newline: torn when it is no JSON (the sweep was killed as it wrote it)
+        try:
+            changes.append((len(lines) + 1, json.loads(tail)))
+        except ValueError:
+            log.warning("%s: line %d was torn as it was written: dropped", path, len(lines) + 1)
+    entries: dict[int, SeedEntry] = {}
+    for number, data in changes:
+        source = f"{path} line {number}"
+        if not isinstance(data, dict):
+            raise ConfigError(source, [f"expected a JSON object, found {kind(data)}"])
+        change = parse(_Change, data, source)
+        entries[change.seed] = change.entry
+    return entries
 
 
 def code_version() -> str:

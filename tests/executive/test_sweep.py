@@ -1,9 +1,14 @@
 """The sweep's driver on a real local Ray with scripted episodes: what it records of episodes that end,
-raise or lose their worker, what a resume runs again, and the input it refuses before Ray starts."""
+raise or lose their worker, what a resume runs again (records checked), one sweep at a time per
+directory, and the input it refuses before Ray starts."""
 
 from __future__ import annotations
 
 import json
+import logging
+import os
+import resource
+import shutil
 import socket
 from dataclasses import replace
 
@@ -13,6 +18,8 @@ from joinery.errors import ConfigError
 from joinery.executive.cli import main
 from joinery.executive.cluster import ClusterOptions
 from joinery.executive.config import load_task
+from joinery.executive.lock import OutputLock
+from joinery.executive.manifest import Manifest, SweepSpec
 from joinery.executive.sweep import SweepRequest, run_sweep
 from tests.conftest import DATA
 from tests.executive.sweep_calls import scripted_episode
@@ -94,3 +101,57 @@ def test_an_earlier_sweep_or_other_files_are_never_overwritten(tmp_path, capsys)
     assert sorted(p.name for p in other.iterdir()) == ["mine.txt"]
     with pytest.raises(ConfigError, match="--seeds is needed"):
         run_sweep(_request(tmp_path / "new", None), episode=scripted_episode, progress=False)
+
+
+def test_a_resume_runs_again_the_seeds_whose_records_are_gone_and_reports_records_it_lacks(tmp_path, caplog):
+    out = tmp_path / "sweep"
+    run_sweep(_request(out, (0, 2, 3, 4)), episode=scripted_episode, progress=False)
+    shutil.rmtree(out / "seed_0")
+    (out / "seed_3" / "summary.json").unlink()
+    data = _manifest(out)
+    del data["seeds"]["4"]  # an entry lost, its record seed_4 still there
+    (out / "manifest.json").write_text(json.dumps(data))
+    (out / "seed_9").mkdir()
+    (out / ".seed_5.lock").touch()  # an episode's lock and running record: not records
+    (out / ".seed_5.running-123").mkdir()
+    with caplog.at_level(logging.WARNING, logger="joinery.executive.sweep"):
+        figures = run_sweep(_request(out, None, resume=True), episode=scripted_episode, progress=False)
+    attempts = {s: e["attempts"] for s, e in _manifest(out)["seeds"].items()}
+    assert attempts == {"0": 2, "2": 1, "3": 2}  # 2 kept its record; 4 is not the manifest's
+    assert figures["seeds"] == 3 and figures["complete"] == 2 and (out / "seed_0" / "summary.json").is_file()
+    assert (f"{out}: 2 ended seeds run again, their records are not those the manifest holds: 0 (seed_0/ is "
+            "missing), 3 (seed_3/ is unfinished (no readable summary.json))") in caplog.text
+    assert f"{out}: 2 records of seeds the manifest does not hold, left as they are" in caplog.text
+    assert "seed_4, seed_9" in caplog.text and "seed_5" not in caplog.text
+
+
+def test_a_sweep_whose_directory_another_sweep_holds_is_refused_naming_it(tmp_path, capsys):
+    out = tmp_path / "sweep"
+    config = load_task(D1)
+    manifest = Manifest(spec=SweepSpec.of(replace(config, simulation=replace(config.simulation, gif=False))),
+                        code_version="1.0")
+    manifest.include([0])
+    out.mkdir()
+    manifest.save(out)
+    before = (out / "manifest.json").read_text()
+    with OutputLock(out):  # what a running sweep holds
+        for arguments in (["--seeds", "0-3"], ["--resume"]):
+            assert main(["sweep", str(D1), *arguments, "--out", str(out)]) == 2
+            error = capsys.readouterr().err
+            assert f"output {out} is in use: pid {os.getpid()} (joinery " in error, error
+    assert (out / "manifest.json").read_text() == before
+    assert not (tmp_path / ".sweep.lock").exists()
+
+
+def test_more_workers_than_cores_or_more_seeds_than_a_sweep_holds_are_refused_at_once(tmp_path, capsys):
+    import ray
+
+    out = tmp_path / "sweep"
+    memory = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    assert main(["sweep", str(D1), "--seeds", "0-10000000", "--out", str(out)]) == 2
+    assert ("--seeds 0-10000000: 10000001 seeds, more than a sweep holds (at most 100000)"
+            in capsys.readouterr().err)
+    assert resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - memory < 100 * 1024  # KiB: no seed was made
+    assert main(["sweep", str(D1), "--seeds", "0-3", "--workers", "1000", "--out", str(out)]) == 2
+    assert "--workers 1000: this machine has" in capsys.readouterr().err
+    assert not out.exists() and not ray.is_initialized()

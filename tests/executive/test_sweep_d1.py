@@ -1,4 +1,5 @@
-"""Sweeps of D1 end to end on a real local Ray: the per-seed results of serial runs, Ctrl-C and resume."""
+"""Sweeps of D1 end to end on a real local Ray: the per-seed results of serial runs, Ctrl-C and resume,
+SIGTERM to the driver (a concurrent sweep of its directory refused meanwhile, no process left after)."""
 
 from __future__ import annotations
 
@@ -10,10 +11,13 @@ import sys
 import time
 from dataclasses import replace
 
+import psutil
 import pytest
 
+from joinery.errors import ConfigError
 from joinery.executive.cli import main
 from joinery.executive.config import load_task
+from joinery.executive.manifest import Manifest
 from joinery.executive.record import read_events
 from joinery.executive.run import run_task
 from tests.conftest import DATA, REPO
@@ -71,10 +75,10 @@ def test_ctrl_c_leaves_a_consistent_manifest_and_resume_runs_only_the_rest(tmp_p
     process = subprocess.Popen(command, cwd=REPO, start_new_session=True, stdout=subprocess.PIPE,
                                stderr=subprocess.STDOUT, text=True)
 
-    def seed_zero_ended() -> bool:
+    def seed_zero_ended() -> bool:  # the manifest as a resume reads it: manifest.json and its log
         try:
-            return json.loads((out / "manifest.json").read_text())["seeds"]["0"]["state"] == "complete"
-        except (OSError, ValueError, KeyError):
+            return Manifest.load(out, "test").seeds[0].state == "complete"
+        except (ConfigError, KeyError):
             return process.poll() is not None
 
     try:
@@ -101,3 +105,46 @@ def test_ctrl_c_leaves_a_consistent_manifest_and_resume_runs_only_the_rest(tmp_p
     assert (out / "seed_0" / "summary.json").stat().st_mtime_ns == record
     assert json.loads((out / "seed_1" / "summary.json").read_text())["reason"] == "the goal is reached"
     assert sorted(p.name for p in out.iterdir()) == ["manifest.json", "seed_0", "seed_1", "sweep.json"]
+
+
+def _descendants(pid: int) -> set[psutil.Process]:
+    try:
+        return set(psutil.Process(pid).children(recursive=True))
+    except psutil.NoSuchProcess:
+        return set()
+
+
+def test_sigterm_stops_a_sweep_as_ctrl_c_does_and_leaves_no_process_behind(tmp_path, capsys):
+    out = tmp_path / "sweep"
+    command = [sys.executable, "-m", "joinery.executive.cli", "sweep", str(D1), "--seeds", "0-1", "--workers", "1",
+               "--out", str(out)]
+    process = subprocess.Popen(command, cwd=REPO, start_new_session=True, stdout=subprocess.PIPE,
+                               stderr=subprocess.STDOUT, text=True)
+    children: set[psutil.Process] = set()  # the driver's, Ray's daemons and workers among them
+
+    def recording() -> bool:
+        children.update(_descendants(process.pid))
+        return any(out.glob(".seed_0.running-*")) or process.poll() is not None
+
+    try:
+        _wait_for(recording, 300)
+        time.sleep(1.0)  # seed 0 is under way
+        for arguments in (["--seeds", "0-3"], ["--resume"]):  # a second sweep, or a resume, of the running one
+            assert main(["sweep", str(D1), *arguments, "--out", str(out)]) == 2
+            assert f"output {out} is in use: pid {process.pid} (joinery sweep {D1})" in capsys.readouterr().err
+        children.update(_descendants(process.pid))
+        process.send_signal(signal.SIGTERM)  # to the driver alone, as timeout, a scheduler or kill send it
+        output, _ = process.communicate(timeout=90)  # the pipe closes: no process holds the driver's output
+    finally:
+        if process.poll() is None:
+            process.kill()
+    assert process.returncode == 143, output
+    assert "terminated (SIGTERM)" in output and "Traceback" not in output and "core dumped" not in output
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["counts"] == {"pending": 2, "running": 0, "complete": 0, "incomplete": 0, "error": 0, "failed": 0}
+    assert manifest["seeds"]["0"]["note"] == "interrupted (SIGTERM)" and manifest["seeds"]["0"]["attempts"] == 1
+    assert json.loads((out / "sweep.json").read_text())["figures"]["states"]["pending"] == 2
+    assert json.loads((out / "seed_0" / "summary.json").read_text())["reason"] == "interrupted"
+    assert not (out / "manifest.jsonl").exists() and not (tmp_path / ".sweep.lock").exists()
+    assert len(children) >= 3  # raylet, GCS, a worker at least
+    _wait_for(lambda: not any(p.is_running() and p.status() != psutil.STATUS_ZOMBIE for p in children), 30)
