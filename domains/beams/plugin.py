@@ -62,6 +62,8 @@ class BeamSettings:
     observation: str = DEFAULT_OBSERVATION
     cameras: Placements = CAMERAS
     """Eye and target (m, world) of each cell camera (key ``cameras``)."""
+    source: str = field(default="command line", compare=False)
+    """Where the settings were read (the task file), for the problems found when the task loads."""
 
     @property
     def name(self) -> str:
@@ -103,11 +105,12 @@ class BeamDomain:
         cameras = _cameras(section["cameras"], problems) if "cameras" in section else CAMERAS
         if problems:
             raise ConfigError(source, problems)
-        return BeamSettings(paths["assembly"], paths["beams"], observation, cameras)
+        return BeamSettings(paths["assembly"], paths["beams"], observation, cameras, source)
 
     def load(self, settings: TaskSettings) -> BeamCellTask:
-        """The task; a camera run first checks that its cameras see every beam and peg where it
-        starts and ends, and that each camera sees some of them (``CellCameras.coverage_problems``)."""
+        """The task; a task that observes by camera is first checked for cameras that see every
+        beam and peg where it starts and ends, each camera some of them
+        (``CellCameras.coverage_problems``; ``ConfigError`` naming the task file and key ``cameras``)."""
         assert isinstance(settings, BeamSettings)
         task = BeamTask.load(settings.assembly, settings.beams)
         if settings.observation == "camera":
@@ -115,7 +118,7 @@ class BeamDomain:
 
             problems = CellCameras(task, settings.cameras).coverage_problems()
             if problems:
-                raise ConfigError(f"{settings.assembly} seen by the cameras of its task", problems)
+                raise ConfigError(settings.source, [f"key cameras: {p}" for p in problems])
         return BeamCellTask(task, observation=settings.observation, cameras=settings.cameras)
 
 

@@ -218,12 +218,13 @@ def test_cameras_that_miss_the_beams_are_refused_when_the_task_loads(tmp_path):
     with pytest.raises(ConfigError) as caught:
         load_task(write_task(tmp_path, away)).load()
     assert caught.value.problems == [
-        "camera 3 (eye [0.0, 0.0, 2.0], target [0.0, 0.0, 3.0]) sees none of the beams and pegs where they start "
-        "or end"]
-    assert "d1.xml seen by the cameras of its task" in str(caught.value)
+        "key cameras: camera 3 (eye [0.0, 0.0, 2.0], target [0.0, 0.0, 3.0]) sees none of the beams and pegs where "
+        "they start or end"]
+    assert caught.value.path == str(tmp_path / "task.yaml")
     narrow = "cameras:\n  - {eye: [0.15, -0.5, 0.6], target: [0.15, -0.5, 0]}\n"
     with pytest.raises(ConfigError) as caught:
         load_task(write_task(tmp_path, narrow, "narrow.yaml")).load()
-    assert any(p.startswith("b5 at in_b5 is outside every camera's view") for p in caught.value.problems), \
+    assert any(p.startswith("key cameras: b5 at in_b5 is outside every camera's view")
+               for p in caught.value.problems), \
         caught.value.problems
     assert load_task(write_task(tmp_path, away + "observation: ground_truth\n", "truth.yaml")).load() is not None
