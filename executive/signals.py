@@ -46,8 +46,8 @@ def deferred() -> Iterator[None]:
     if threading.current_thread() is not threading.main_thread():
         yield
         return
-    arrived: list[int] = []
-    handlers = {number: signal.signal(number, lambda signum, frame: arrived.append(signum))
+    arrived: list[signal.Signals] = []
+    handlers = {number: signal.signal(number, lambda signum, frame: arrived.append(signal.Signals(signum)))
                 for number in (signal.SIGINT, signal.SIGTERM)}
     try:
         yield
