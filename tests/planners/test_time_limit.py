@@ -4,13 +4,16 @@ from __future__ import annotations
 
 import json
 import math
+import time
 
 import pytest
 
+from joinery.domains.beams.ladder import write_ladder
 from joinery.domains.beams.task import BeamTask
 from joinery.executive.cli import main
 from joinery.planners.pipeline import PlanOptions, checked_time_limit, plan_task
 from tests.planners._instances import planned
+from tests.planners.test_cancel import HANG_GUARD_S
 
 
 def plan(capsys, *argv: str) -> tuple[int, str, str]:
@@ -54,3 +57,22 @@ def test_plan_task_refuses_a_bad_time_limit(data, limit):
     with pytest.raises(ValueError, match="time limit must be more than 0 seconds"):
         plan_task(task, PlanOptions(time_limit=limit))
 
+
+
+@pytest.fixture(scope="module")
+def ladder_96(tmp_path_factory: pytest.TempPathFactory) -> tuple[str, str]:
+    """A ladder whose two-layer coarse problem grounds for minutes in one clingo call."""
+    assembly, beams = write_ladder(96, tmp_path_factory.mktemp("ladder"))
+    return str(assembly), str(beams)
+
+
+@pytest.mark.parametrize("layers", ["2", "3"])
+def test_a_time_limit_is_kept_in_every_layer_grounding_included(capsys, ladder_96, layers):
+    """The limit ends the call in the layer it reaches, a ground call clingo cannot interrupt too."""
+    started = time.monotonic()
+    code, out, _ = plan(capsys, ladder_96[0], "--beams", ladder_96[1], "--layers", layers, "--time-limit", "2",
+                        "--json")
+    assert time.monotonic() - started < HANG_GUARD_S  # it ran 34-44 s past a 5 s limit before
+    result = json.loads(out)
+    assert (code, result["status"]) == (1, "timeout")
+    assert "time limit reached" in result["reason"], result["reason"]
