@@ -36,7 +36,7 @@ from typing import IO, Annotated, Any, Literal
 from annotated_types import Ge
 
 import joinery
-from joinery.errors import ConfigError
+from joinery.errors import ConfigError, RecordError
 from joinery.settings import kind, parse
 
 from .config import TaskConfig
@@ -200,9 +200,13 @@ class Manifest:
     def _set(self, seed: int, entry: SeedEntry) -> None:
         self.seeds[seed] = entry
         if self._log is not None:
-            self._log.write(json.dumps({"seed": seed, "entry": entry.as_dict()}) + "\n")
-            self._log.flush()
-            os.fsync(self._log.fileno())
+            try:
+                self._log.write(json.dumps({"seed": seed, "entry": entry.as_dict()}) + "\n")
+                self._log.flush()
+                os.fsync(self._log.fileno())
+            except OSError as error:  # a full disk: the sweep cannot keep its word, so it stops saying which
+                raise RecordError(f"sweep manifest {self._log.name}",
+                                  [f"cannot write {self._log.name}: {error.strerror or error}"]) from error
 
     def started(self, seed: int) -> None:
         entry = self.seeds[seed]
@@ -257,7 +261,8 @@ class Manifest:
                 self.save(directory)
             except OSError as exc:
                 if not failed:
-                    raise
+                    raise RecordError(f"sweep manifest {directory / MANIFEST}",
+                                      [f"cannot write {directory / MANIFEST}: {exc.strerror or exc}"]) from exc
                 log.error("%s: cannot write it (%s); its log %s holds every change", directory / MANIFEST,
                           exc.strerror or exc, directory / LOG)
 
