@@ -10,7 +10,8 @@ taken within each run, then their median.
 Budget rules: a mode whose run took longer than REPEAT_LIMIT_S (or timed out) is not
 repeated; within a family (thesis domains, ladders: ordered by size) a mode that timed
 out is skipped for the larger cases. Peak memory is the resident-set high-water mark
-(Linux ``/proc``; clingo allocates in C, beyond tracemalloc's reach), reset before each
+(Linux ``/proc``; clingo allocates in C, beyond tracemalloc's reach) of this process plus
+its solver process (every mode has a time limit, so clingo runs there), reset before each
 mode of the first run, whose modes run in the order three, unpruned, two: a figure
 also holds what the earlier modes left resident. Fast Downward reports its own peak.
 
@@ -22,6 +23,7 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import resource
 import statistics
 import subprocess
 import sys
@@ -34,6 +36,7 @@ from joinery.domains.beams.ladder import write_ladder
 from joinery.domains.beams.pddl import coarse_actions, write_pddl
 from joinery.domains.beams.task import BeamTask
 from joinery.errors import JoineryError
+from joinery.planners import child
 from joinery.planners.peer import PeerResult, fast_downward, fast_downward_driver
 from joinery.planners.pipeline import PlanOptions, plan_task
 from joinery.planners.result import PlanResult, PlanStatus
@@ -90,17 +93,28 @@ class Case:
 
 
 # -- measuring, in the case's own process ----------------------------------------
-def _reset_peak() -> None:
-    """Reset this process's resident-set high-water mark to its current size (Linux)."""
-    Path("/proc/self/clear_refs").write_text("5")
+def _reset_peak() -> float:
+    """Reset the resident-set high-water marks of this process and of its idle solver processes
+    to their current sizes (Linux); return the kernel's mark of the ended children, MiB."""
+    for pid in ("self", *child.pids()):
+        Path(f"/proc/{pid}/clear_refs").write_text("5")
+    return resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
 
 
-def _peak_mib() -> float:
-    """This process's resident-set high-water mark since the last reset, MiB."""
-    for line in Path("/proc/self/status").read_text().splitlines():
+def _hwm_mib(pid: int | str) -> float:
+    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
         if line.startswith("VmHWM:"):
             return int(line.split()[1]) / 1024
-    raise OSError("/proc/self/status has no VmHWM line")
+    raise OSError(f"/proc/{pid}/status has no VmHWM line")
+
+
+def _peak_mib(ended_before: float) -> float:
+    """This process's high-water mark since the last reset plus its solver processes' (searches
+    under a time limit run there, ``planners/child.py``): the largest idle one's, or the kernel's
+    mark of ended children where that rose since the reset (a search killed at its limit), MiB."""
+    ended = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
+    solvers = [_hwm_mib(pid) for pid in child.pids()] + ([ended] if ended > ended_before else [])
+    return _hwm_mib("self") + max(solvers, default=0.0)
 
 
 def _plan_record(result: PlanResult) -> dict:
@@ -141,10 +155,10 @@ def _measure(spec: dict) -> dict:
             run: dict = {}
             for mode, options in modes.items():
                 if mode in active:
-                    _reset_peak()
+                    ended = _reset_peak()
                     run[mode] = _plan_record(plan_task(task, options))
                     if index == 0:
-                        out["peak_mib"][mode] = _peak_mib()
+                        out["peak_mib"][mode] = _peak_mib(ended)
             if "fd" in active:
                 run["fd"] = _peer_record(task, fast_downward(domain, problem, spec["fd_limit"]))
             out["runs"].append(run)
