@@ -35,7 +35,7 @@ import time
 import traceback
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
-from typing import IO, Any, TypeVar
+from typing import IO, Any, TypeVar, cast
 
 from joinery.errors import JoineryError
 
@@ -87,7 +87,7 @@ def run(function: Callable[..., T], args: tuple[Any, ...], deadline: float | Non
         logging.getLogger(name).log(level, "%s", message)
     if isinstance(answer, BaseException):
         raise answer
-    return answer
+    return cast(T, answer)
 
 
 def pids() -> list[int]:
