@@ -7,10 +7,12 @@ and answers; the parent waits for the answer until the deadline plus ``GRACE_S``
 the child once that has passed or the cancel event is set. A child that answered serves the
 next search (there is one per search running at once); a killed one takes its memory with it.
 
-A child never outlives its parent: Linux's ``PR_SET_PDEATHSIG`` kills it when the parent dies,
-however it dies (children are started from one long-lived thread, since the kernel ties the
-signal to the thread that started the child), and it exits when its input ends, which the
-parent's exit closes. Ctrl-C and SIGTERM are the parent's to handle. A child shares nothing
+A child never outlives its parent: a thread of the child looks at its parent every
+``_WATCH_S`` and ends the child once the parent has gone, however it went (clingo lets go of
+Python's lock while it grounds and solves, so the thread runs then too; Linux's
+``PR_SET_PDEATHSIG`` would follow the *thread* that started the child, and the executive plans
+in threads that end). A child also exits when its input ends. Ctrl-C and SIGTERM are the
+parent's to handle. A child shares nothing
 with its parent: a fresh interpreter (exec, never a bare fork of a process that may hold a
 physics client), requests and answers on pipes, its stderr in a temporary file that names
 what went wrong if it dies. Its log records come back with each answer.
@@ -19,7 +21,6 @@ what went wrong if it dies. Its log records come back with each answer.
 from __future__ import annotations
 
 import atexit
-import ctypes
 import logging
 import math
 import os
@@ -34,7 +35,6 @@ import threading
 import time
 import traceback
 from collections.abc import Callable
-from concurrent.futures import ThreadPoolExecutor
 from typing import IO, Any, TypeVar, cast
 
 from joinery.errors import JoineryError
@@ -54,11 +54,9 @@ _LONGEST_WAIT_S = 3600.0
 """Longest single wait for an answer (``select`` refuses timeouts beyond about 9e9 s)."""
 _HEADER = struct.Struct("<Q")
 """Every message is its pickle's length, then the pickle."""
+_WATCH_S = 0.1
+"""How often a child looks whether its parent is still there (seconds)."""
 _SERVE = "from joinery.planners.child import serve; serve()"
-_PR_SET_PDEATHSIG = 1
-
-_spawner = ThreadPoolExecutor(1, thread_name_prefix="joinery-solver-spawner")
-"""The one thread that starts children: it lives as long as the process."""
 _idle: list[_Child] = []
 _idle_lock = threading.Lock()
 
@@ -113,8 +111,7 @@ class _Child:
     def __init__(self) -> None:
         self.errors = tempfile.TemporaryFile()
         command = [sys.executable, "-P", "-c", _SERVE, str(os.getpid())]
-        self.process: subprocess.Popen[bytes] = _spawner.submit(
-            subprocess.Popen, command, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=self.errors).result()
+        self.process = subprocess.Popen(command, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=self.errors)
         assert self.process.stdin is not None and self.process.stdout is not None
         self.requests: IO[bytes] = self.process.stdin
         self.answers: IO[bytes] = self.process.stdout
@@ -204,10 +201,7 @@ def serve() -> None:
     """The child: answer requests from stdin until it ends (``sys.argv[1]`` is the parent's pid)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
-    if sys.platform.startswith("linux"):
-        ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
-    if os.getppid() != int(sys.argv[1]):  # the parent died before the line above
-        return
+    threading.Thread(target=_watch, args=(int(sys.argv[1]),), name="joinery-solver-watch", daemon=True).start()
     requests, answers = os.fdopen(0, "rb"), os.fdopen(os.dup(1), "wb")
     os.dup2(2, 1)  # nothing the search prints can garble the answers
     kept = _Records()
@@ -221,6 +215,13 @@ def serve() -> None:
             answer = _sendable(exc)
         _write(answers, (answer, kept.records))
         kept.records = []
+
+
+def _watch(parent: int) -> None:
+    """End this process once ``parent`` is no longer its parent (it died: the child was adopted)."""
+    while os.getppid() == parent:
+        time.sleep(_WATCH_S)
+    os._exit(1)
 
 
 def _sendable(exc: Exception) -> Exception:
