@@ -28,7 +28,7 @@ from joinery.hookspecs import hookimpl
 from joinery.planners.pipeline import Start
 from joinery.planners.result import Action, State
 from joinery.se3 import Pose
-from joinery.settings import kind
+from joinery.settings import kind, shown
 from joinery.skills.api import SkillCall
 from joinery.skills.context import SkillContext, SkillSettings
 from joinery.skills.sim.settings import SimSettings
@@ -87,7 +87,7 @@ class BeamDomain:
         paths: dict[str, Path] = {}
         observation = section.get("observation", DEFAULT_OBSERVATION)
         if observation not in OBSERVATIONS:
-            problems.append(f"key observation: expected one of {', '.join(OBSERVATIONS)}, found {observation!r}")
+            problems.append(f"key observation: expected one of {', '.join(OBSERVATIONS)}, found {shown(observation)}")
         for key in ("assembly", "beams"):
             if key not in section:
                 problems.append(f"key {key} is missing (the {'assembly' if key == 'assembly' else 'beam-set'} "
@@ -95,7 +95,8 @@ class BeamDomain:
                 continue
             value = section[key]
             if not isinstance(value, str) or not value.strip():
-                problems.append(f"key {key}: expected a path (a non-empty string), found {kind(value)} ({value!r})")
+                problems.append(f"key {key}: expected a path (a non-empty string), "
+                                f"found {kind(value)} ({shown(value)})")
                 continue
             path = Path(value).expanduser()
             path = path if path.is_absolute() else (base / path).resolve()
@@ -127,13 +128,13 @@ def _cameras(value: Any, problems: list[str]) -> Placements:
     defaults, and each problem added to ``problems``, when it is not."""
     shape = "{eye: [x, y, z], target: [x, y, z]}"
     if not isinstance(value, list) or not value:
-        problems.append(f"key cameras: expected a list of {shape}, found {value!r}")
+        problems.append(f"key cameras: expected a list of {shape}, found {shown(value)}")
         return CAMERAS
     cameras = []
     for index, camera in enumerate(value, 1):
         where = f"key cameras, camera {index}"
         if not isinstance(camera, dict) or set(camera) != {"eye", "target"}:
-            problems.append(f"{where}: expected {shape}, found {camera!r}")
+            problems.append(f"{where}: expected {shape}, found {shown(camera)}")
             continue
         eye, target = (_point(camera[key], f"{where}: {key}", problems) for key in ("eye", "target"))
         if eye is None or target is None:
@@ -149,7 +150,7 @@ def _point(value: Any, where: str, problems: list[str]) -> tuple[float, float, f
     """Three numbers (m) as a point, or None with a problem added."""
     if not (isinstance(value, list) and len(value) == 3
             and all(isinstance(c, int | float) and not isinstance(c, bool) for c in value)):
-        problems.append(f"{where} must be three numbers (m), found {value!r}")
+        problems.append(f"{where} must be three numbers (m), found {shown(value)}")
         return None
     return float(value[0]), float(value[1]), float(value[2])
 
