@@ -81,6 +81,9 @@ class Plan(_Behaviour):
 
     def initialise(self) -> None:
         rt = self.runtime
+        self.thread = None
+        if rt.given_up is not None:  # the same failure again and again: no plan is made (update fails)
+            return
         if rt.pending_replan is not None:
             rt.replans += 1
             rt.event("replan", reason=rt.pending_replan)
@@ -104,6 +107,9 @@ class Plan(_Behaviour):
         if self.thread is not None and self.thread.is_alive():
             return Status.RUNNING
         rt = self.runtime
+        if rt.given_up is not None:
+            rt.last_failure = rt.given_up
+            return Status.FAILURE
         if self.error is not None or self.result is None:
             rt.internal_errors += 1
             rt.plans_failed += 1
@@ -268,8 +274,9 @@ class Execute(_Behaviour):
         if not outcome.success:
             rt.failures[action.name] = rt.failures.get(action.name, 0) + 1
         what = "failed: " + outcome.message if not outcome.success else "left the world off plan"
-        rt.progress(f"  {action} {what}" + (f" ({'; '.join(problems)})" if problems else ""))
-        rt.failed(f"{action} {what}" + (f" ({'; '.join(problems)})" if problems else ""))
+        why = f"{action} {what}" + (f" ({'; '.join(problems)})" if problems else "")
+        rt.progress(f"  {why}")
+        rt.failed(why, repeatable=not outcome.success)
 
 
 class UntilGoal(py_trees.decorators.Decorator):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import time
+from collections import Counter
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -14,6 +15,9 @@ from joinery.skills.registry import SkillRegistry
 from .faults import FaultInjector
 from .record import RunRecord
 from .recording import Recorder
+
+REPEATS = 3
+"""A skill failing with the same message this many times in a run stops it (``Runtime.failed``)."""
 
 
 @dataclass
@@ -42,6 +46,10 @@ class Runtime:
     pending_replan: str | None = None
     """Why the next planning attempt is a replan (set when an action or a plan fails)."""
     last_failure: str | None = None
+    repeats: Counter[str] = field(default_factory=Counter)
+    """How often each skill failure (the action and its message, word for word) has been met."""
+    given_up: str | None = None
+    """Why no replan is tried any more (a skill failure met ``REPEATS`` times); None: replans go on."""
     internal_errors: int = 0
     """Failures of the executive's own machinery (a planner that raised): the run's status is error."""
     _next_frame: float = 0.0
@@ -60,9 +68,15 @@ class Runtime:
     def event(self, kind: str, **fields: Any) -> None:
         self.record.event(kind, **fields)
 
-    def failed(self, why: str) -> None:
-        """Something failed that sends the tree round again: the next plan is a replan."""
+    def failed(self, why: str, repeatable: bool = False) -> None:
+        """Something failed that sends the tree round again: the next plan is a replan. A
+        ``repeatable`` failure (a skill's) met word for word ``REPEATS`` times is deterministic:
+        replanning does not change it, so the run stops (``given_up``)."""
         self.pending_replan = self.last_failure = why
+        if repeatable:
+            self.repeats[why] += 1
+            if self.repeats[why] >= REPEATS:
+                self.given_up = f"stopped replanning, the same failure {REPEATS} times: {why}"
 
     def note_completion(self, completion: float) -> None:
         """Add a point to the completion-over-time curve when completion changed."""

@@ -95,7 +95,7 @@ class ScriptedSkill:
             yield
         if self.fail > 0:
             self.fail -= 1
-            return SkillOutcome(False, "scripted failure")
+            return SkillOutcome(False, f"scripted failure {len(self.calls)}")  # never twice alike: not deterministic
         context.world.apply(call)
         return SkillOutcome(True, "done")
 

@@ -18,7 +18,7 @@ from joinery.executive.config import TaskConfig, load_task
 from joinery.executive.faults import FaultInjector
 from joinery.executive.record import RunRecord, RunStatus
 from joinery.executive.run import _stop_reason
-from joinery.executive.runtime import Runtime
+from joinery.executive.runtime import REPEATS, Runtime
 from joinery.executive.tree import build_tree
 from joinery.skills.registry import SkillRegistry
 
@@ -203,3 +203,16 @@ def test_after_a_slip_the_robot_moves_to_a_view_before_looking(tooltidy, tmp_pat
     _, tree, runtime, _ = _run(tooltidy, tmp_path, slips=1)
     assert _tick_to_end(tree, runtime) is Status.SUCCESS
     assert _rounds(_events(runtime))[2][0] == "move_f"
+
+
+def test_a_skill_failing_the_same_way_again_stops_the_run_early_saying_why(tooltidy, tmp_path):
+    config, tree, runtime, plugin = _run(tooltidy, tmp_path, plugin=ScriptedPlugin(tooltidy, pick_up_for_f=1000))
+    assert _tick_to_end(tree, runtime) is Status.FAILURE
+    picks = [str(c) for c in plugin.skills["pick_up_for_f"].calls]
+    assert len(picks) == REPEATS and len(set(picks)) == 1  # the same call, failing the same way: deterministic
+    assert runtime.replans == REPEATS - 1 < config.max_replans  # not ten replans of it
+    events = _events(runtime)
+    assert sum(1 for e in events if e["kind"] == "plan") == 2 + REPEATS - 1  # no plan made after the last
+    reason = _stop_reason(config, runtime, tree, complete=False)
+    assert reason.startswith(f"the tree failed; last: stopped replanning, the same failure {REPEATS} times: "
+                             f"{picks[0]} failed: scripted failure")
