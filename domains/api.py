@@ -14,7 +14,7 @@ captures frames of it and compares fluents.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
@@ -186,10 +186,11 @@ class PddlExport(Protocol):
 
 @runtime_checkable
 class Preparable(Protocol):
-    """A domain task whose runs need something made once and kept (trained models, say) that a
-    run would otherwise make on first use: a sweep prepares it before its workers start, so that
-    parallel runs do not each make it."""
+    """A domain task whose runs need something made once and kept (trained models, say): a run
+    prepares it before its tree starts (a tick must never block on it), a sweep before its
+    workers start, so that parallel runs do not each make it."""
 
-    def prepare(self) -> None:
-        """Make (or load) what every run of the task needs; idempotent."""
+    def prepare(self, progress: Callable[[str], None]) -> None:
+        """Make (or load) what every run of the task needs; idempotent. Each stage that makes
+        something long says so to ``progress`` (a line: what it makes and roughly how long)."""
         ...

@@ -11,7 +11,7 @@ import numpy as np
 import py_trees
 from py_trees.common import Status
 
-from joinery.domains.api import DomainTask
+from joinery.domains.api import DomainTask, Preparable
 from joinery.errors import ConfigError
 from joinery.skills.registry import SkillRegistry
 
@@ -57,6 +57,8 @@ def run_task(config: TaskConfig, progress: Callable[[str], None] = lambda text: 
     skills = skills or SkillRegistry.discover()
     check_skills(config, task, skills)
     check_output(config.output, str(config.path or "command line"))
+    if isinstance(task, Preparable):  # made before the tree starts: no tick blocks on it
+        task.prepare(progress)
     tree = build_tree(config)
     sim = config.simulation
     world = task.build_world(sim, config.seed)

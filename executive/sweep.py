@@ -137,7 +137,7 @@ def open_sweep(request: SweepRequest) -> tuple[Manifest, list[int]]:
     manifest.include(seeds)
     if isinstance(task, Preparable):
         log.info("%s: preparing the task's models before the workers start", source)
-        task.prepare()
+        task.prepare(lambda line: log.warning("%s: %s", source, line))
     return manifest, manifest.to_run(seeds)
 
 

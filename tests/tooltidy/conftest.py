@@ -48,3 +48,10 @@ def tooltidy(tooltidy_site, monkeypatch):
     for module in MODULES:
         importlib.import_module(f"joinery_tooltidy.{module}")
     yield sys.modules["joinery_tooltidy"]
+
+
+@pytest.fixture
+def default_models(tooltidy):
+    """The default identifier, prepared as a run prepares it before its tree starts (loaded from the
+    models directory, trained there first when missing): what the skills' own looks perceive with."""
+    tooltidy.looking.prepare_models(())

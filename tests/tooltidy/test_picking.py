@@ -18,7 +18,7 @@ from .test_settings import _read, _section
 
 
 @pytest.fixture
-def cell(tooltidy):
+def cell(tooltidy, default_models):  # a pick-up at a tool's pocket looks into it with the default identifier
     world = tooltidy.world.TidyWorld(_read(tooltidy, _section("handover_2")), seed=0)
     yield world
     world.close()

@@ -30,7 +30,7 @@ GRASPS = {  # the gripper in the tool's object frame: from above, at mid-height
 
 
 @pytest.fixture
-def context(tooltidy):
+def context(tooltidy, default_models):
     world = tooltidy.world.TidyWorld(_read(tooltidy, _section("mixed_5")), seed=0)
     yield tooltidy.context.TidyContext(world, tooltidy.belief.Belief(), world.scene.pockets, np.random.default_rng(0))
     world.close()
@@ -41,7 +41,7 @@ def true_look(tooltidy, monkeypatch):
     """The look into a pocket reports the true pose (the wrist camera's look from the approach
     height misjudges a long tool: a stowed hammer seen 39 mm off, 14 s of wall time)."""
 
-    def look_into_pocket(context, pocket, height=None):
+    def look_into_pocket(context, pocket, height=None, perceiver=None):
         error = context.world.stow_error(pocket.tool)
         return tooltidy.perceiving.PocketLook(tooltidy.scene.Placement(0.0, 0.0, 0.0), error.offset, error.yaw, 0)
 
@@ -233,12 +233,64 @@ def test_a_stowed_neighbour_knocked_out_of_its_pocket_is_taken_back_from_the_don
         world.step()
     belief.finished[name] = replace(_tool(tooltidy, name, rest.x, rest.y, rest.yaw), pocket=pockets[name].name)
     belief.done[name] = tooltidy.belief.STOWED
-    assert _run(context, tooltidy.placing._check_neighbours(context, here)) == []  # still stowed
+    assert _run(context, tooltidy.placing._check_stowed(context, here, everywhere=False)) == []  # still stowed
     assert belief.done == {name: tooltidy.belief.STOWED}
     world.set_pose(name, world.pocket_pose(name).shifted(np.array([0.0, 0.03, 0.01])))  # knocked half out
     for _ in range(60):
         world.step()
     assert not world.stowed(name)
-    assert _run(context, tooltidy.placing._check_neighbours(context, here)) == [name]
+    assert _run(context, tooltidy.placing._check_stowed(context, here, everywhere=False)) == [name]
     assert belief.done == {} and name in belief.tools and name not in belief.finished
     assert belief.at == f"above_{here.name}"  # back over the pocket it stowed into, where the plan has it
+
+
+def test_the_tasks_last_stow_looks_into_every_stowed_pocket(tooltidy, context, true_look):
+    world, belief = context.world, context.belief
+    pockets = {p.tool: p for p in context.pockets}
+    here = pockets["hammer_1"]
+
+    def apart(n: str) -> float:
+        return float(np.hypot(pockets[n].rest.x - here.rest.x, pockets[n].rest.y - here.rest.y))
+
+    name = max((n for n in pockets if n != "hammer_1"), key=apart)
+    assert apart(name) > tooltidy.placing.NEIGHBOURS  # no neighbour's look goes there
+    world.set_pose(name, world.pocket_pose(name).shifted(np.array([0.0, 0.03, 0.01])))  # half out of it
+    for _ in range(60):
+        world.step()
+    assert not world.stowed(name)
+    rest = pockets[name].rest
+    belief.finished[name] = replace(_tool(tooltidy, name, rest.x, rest.y, rest.yaw), pocket=pockets[name].name)
+    belief.done[name] = tooltidy.belief.STOWED
+    assert _run(context, tooltidy.placing._check_stowed(context, here, everywhere=False)) == []
+    assert belief.done == {name: tooltidy.belief.STOWED}  # believed stowed still
+    assert _run(context, tooltidy.placing._check_stowed(context, here, everywhere=True)) == [name]  # the last look
+    assert belief.done == {} and name in belief.tools
+
+
+def test_the_last_stow_is_the_one_that_leaves_no_stow_to_do(tooltidy, context):
+    belief = context.belief
+    for name in ("spoon_1", "brush_1"):  # mixed_5 stows a spoon, a brush and a cup
+        belief.finished[name] = replace(_tool(tooltidy, name, 0.3, 0.2, 0.0), pocket=f"pocket_{name}")
+        belief.done[name] = tooltidy.belief.STOWED
+    assert not tooltidy.placing._every_stow_done(context)
+    belief.finished["cup_1"] = replace(_tool(tooltidy, "cup_1", 0.3, 0.2, 0.0), pocket="pocket_cup_1")
+    belief.done["cup_1"] = tooltidy.belief.STOWED
+    assert tooltidy.placing._every_stow_done(context)
+
+
+def test_a_stow_that_starts_tilted_levels_the_tool_first(tooltidy, context, true_look):
+    name = "cup_1"
+    world = context.world
+    _grasp(tooltidy, context, name, GRASPS[name], "stow")
+    pocket = world.pockets[name]
+    turn = math.radians(6.5)  # about the tool's own x, at its release pose: there, but tilted
+    tilt = np.array([[1.0, 0.0, 0.0], [0.0, math.cos(turn), -math.sin(turn)], [0.0, math.sin(turn), math.cos(turn)]])
+    tilted = context.tool_target(pocket, 0.0) @ Pose.from_rotation(tilt, np.zeros(3))
+    _to(context, f"approach_{pocket.name}")
+    _run(context, arm.joint_move(context, tilted @ context.belief.held.gripper_in_tool))
+    believed = world.gripper_pose() @ context.belief.held.gripper_in_tool.inverse()
+    assert np.linalg.norm(believed.position - tilted.position) <= tooltidy.placing.AT_POCKET
+    assert tooltidy.world.tilt_of(believed) > tooltidy.placing.LEVEL  # was refused: "tilted in hand", again and again
+    outcome = drive(tooltidy.placing.StowF(), context, SkillCall("stow_f", ("rob", name, pocket.name)), world, 10.0)
+    assert outcome.success, outcome.message
+    assert world.stowed(name) and context.belief.done == {name: tooltidy.belief.STOWED}

@@ -98,7 +98,7 @@ def test_a_brush_on_its_side_stands_higher_and_propped_up_more_is_not_stowed(too
     side = cell.stow_error(name)
     higher = float(np.ptp(vertices[:, 1]) - np.ptp(vertices[:, 2])) / 2  # its width stands where its height did
     assert side.standing == pytest.approx(higher, abs=1e-6) and side.offset < 1e-6, side
-    cell.set_pose(name, on_its_side.shifted(np.array([0.0, 0.0, tooltidy.world.STOW_STANDING - higher + 0.002])))
+    cell.set_pose(name, on_its_side.shifted(np.array([0.0, 0.0, tooltidy.stowing.STOW_STANDING - higher + 0.002])))
     assert not cell.stowed(name)  # propped up: its top stands too high
     cell.set_pose(name, cell.workbench_pose(name).shifted(np.array([0.0, 0.0, 0.002])))
 

@@ -22,20 +22,16 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from joinery.errors import SkillError
-from joinery.perception.camera import D415
 from joinery.se3 import Pose
 from joinery.skills.context import SkillSettings
 
 from . import board as _board
 from .belief import Belief
-from .geometry import principal_axis
-from .model import HOVER, TidyModel
+from .model import TidyModel
+from .reach import look_poses, looking_down, reached
 from .scene import Pocket
 from .world import TidyWorld, planar
 
-DOWN = np.array([0.0, 0.0, -1.0])
-LOOK_MARGIN = 0.02
-"""Margin (m) around a pocket's outline that a look into it keeps in view."""
 PREGRASP = 0.20
 """Height (m) of ``at_T`` above the table: where a pick-up starts its approach."""
 
@@ -112,21 +108,11 @@ class TidyContext:
 
     def pocket_look_pose(self, pocket: Pocket) -> Pose:
         """The gripper pose from which the wrist camera, looking straight down, has all of ``pocket``
-        in view: the camera over the outline's centre, its image's width along the outline's long
-        axis, at least ``HOVER`` above the pocket floor and higher for a long pocket (``LOOK_MARGIN``
-        around the outline)."""
+        in view (``reach.look_poses``): the first of the two the arm reaches."""
         world = self.world
-        camera_in_gripper = world.gripper_pose().inverse() @ world.wrist_camera_pose()
-        outline = pocket.outline
-        centre = (outline.min(axis=0) + outline.max(axis=0)) / 2
-        angle, _ = principal_axis(outline)
-        along = np.array([math.cos(angle), math.sin(angle)])
-        local = (outline - centre) @ np.column_stack([along, [-along[1], along[0]]])
-        half = np.abs(local).max(axis=0) + LOOK_MARGIN
-        k = D415.scaled(self.tidy.view_scale)
-        height = max(HOVER, float(half[0] * k.fx / k.cx), float(half[1] * k.fy / k.cy))
-        camera = Pose.from_axes(np.array([along[0], along[1], 0.0]), DOWN, np.array([*centre, _board.FLOOR + height]))
-        return camera @ camera_in_gripper.inverse()
+        camera = world.gripper_pose().inverse() @ world.wrist_camera_pose()
+        poses = look_poses(pocket, camera, self.tidy.view_scale)
+        return reached(world.panda, poses) or poses[0]
 
     def tool_target(self, pocket: Pocket, height: float) -> Pose:
         """Where a held tool's frame goes over ``pocket``: its rest pose raised by ``height`` (m; at
@@ -134,11 +120,6 @@ class TidyContext:
         rest = planar(pocket.rest, _board.FLOOR)
         lift = height if height > 0 else _board.DEPTH + self.tidy.release_height
         return rest.shifted(np.array([0.0, 0.0, lift]))
-
-
-def looking_down(position: np.ndarray) -> Pose:
-    """The gripper at ``position`` pointing down, its x along the world's (the wrist camera looks down)."""
-    return Pose.from_axes(np.array([1.0, 0.0, 0.0]), DOWN, position)
 
 
 def yaw_difference(a: float, b: float) -> float:

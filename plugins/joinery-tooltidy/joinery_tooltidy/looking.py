@@ -3,23 +3,26 @@ stows and pick-ups check by (``look_for``, judged by ``seen_stowed``).
 
 They see the cell only through the wrist camera (``sensing.capture``) and turn views into
 belief with the ``perceiving.Perceiver``. The perceiver a skill uses comes from its
-``perceiver`` factory (default ``default_perceiver``: the stored identifier and keypoint
-networks, ``joinery.perception.identification.load_or_train`` and
-``joinery.perception.keypoints.training.load_or_train``, loaded once per process and class).
+``perceiver`` factory (default ``default_perceiver``: the default identifier and keypoint
+networks, which ``prepare_models`` loads, or trains and stores, before the run starts:
+``TidyCellTask.prepare``).
 """
 
 from __future__ import annotations
 
 import logging
 import math
+import time
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, replace
-from functools import cache
+from functools import partial
+from pathlib import Path
+from typing import Any
 
 from joinery.errors import PerceptionError, SkillError
 from joinery.perception import identification
 from joinery.perception.keypoints import training
-from joinery.perception.keypoints.model import TrainedModel
+from joinery.perception.keypoints.model import TrainSettings, model_path
 from joinery.perception.render import View
 from joinery.skills.api import SkillCall, SkillOutcome, SkillRun
 from joinery.skills.builtin.arm import Gen, move_to, settle, wait
@@ -30,7 +33,7 @@ from .model import view_positions
 from .perceiving import Perceiver, PocketLook
 from .scene import Pocket
 from .sensing import capture
-from .world import STOW_ANGLE, STOW_POSITION
+from .stowing import stowed
 
 log = logging.getLogger(__name__)
 
@@ -42,33 +45,68 @@ STILL = 0.1
 """Simulated seconds the camera is held still after the arm settled, before a view is taken."""
 
 
-@cache
-def _identifier() -> identification.Identifier:
-    return identification.load_or_train()
+IDENTIFIER_MINUTES = 2.5
+"""Roughly how long (minutes, two cores) training the default identifier takes (148 s measured)."""
+KEYPOINTS_MINUTES = 10.0
+"""Roughly how long (minutes, two cores) training one class's default keypoint network takes (a new
+user's first mixed_5 run trained the identifier and two classes in over 20 minutes)."""
+IDENTIFIER = "tool identifier"
+IDENTIFIER_SETTINGS = identification.IdentifierSettings()
+"""The default identifier's training settings."""
+KEYPOINT_SETTINGS = TrainSettings()
+"""The default keypoint networks' training settings."""
+
+_MODELS: dict[str, Any] = {}
+"""The default models prepared in this process (``prepare_models``) by name: ``IDENTIFIER`` and each
+class's keypoint network (``_keypoints``)."""
 
 
-@cache
-def _keypoints(object_class: str) -> TrainedModel:
-    return training.load_or_train(object_class)
+def _keypoints(object_class: str) -> str:
+    return f"{object_class} keypoint network"
 
 
-def prepare_models(handover: Iterable[str]) -> None:
+def _made(name: str, path: Path, minutes: float, make: Callable[[], Any], progress: Callable[[str], None]) -> None:
+    """Load or train the model ``name`` (stored at ``path``); a line to ``progress`` before and after a training."""
+    if name in _MODELS:
+        return
+    if path.is_file():
+        _MODELS[name] = make()
+        log.info("loaded the %s from %s", name, path)
+        return
+    progress(f"preparing: training the {name} (roughly {minutes:g} min on two cores; stored as {path})")
+    started = time.perf_counter()
+    _MODELS[name] = make()
+    progress(f"preparing: the {name} trained in {time.perf_counter() - started:.0f} s")
+
+
+def prepare_models(handover: Iterable[str], progress: Callable[[str], None] = lambda text: None) -> None:
     """Load, or train and store, the default models a task's perceiver needs: the identifier and
-    the keypoint networks of the classes it hands over."""
-    _identifier()
+    the keypoint networks of the classes it hands over; each one trained is reported to ``progress``."""
+    _made(IDENTIFIER, identification.model_path(IDENTIFIER_SETTINGS, 0), IDENTIFIER_MINUTES,
+          lambda: identification.load_or_train(IDENTIFIER_SETTINGS), progress)
     for object_class in sorted(set(handover)):
-        _keypoints(object_class)
+        _made(_keypoints(object_class), model_path(object_class, KEYPOINT_SETTINGS, 0), KEYPOINTS_MINUTES,
+              partial(training.load_or_train, object_class, KEYPOINT_SETTINGS), progress)
+
+
+def _prepared(name: str) -> Any:
+    """A model ``prepare_models`` made; a skill never trains one inside a tick (``SkillError``)."""
+    try:
+        return _MODELS[name]
+    except KeyError:
+        raise SkillError(f"the {name} is not prepared: the task's prepare() loads or trains it before the "
+                         "run starts, never a skill inside a tick") from None
 
 
 def default_perceiver(context: TidyContext) -> Perceiver:
-    """The task's perceiver with the stored default models (loaded, or trained, once per process).
+    """The task's perceiver with the default models ``prepare_models`` made.
 
     Keypoints are triangulated for the classes the task hands over: the handover grasp's task
     model needs them; a stow's grasp (the centre preference) and the baseline need the surface only.
     """
     settings = context.world.settings
-    return Perceiver(settings, context.pockets, _identifier(), _keypoints, context.tidy.identify_threshold,
-                     frozenset(settings.handover))
+    return Perceiver(settings, context.pockets, _prepared(IDENTIFIER), lambda c: _prepared(_keypoints(c)),
+                     context.tidy.identify_threshold, frozenset(settings.handover))
 
 
 PerceiverFactory = Callable[[TidyContext], Perceiver]
@@ -123,7 +161,7 @@ class LookF:
         if looked_over:
             board = yield from look_over_board(context, perceiver, {t.name for t in tools}, away)
         belief.perceived(tools + board)
-        stowed = yield from stowed_among(context, board)
+        stowed = yield from stowed_among(context, board, self.perceiver)
         for name in stowed:
             belief.finish(name, STOWED)
         if looked_over:
@@ -167,13 +205,13 @@ def pocket_around(context: TidyContext, tool: PerceivedTool) -> Pocket | None:
     return pocket if near else None
 
 
-def stowed_among(context: TidyContext, tools: list[PerceivedTool]) -> Gen[list[str]]:
-    """Of ``tools`` (found on the board), those a look into their pocket (``look_for``) sees stowed,
-    looked for when believed at their pocket (``pocket_around``); by name."""
+def stowed_among(context: TidyContext, tools: list[PerceivedTool], perceiver: PerceiverFactory) -> Gen[list[str]]:
+    """Of ``tools`` (found on the board), those a look into their pocket (``look_for``, with
+    ``perceiver``) sees stowed, looked for when believed at their pocket (``pocket_around``); by name."""
     stowed = []
     for tool in tools:
         pocket = pocket_around(context, tool)
-        if pocket is not None and seen_stowed((yield from look_for(context, tool.name, pocket))):
+        if pocket is not None and seen_stowed((yield from look_for(context, tool.name, pocket, perceiver))):
             stowed.append(tool.name)
     return stowed
 
@@ -222,7 +260,8 @@ def over_pocket(context: TidyContext, pocket: Pocket) -> Gen[None]:
     context.belief.at = context.model().above(pocket.name)
 
 
-def look_for(context: TidyContext, tool: str, pocket: Pocket) -> Gen[PocketLook]:
+def look_for(context: TidyContext, tool: str, pocket: Pocket,
+             perceiver: PerceiverFactory = default_perceiver) -> Gen[PocketLook]:
     """Over ``pocket``, look for ``tool`` in it, against its height lying flat (``Belief.lying``, or
     as now perceived)."""
     yield from over_pocket(context, pocket)
@@ -230,11 +269,10 @@ def look_for(context: TidyContext, tool: str, pocket: Pocket) -> Gen[PocketLook]
     perceived = belief.tools.get(tool)
     now = math.inf if perceived is None else perceived.lying_height
     height = min(belief.lying.get(pocket.name, math.inf), now)
-    return look_into_pocket(context, pocket, height if height < math.inf else None)
+    return look_into_pocket(context, pocket, height if height < math.inf else None, perceiver)
 
 
 def seen_stowed(look: PocketLook) -> bool:
-    """Whether a look into a pocket saw its tool stowed: within ``STOW_POSITION`` and ``STOW_ANGLE``
-    of the pocket pose, standing no more than ``STOW_POSITION`` higher than on the workbench."""
-    return (look.placement is not None and look.horizontal <= STOW_POSITION and look.yaw <= STOW_ANGLE
-            and look.standing <= STOW_POSITION)
+    """Whether a look into a pocket saw its tool stowed, by the one rule (``stowing.stowed``): its
+    footprint within reach of the pocket pose, standing no higher than lying flat allows."""
+    return look.placement is not None and stowed(look.horizontal, look.yaw, look.standing)

@@ -16,6 +16,7 @@ from __future__ import annotations
 import logging
 import math
 import time
+from collections import Counter
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, TypeVar
@@ -108,20 +109,21 @@ def _retreat(context: TidyContext, distance: float) -> Gen[None]:
 class StowF:
     """``stow_f(R, T, Q)``: at ``in_Q`` with T in hand, let T drop into pocket Q and check by looking.
 
-    Refused (nothing released) when T is not in hand, or its believed frame is tilted beyond
-    ``LEVEL``. A tool not at its release pose is moved there first (over the pocket, then down:
-    a plan that had the arm at ``in_Q`` while it was elsewhere); still within ``BLOCKED`` of it
+    Refused (nothing released) when T is not in hand. A tool not at its release pose, or whose
+    believed frame is tilted beyond ``LEVEL``, is moved there first (over the pocket, then down,
+    level: a plan that had the arm at ``in_Q`` while it was elsewhere); still tilted, it is put back
+    where it was picked up and the grasp rejected (``_put_back``); still within ``BLOCKED`` of it
     (a tool that sits in the fingers otherwise than believed meets the walls), it is let go
     there and the look judges it; farther, it is put back where it was picked up and the grasp
     rejected (``_put_back``), so the next pick-up grasps it another way. Otherwise the fingers open, T settles
     (``TidySkillSettings.settle_time``), the hand backs out along its axis to the approach
-    height and the wrist camera looks into the pocket: stowed when T is seen within
-    ``STOW_POSITION`` and ``STOW_ANGLE`` of its pocket pose and standing no more than
-    ``STOW_POSITION`` higher than it stood on the workbench (not propped on a wall). Outcome
+    height and the wrist camera looks into the pocket: stowed when what it sees passes the one rule
+    (``looking.seen_stowed``, ``stowing.stowed``). Outcome
     data: ``touched_board`` (the Panda touched the board while stowing), ``tilt`` (T's true
     tilt in hand at release, rad), and the look's ``horizontal`` (m), ``yaw`` (rad) and
     ``standing`` (m) errors, and ``knocked``: the neighbouring stowed tools a look after the
-    stow no longer saw stowed (taken back from the done tools, so the plan stows them again).
+    stow no longer saw stowed (taken back from the done tools, so the plan stows them again);
+    after the task's last stow (``last_look``) every stowed pocket is looked into so.
     """
 
     name: str = "stow_f"
@@ -139,9 +141,10 @@ class StowF:
         release = context.tool_target(pocket, 0.0).position
         believed = _believed_tool(context)
         off = float(np.linalg.norm(believed.position - release))
-        if off > AT_POCKET:  # not where the plan has it (a move that ended short): over the pocket, then down
-            log.info("stow_f %s: %.1f mm from its release pose over %s; moving there first", tool, off * 1000,
-                     pocket_name)
+        if off > AT_POCKET or tilt_of(believed) > LEVEL:  # not as the plan has it (a move that ended short or
+            # tilted): over the pocket, then down, level
+            log.info("stow_f %s: %.1f mm from its release pose over %s, tilted %.1f deg; moving there first", tool,
+                     off * 1000, pocket_name, math.degrees(tilt_of(believed)))
             for height in (APPROACH, 0.0):
                 yield from line_move(context, context.tool_target(pocket, height) @ held.gripper_in_tool,
                                      free_limits(context))
@@ -155,8 +158,10 @@ class StowF:
             put = yield from _put_back(context, tool, f"the grasp could not bring it to its release pose ({where})")
             return SkillOutcome(False, f"cannot stow {tool}: {where}; {put}")
         if tilt_of(believed) > LEVEL:
-            return SkillOutcome(False, f"cannot stow {tool}: it is tilted {math.degrees(tilt_of(believed)):.1f} deg "
-                                       f"in hand (at most {math.degrees(LEVEL):.0f})")
+            where = (f"it is tilted {math.degrees(tilt_of(believed)):.1f} deg in hand "
+                     f"(at most {math.degrees(LEVEL):.0f})")
+            put = yield from _put_back(context, tool, f"the grasp could not bring it level ({where})")
+            return SkillOutcome(False, f"cannot stow {tool}: {where}; {put}")
         touched = [bool(world.physics.contacts(ROBOT, BOARD))]
 
         def watch() -> None:
@@ -187,24 +192,34 @@ class StowF:
             context.belief.lost_at_pocket(tool, look.placement)
             return SkillOutcome(False, f"{tool} is not stowed in {pocket_name}: {seen_as}", data)
         context.belief.finish(tool, _belief.STOWED)
-        knocked = yield from _check_neighbours(context, pocket)
-        data["knocked"] = knocked
+        last = _every_stow_done(context)
+        knocked = yield from _check_stowed(context, pocket, everywhere=last)
+        data |= {"knocked": knocked, "last_look": last}
         also = f"; knocked out of their pockets: {', '.join(knocked)}" if knocked else ""
         return SkillOutcome(True, f"{tool} stowed in {pocket_name} ({look.horizontal * 1000:.1f} mm, "
                                   f"{math.degrees(look.yaw):.1f} deg){also}", data)
 
 
-def _check_neighbours(context: TidyContext, pocket: Pocket) -> Gen[list[str]]:
+def _every_stow_done(context: TidyContext) -> bool:
+    """Whether the belief has every stow the task asks for done (the stow just ended was the last)."""
+    belief = context.belief
+    stowed = Counter(belief.finished[name].object_class for name in belief.stowed_pockets())
+    return not Counter(context.world.settings.stow) - stowed
+
+
+def _check_stowed(context: TidyContext, pocket: Pocket, everywhere: bool) -> Gen[list[str]]:
     """Look into the pockets within ``NEIGHBOURS`` of ``pocket`` whose tools are stowed (a tool
-    carried in may have knocked them); each not seen stowed any more is taken back from the done
-    tools (``Belief.reopen``, ``Belief.lost_at_pocket``), so the plan stows it again. The arm ends
-    over ``pocket`` again, where the plan has it. The tools knocked out, by name."""
+    carried in may have knocked them), or, ``everywhere`` (after the task's last stow: the last look
+    before its goal counts as reached), into every such pocket; each not seen stowed any more is
+    taken back from the done tools (``Belief.reopen``, ``Belief.lost_at_pocket``), so the plan stows
+    it again. The arm ends over ``pocket`` again, where the plan has it. The tools knocked out, by name."""
     belief, knocked, looked = context.belief, [], False
     for name, pocket_name in belief.stowed_pockets().items():
         if pocket_name == pocket.name:
             continue
         neighbour = context.pocket(pocket_name)
-        if math.hypot(neighbour.rest.x - pocket.rest.x, neighbour.rest.y - pocket.rest.y) > NEIGHBOURS:
+        if not everywhere and math.hypot(neighbour.rest.x - pocket.rest.x,
+                                         neighbour.rest.y - pocket.rest.y) > NEIGHBOURS:
             continue
         look = yield from looking.look_for(context, name, neighbour)
         looked = True

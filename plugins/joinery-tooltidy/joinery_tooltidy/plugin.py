@@ -27,15 +27,17 @@ from joinery.skills.api import SkillCall
 from joinery.skills.sim.settings import SimSettings
 
 from . import faults
-from .belief import Belief
+from .belief import HANDED, STOWED, Belief
 from .context import TidyContext, TidySkillSettings
 from .looking import prepare_models
 from .model import TidyModel
 from .observing import mismatches, observe
 from .placing import HANDLE_SHARE
 from .planning import TidyPlanning
+from .reach import unreachable
 from .scene import Pocket, board, tools
 from .settings import TidySettings, _Section, problems, resolved
+from .stowing import why_not
 from .world import TIDY_SIMULATION, TidyWorld
 
 SKILLS = frozenset({"move_f", "look_f", "identify_f", "pick_up_for_f", "stow_f", "hand_over_f"})
@@ -63,10 +65,10 @@ class TidyDomain:
         written = parse(_Section, dict(section), source)
         found = problems(written)
         label = Path(source).stem if source.endswith((".yaml", ".yml")) else "tooltidy"
-        settings = resolved(written, label)
+        settings = resolved(written, label, source)
         if not found:
             try:
-                board(settings, tools(settings), source)
+                board(settings, tools(settings))
             except GeometryError as exc:
                 found += exc.problems
         if found:
@@ -79,11 +81,18 @@ class TidyDomain:
 
 
 class TidyCellTask:
-    """One Tool Tidy task in the simulated cell; the belief is the run's (made with its skill context)."""
+    """One Tool Tidy task in the simulated cell; the belief is the run's (made with its skill context).
+
+    Loading it refuses (``ConfigError`` naming the task file and key) a task with a pose the arm
+    does not reach (``reach.unreachable``: the views, the handover point, each pocket's look and
+    way down)."""
 
     def __init__(self, settings: TidySettings):
         self.settings = settings
         self.pockets: tuple[Pocket, ...] = board(settings, tools(settings))
+        far = unreachable(settings, self.pockets, TidySkillSettings().view_scale)
+        if far:
+            raise ConfigError(settings.source, far)
         self.context: TidyContext | None = None
 
     @property
@@ -100,10 +109,10 @@ class TidyCellTask:
     def skills(self) -> frozenset[str]:
         return SKILLS
 
-    def prepare(self) -> None:
-        """Train the default identifier and keypoint models now if they are not stored yet
-        (a sweep does this before its workers start, each of which would train them)."""
-        prepare_models(self.settings.handover)
+    def prepare(self, progress: Callable[[str], None]) -> None:
+        """Load the default identifier and keypoint models, training and storing those not stored yet
+        (a line to ``progress`` for each: what, where, roughly how long); the looking skills use them."""
+        prepare_models(self.settings.handover, progress)
 
     def build_world(self, settings: SimSettings, seed: int) -> TidyWorld:
         return TidyWorld(self.settings, settings, seed)
@@ -155,9 +164,11 @@ class TidyCellTask:
         return faults.perturb(call, cast(TidyWorld, world), rng)
 
     def audit(self, world: World) -> dict[str, Any]:
-        """The truth beside the belief: each tool's class and whether it is really stowed or handed
-        over by its handle; each perceived tool's class against the true tool nearest where it was
-        seen; the requests met in truth (``tools_stowed``, ``handovers_done``)."""
+        """The truth beside the belief: each tool's class and whether it is really stowed (by the one
+        rule, ``stowing``) or handed over by its handle; each perceived tool's class against the true
+        tool nearest where it was seen; the requests met in truth (``tools_stowed``, ``handovers_done``,
+        ``truth_completion``, ``truth_complete``) and where the belief claims more than the truth
+        shows (``contradicts``: a tool believed stowed that is not, a handover believed done)."""
         cell = cast(TidyWorld, world)
         belief = self.context.belief if self.context is not None else Belief()
         truth: dict[str, dict[str, Any]] = {}
@@ -184,9 +195,20 @@ class TidyCellTask:
                                           "correct": seen_tool.object_class == truth[nearest]["class"]}
         stowed = Counter(t["class"] for t in truth.values() if t["stowed"])
         handed = Counter(t["class"] for t in truth.values() if t["handed"])
-        return {"tools_stowed": sum((stowed & Counter(self.settings.stow)).values()),
-                "handovers_done": sum((handed & Counter(self.settings.handover)).values()),
-                "tools": truth, "identified": identified}
+        wanted_stow, wanted_hand = Counter(self.settings.stow), Counter(self.settings.handover)
+        met = sum((stowed & wanted_stow).values()) + sum((handed & wanted_hand).values())
+        total = len(self.settings.stow) + len(self.settings.handover)
+        believed = {how: Counter(belief.finished[n].object_class for n, done in belief.done.items() if done == how)
+                    for how in (STOWED, HANDED)}
+        contradicts = [f"{name}: believed stowed, but {why_not(e.offset, e.yaw, e.standing) or 'still moving'}"
+                       for name, e in errors.items() if not e.stowed
+                       and believed[STOWED][cell.tools[name].object_class] > stowed[cell.tools[name].object_class]]
+        contradicts += [f"{c}: {n} believed handed over, {handed[c]} in truth" for c, n in believed[HANDED].items()
+                        if n > handed[c]]
+        return {"tools_stowed": sum((stowed & wanted_stow).values()),
+                "handovers_done": sum((handed & wanted_hand).values()),
+                "truth_completion": round(met / total if total else 1.0, 3), "truth_complete": met == total,
+                "contradicts": contradicts, "tools": truth, "identified": identified}
 
 
 @hookimpl

@@ -107,8 +107,10 @@ def tools(settings: TidySettings) -> tuple[Tool, ...]:
     return tuple(out)
 
 
-def board(settings: TidySettings, scene_tools: tuple[Tool, ...], source: str = "scene") -> tuple[Pocket, ...]:
-    """One pocket per tool on the board, or ``GeometryError`` naming the key when the board cannot hold them."""
+def board(settings: TidySettings, scene_tools: tuple[Tool, ...]) -> tuple[Pocket, ...]:
+    """One pocket per tool on the board, or ``GeometryError`` naming the task file and key when the
+    board cannot hold them."""
+    source = settings.source
     (cx, cy), (width, depth) = settings.board.centre, settings.board.size
     x0, y0 = cx - width / 2 + POCKET_GAP, cy - depth / 2 + POCKET_GAP
     grow = settings.clearance
@@ -151,9 +153,9 @@ def board(settings: TidySettings, scene_tools: tuple[Tool, ...], source: str = "
     return out
 
 
-def workbench(settings: TidySettings, scene_tools: tuple[Tool, ...], seed: int,
-              source: str = "scene") -> tuple[Placement, ...]:
-    """Seeded non-overlapping tool poses inside the workbench area (``GeometryError`` when none is found).
+def workbench(settings: TidySettings, scene_tools: tuple[Tool, ...], seed: int) -> tuple[Placement, ...]:
+    """Seeded non-overlapping tool poses inside the workbench area (``GeometryError`` naming the task
+    file and key when none is found).
 
     Largest outline first, ``ATTEMPTS`` draws per tool; a tool with no room starts the
     whole placement again (``RESTARTS`` times), all from the one generator of ``seed``.
@@ -180,14 +182,14 @@ def workbench(settings: TidySettings, scene_tools: tuple[Tool, ...], seed: int,
                 break
         if len(poses) == len(scene_tools):
             return tuple(poses[i] for i in range(len(scene_tools)))
-    raise GeometryError(source, [f"key workbench: no room for {len(scene_tools)} tools {TOOL_GAP} m apart "
-                                 f"({RESTARTS} placements of {ATTEMPTS} draws per tool, seed {seed})"])
+    raise GeometryError(settings.source, [f"key workbench: no room for {len(scene_tools)} tools {TOOL_GAP} m "
+                                          f"apart ({RESTARTS} placements of {ATTEMPTS} draws per tool, seed {seed})"])
 
 
-def layout(settings: TidySettings, seed: int, source: str = "scene") -> Scene:
+def layout(settings: TidySettings, seed: int) -> Scene:
     """The whole scene for ``seed``: tools, their poses, the board and the handover point."""
     scene_tools = tools(settings)
-    return Scene(scene_tools, workbench(settings, scene_tools, seed, source), board(settings, scene_tools, source),
+    return Scene(scene_tools, workbench(settings, scene_tools, seed), board(settings, scene_tools),
                  settings.handover_zone)
 
 

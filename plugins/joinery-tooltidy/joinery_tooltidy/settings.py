@@ -85,6 +85,9 @@ class TidySettings:
     label: str = "tooltidy"
     grasping: str = "task"
     """``task``: each pick-up plans for its looked-ahead purpose; ``baseline``: without a task model."""
+    source: str = "tooltidy task"
+    """The task file the settings were read from: problems found later (the workbench of a seed,
+    a pose out of reach) name it."""
 
     @property
     def name(self) -> str:
@@ -158,8 +161,8 @@ def problems(section: _Section) -> list[str]:
     return out
 
 
-def resolved(section: _Section, label: str) -> TidySettings:
-    """The settings of a checked section (``stow: all`` resolved)."""
+def resolved(section: _Section, label: str, source: str) -> TidySettings:
+    """The settings of a checked section of the task file ``source`` (``stow: all`` resolved)."""
     if section.stow == "all":
         left = Counter(section.tools) - Counter(section.handover)
         stow = tuple(c for c in OBJECT_CLASSES for _ in range(left[c]))
@@ -167,4 +170,5 @@ def resolved(section: _Section, label: str) -> TidySettings:
         stow = tuple(section.stow)
     return TidySettings(tuple(section.tools), stow, tuple(section.handover), section.workbench, section.board,
                         tuple(float(v) for v in section.handover_zone),  # type: ignore[arg-type]
-                        section.clearance, section.instance_set, section.stow == "all", label, section.grasping)
+                        section.clearance, section.instance_set, section.stow == "all", label, section.grasping,
+                        source)

@@ -44,8 +44,10 @@ from joinery.skills.sim.settings import SimSettings
 
 from . import board as _board
 from .person import WAITING, Hold, PersonHand
+from .reach import CAMERA_ON_HAND
 from .scene import Placement, Pocket, Scene, Tool, layout
 from .settings import TidySettings
+from .stowing import stowed
 
 log = logging.getLogger(__name__)
 
@@ -66,18 +68,8 @@ SETTLE_WINDOW = 0.5
 """Simulated seconds over which the audit measures whether a tool has settled."""
 SETTLE_LIMIT = 3.0
 """Simulated seconds of settling before the build gives up (``SimulationError``)."""
-STOW_POSITION = 0.010
-"""A stowed tool's distance from its pocket pose at most (m)."""
-STOW_ANGLE = math.radians(10.0)
-"""A stowed tool's yaw error at most (rad)."""
-STOW_STANDING = 0.010
-"""How much higher (m) a stowed tool's top stands than lying flat in its pocket, at most: what the
-robot's pocket look asks too (tools resting in their pockets stand 1 to 6 mm higher, a long hammer
-tilted 1.4° on the floor's contacts 6 mm; a brush on its side 5 to 7 mm, one propped on a wall more)."""
 PUT_AWAY = (0.0, 0.9, 0.05)
 """Where (world, m) the person puts handed-over tools: its own bench beside the cell."""
-CAMERA_ON_HAND = Pose.translation_only(0.065, 0.0, 0.03)
-"""The wrist camera in the Panda hand's link frame (link 8): beside the fingers, looking along the hand's z."""
 
 
 def yaw_of(pose: Pose) -> float:
@@ -99,14 +91,12 @@ def planar(place: Placement, z: float = 0.0) -> Pose:
 
 @dataclass(frozen=True)
 class StowError:
-    """How far a tool is from resting in its pocket: the distance of its centre (the middle of its
-    bounding box) from where the pocket pose puts it (m), its yaw error (rad), linear (m/s) and
-    angular (rad/s) speed, how much higher its top stands than resting in its pocket (``standing``,
-    m); and, to explain it, how much higher its centre stands (``rise``, m), its tilt (rad) and the
-    distance of its object frame's origin (``origin``, m: the lowest point of its upright pose,
-    which a tool lying upside down carries its whole height up). The tilt is not judged: a round
-    handle rolled about its axis, or a screwdriver upside down, rests in its pocket all the same;
-    a tool on its side or propped on a wall stands too high or too far off."""
+    """How far a tool is from resting in its pocket: the horizontal distance of its centre (the middle
+    of its bounding box) from where the pocket pose puts it (``offset``, m), its yaw error (rad), linear
+    (m/s) and angular (rad/s) speed, how much higher its top stands than resting in its pocket
+    (``standing``, m); and, to explain it, how much higher its centre stands (``rise``, m), its tilt
+    (rad) and the distance of its object frame's origin (``origin``, m: the lowest point of its upright
+    pose, which a tool lying upside down carries its whole height up)."""
 
     offset: float
     yaw: float
@@ -119,10 +109,8 @@ class StowError:
 
     @property
     def stowed(self) -> bool:
-        """The issue's rule: within 10 mm and 10° of the pocket pose, settled; and standing no more
-        than ``STOW_STANDING`` higher than lying flat in it."""
-        return (self.offset <= STOW_POSITION and self.yaw <= STOW_ANGLE and self.speed <= REST_SPEED
-                and self.spin <= REST_SPIN and self.standing <= STOW_STANDING)
+        """Stowed by the one rule (``stowing.stowed``), and settled."""
+        return stowed(self.offset, self.yaw, self.standing) and self.speed <= REST_SPEED and self.spin <= REST_SPIN
 
 
 class TidyWorld(PandaCell):
@@ -261,7 +249,7 @@ class TidyWorld(PandaCell):
         middle = (vertices.min(axis=0) + vertices.max(axis=0)) / 2
         centre, wanted = now.transform(middle), target.transform(middle)
         standing = float(now.transform(vertices)[:, 2].max() - target.transform(vertices)[:, 2].max())
-        return StowError(float(np.linalg.norm(centre - wanted)), yaw, float(np.linalg.norm(v)),
+        return StowError(float(np.linalg.norm((centre - wanted)[:2])), yaw, float(np.linalg.norm(v)),
                          float(np.linalg.norm(w)), standing, float(centre[2] - wanted[2]), tilt_of(now),
                          float(np.linalg.norm(now.position - target.position)))
 
