@@ -90,18 +90,20 @@ class Plan(_Behaviour):
             rt.pending_replan = None
         self.result: PlanResult | None = None
         self.error: str | None = None
+        self.failure = "it gave no result"
         self.cancel = threading.Event()
         start = self.blackboard.get(OBSERVED)
-        self.planning = rt.task.planning  # the problems as the task is now known; Execute replays with them
         self.thread = threading.Thread(target=self._plan, args=(start, self.cancel), name=self.name, daemon=True)
         _THINKING.add(self)
         self.thread.start()
 
     def _plan(self, start: Start, cancel: threading.Event) -> None:
         try:
+            self.planning = self.runtime.task.planning  # the problems as the task is now known; Execute replays
             self.result = plan_task(self.planning, self.runtime.options, start, cancel=cancel)
-        except Exception:  # reported on the blackboard's behalf, never lost
+        except Exception as error:  # reported on the blackboard's behalf, never lost
             self.error = traceback.format_exc()
+            self.failure = f"{type(error).__name__}: {error}"
 
     def update(self) -> Status:
         if self.thread is not None and self.thread.is_alive():
@@ -113,7 +115,7 @@ class Plan(_Behaviour):
         if self.error is not None or self.result is None:
             rt.internal_errors += 1
             rt.plans_failed += 1
-            rt.failed("the planner raised")
+            rt.failed(f"the planner raised {self.failure} (planning {rt.origin})")
             rt.event("error", where="plan", message=self.error)
             return Status.FAILURE
         result = self.result

@@ -3,30 +3,48 @@
 from __future__ import annotations
 
 import logging
+import shutil
 import time
 import traceback
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from pathlib import Path
 
 import numpy as np
 import py_trees
 from py_trees.common import Status
 
 from joinery.domains.api import DomainTask, Preparable
-from joinery.errors import ConfigError
+from joinery.domains.registry import DomainRegistry
+from joinery.errors import ConfigError, DomainError, JoineryError, RecordError
 from joinery.skills.registry import SkillRegistry
 
 from .config import TaskConfig
 from .faults import FaultInjector, unknown_faults
+from .lock import OutputLock
+from .output import resolved, stale_directories
 from .record import RunRecord, RunStatus, Summary, check_output
 from .recording import recorder
 from .report import plot_completion
 from .runtime import Runtime
+from .signals import Terminated
 from .tree import build_tree
 
 log = logging.getLogger(__name__)
 
 IDLE_TICK = 0.002
 """Pause (s) after a tick in which the world did not move (planning runs in a thread)."""
+
+
+@contextmanager
+def blamed(origin: str, call: str) -> Iterator[None]:
+    """Name the domain plugin (``origin``) whose ``call`` raised something other than a Joinery error."""
+    try:
+        yield
+    except JoineryError:
+        raise
+    except Exception as error:
+        raise DomainError(f"{origin}: {call} raised {type(error).__name__}: {error}") from error
 
 
 def check_skills(config: TaskConfig, task: DomainTask, skills: SkillRegistry) -> None:
@@ -49,51 +67,77 @@ def run_task(config: TaskConfig, progress: Callable[[str], None] = lambda text: 
     """Plan and carry out ``config``'s task in simulation; the record is written as it goes.
 
     Bad input (the task, the tree, missing skills, unknown faults, an output that is no
-    record) is refused with ``InputError`` before the world is built or any record is
-    touched. Ctrl-C stops the run: its record is finished (reason ``interrupted``) and
-    the ``KeyboardInterrupt`` goes on to the caller.
+    record or that another command is writing) is refused with ``InputError`` before the
+    world is built or any record is touched. Ctrl-C or SIGTERM stops the run: its record is
+    finished (reason ``interrupted`` or ``terminated``) and the ``KeyboardInterrupt`` goes on
+    to the caller. A domain plugin that raises is named (``DomainError``); record files that
+    could not be written are named (``RecordError``) once what could be written is in place.
     """
-    task = config.load()
+    domains = DomainRegistry.discover()
+    origin = domains.origin(config.domain)
+    with blamed(origin, "load"):
+        task = config.load(domains)
     skills = skills or SkillRegistry.discover()
     check_skills(config, task, skills)
-    check_output(config.output, str(config.path or "command line"))
+    source = str(config.path or "command line")
+    out = resolved(config.output)
+    with OutputLock(out, source):
+        check_output(out, source)
+        for stale in stale_directories(out, "running"):
+            progress(f"removing {stale}: the unfinished record of a run that was killed")
+            shutil.rmtree(stale, ignore_errors=True)
+        return _run(config, task, skills, out, origin, progress)
+
+
+def _run(config: TaskConfig, task: DomainTask, skills: SkillRegistry, out: Path, origin: str,
+         progress: Callable[[str], None]) -> Summary:
     if isinstance(task, Preparable):  # made before the tree starts: no tick blocks on it
-        task.prepare(progress)
+        with blamed(origin, "prepare"):
+            task.prepare(progress)
     tree = build_tree(config)
     sim = config.simulation
-    world = task.build_world(sim, config.seed)
-    record = RunRecord(config.output, sim_clock=lambda: world.time)
-    progress(f"record: {record.work_dir} (moved to {config.output} when the run ends)")
+    with blamed(origin, "build_world"):
+        world = task.build_world(sim, config.seed)
+    record = RunRecord(out, sim_clock=lambda: world.time)
+    progress(f"record: {record.work_dir} (moved to {out} when the run ends)")
     for message in skills.load_errors:
+        progress(f"warning: {message}")
         record.event("error", where="skills", message=message)
-    runtime = Runtime(domain=config.domain, task=task, world=world, skills=skills,
-                      skill_context=task.skill_context(world, np.random.default_rng(config.seed + 1)),
-                      record=record, options=config.planner,
+    with blamed(origin, "skill_context"):
+        context = task.skill_context(world, np.random.default_rng(config.seed + 1))
+    runtime = Runtime(domain=config.domain, task=task, world=world, skills=skills, skill_context=context,
+                      record=record, options=config.planner, origin=origin,
                       faults=FaultInjector(dict(config.faults), np.random.default_rng(config.seed)),
                       progress=progress, recorder=recorder(task, world, sim, config.seed), frame_every=sim.frame_every)
     runtime.event("status", message="start", task=str(config.path), domain=config.domain, seed=config.seed,
                   faults=dict(config.faults), max_replans=config.max_replans)
-    interrupted = False
+    interrupt: KeyboardInterrupt | None = None
     try:
         try:
             tree.setup(timeout=30, runtime=runtime)
             _tick_to_end(tree, runtime, sim.sim_time_limit)
-        except KeyboardInterrupt:
-            interrupted = True
+        except KeyboardInterrupt as stop:
+            interrupt = stop
         finally:
             if tree.root.status is Status.RUNNING:  # a limit or Ctrl-C: stop a planner or skill still running
                 tree.root.stop(Status.INVALID)
-        reached = task.progress(task.observe(world).fine)
+        with blamed(origin, "observe, progress or audit"):
+            reached = task.progress(task.observe(world).fine)
+            audit = task.audit(world)
         status = RunStatus.COMPLETE if reached.complete else (
             RunStatus.ERROR if runtime.internal_errors else RunStatus.INCOMPLETE)
-        completion, counts, audit = reached.completion, dict(reached.counts), task.audit(world)
-        reason = "interrupted" if interrupted else _stop_reason(config, runtime, tree, reached.complete)
-    except Exception:
+        completion, counts = reached.completion, dict(reached.counts)
+        reason = (("terminated (SIGTERM)" if isinstance(interrupt, Terminated) else "interrupted") if interrupt
+                  else _stop_reason(config, runtime, tree, reached.complete))
+    except Exception as error:
         status, completion, counts, audit = RunStatus.ERROR, 0.0, {}, {}
-        reason = "the executive failed (traceback in the error event)"
+        reason = (str(error) if isinstance(error, DomainError)
+                  else f"the executive failed: {type(error).__name__}: {error} (traceback in the error event)")
         runtime.event("error", where="executive", message=traceback.format_exc())
     if runtime.recorder is not None:  # before the summary: the run's wall time includes its GIF
         gif = runtime.recorder.finish(record.path("run.gif"))
+        if gif.unwritten is not None:
+            record.note_unwritten("run.gif", gif.unwritten)
         if gif.error is not None:
             runtime.event("error", where="gif", message=gif.error)
         else:
@@ -104,13 +148,17 @@ def run_task(config: TaskConfig, progress: Callable[[str], None] = lambda text: 
                       sim_seconds=round(world.time, 3), wall_seconds=round(runtime.wall(), 3), seed=config.seed,
                       reason=reason, audit=audit)
     runtime.event("status", message=str(status), completion=summary.completion, reason=reason)
-    record.write_summary(summary)
-    plot_completion([(0.0, 0.0), *runtime.completion, (world.time, summary.completion)],
-                    record.path("completion.png"), f"{task.name} (seed {config.seed})")
+    record.write_summary(summary)  # the record's truth: written before the pictures
+    record.write_file("completion.png", lambda path: plot_completion(
+        [(0.0, 0.0), *runtime.completion, (world.time, summary.completion)], path,
+        f"{task.name} (seed {config.seed})"))
     record.close()
     world.close()
-    if interrupted:
-        raise KeyboardInterrupt
+    if interrupt is not None:
+        raise interrupt
+    if record.unwritten:
+        kept = "" if "summary.json" in record.unwritten else f" (the summary: {str(status)})"
+        raise RecordError(f"run record {out}", [*record.problems(), f"what was written is in {out}{kept}"])
     return summary
 
 

@@ -33,6 +33,8 @@ class Runtime:
     options: PlanOptions
     faults: FaultInjector
     progress: Callable[[str], None] = lambda text: None
+    origin: str = ""
+    """The task domain and the plugin and distribution it comes from, for messages."""
     recorder: Recorder | None = None
     """Takes the GIF's frames (None: no GIF)."""
     frame_every: float = 0.5
