@@ -143,7 +143,11 @@ class DomainTask(Protocol):
 
     def audit(self, world: World) -> dict[str, Any]:
         """What the simulation knows beyond the observer, at the end of a run (JSON-ready ground
-        truth for benchmarks and for checking the observer; empty when the observer reads the truth)."""
+        truth for benchmarks and for checking the observer; empty when the observer reads the truth).
+
+        ``truth_complete`` (a bool), where given, is whether the goal is reached in truth: a run
+        that believes its goal reached is not ``complete`` when it is False, and its reason gives
+        ``contradicts`` (a list of texts: what the belief claims that the truth does not show)."""
         ...
 
 

@@ -6,9 +6,10 @@ import logging
 import shutil
 import time
 import traceback
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Mapping
 from contextlib import contextmanager
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import py_trees
@@ -124,11 +125,12 @@ def _run(config: TaskConfig, task: DomainTask, skills: SkillRegistry, out: Path,
         with blamed(origin, "observe, progress or audit"):
             reached = task.progress(task.observe(world).fine)
             audit = task.audit(world)
-        status = RunStatus.COMPLETE if reached.complete else (
+        disputed = _disputed(audit) if reached.complete else None
+        status = RunStatus.COMPLETE if reached.complete and disputed is None else (
             RunStatus.ERROR if runtime.internal_errors else RunStatus.INCOMPLETE)
         completion, counts = reached.completion, dict(reached.counts)
         reason = (("terminated (SIGTERM)" if isinstance(interrupt, Terminated) else "interrupted") if interrupt
-                  else _stop_reason(config, runtime, tree, reached.complete))
+                  else disputed or _stop_reason(config, runtime, tree, reached.complete))
     except Exception as error:
         status, completion, counts, audit = RunStatus.ERROR, 0.0, {}, {}
         reason = (str(error) if isinstance(error, DomainError)
@@ -160,6 +162,14 @@ def _run(config: TaskConfig, task: DomainTask, skills: SkillRegistry, out: Path,
         kept = "" if "summary.json" in record.unwritten else f" (the summary: {str(status)})"
         raise RecordError(f"run record {out}", [*record.problems(), f"what was written is in {out}{kept}"])
     return summary
+
+
+def _disputed(audit: Mapping[str, Any]) -> str | None:
+    """Why a goal the run believes reached is not, by its own audit (None: the audit agrees or has no say)."""
+    if audit.get("truth_complete") is not False:
+        return None
+    why = "; ".join(map(str, audit.get("contradicts") or [])) or "the audit's truth_complete is false"
+    return f"the goal is believed reached, but the simulation's truth disagrees: {why}"
 
 
 def _tick_to_end(tree: py_trees.trees.BehaviourTree, runtime: Runtime, sim_time_limit: float) -> None:

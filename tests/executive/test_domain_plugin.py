@@ -217,6 +217,18 @@ def test_a_domain_whose_planning_raises_ends_the_run_in_error_naming_it(blocks, 
     assert summary["status"] == "error" and "RuntimeError: boom" in summary["reason"]
 
 
+def test_a_run_whose_audit_denies_the_goal_it_believes_reached_is_not_complete(blocks, monkeypatch, tmp_path):
+    def audit(self, world):
+        return {"truth_complete": False, "contradicts": ["a: believed on b, but on the table"]}
+
+    monkeypatch.setattr(blocks.plugin.BlocksCellTask, "audit", audit)
+    summary = run_task(stack_config(tmp_path))
+    assert summary.status is RunStatus.INCOMPLETE and summary.completion == 1.0
+    assert summary.reason == ("the goal is believed reached, but the simulation's truth disagrees: "
+                              "a: believed on b, but on the table")
+    assert summary.audit["truth_complete"] is False
+
+
 def test_a_plugin_registering_no_domain_is_refused_and_nothing_of_it_stays(blocks):
     registry = DomainRegistry()
     with pytest.raises(DomainError, match="plugin odd registered .* which is not a domain .it lacks read, load."):
