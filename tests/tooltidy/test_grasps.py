@@ -3,8 +3,9 @@
 The tools are perceived for real, but without segmentation: noisy D415 views of the true
 instance's mesh at its true pose (``perception.render.Scene``, ``scan_cameras``/``capture``),
 fused by ``reconstruct`` and given keypoints by ``perceive`` with the default keypoint model
-of the class when it has been trained (``~/.cache/joinery/keypoints``), else a small one
-trained into the session's temporary directory. ``perceived_tool`` and ``tidy_context``
+of the class when it has been trained (in ``$JOINERY_MODELS``, the session's temporary
+directory: a test that trains it), else a small one trained into the session's temporary
+directory. ``perceived_tool`` and ``tidy_context``
 serve the other Tool Tidy skill tests too.
 """
 
@@ -27,12 +28,13 @@ from joinery.skills.sim.panda import ARM, FINGERS
 
 from .test_settings import _read, _section
 
-SMALL = TrainSettings(instances=1, views=8, steps=100, batch=8, lr=3e-3, channels=16, depth=2, input_size=64,
+SMALL = TrainSettings(instances=1, views=8, steps=300, batch=8, lr=3e-3, channels=16, depth=2, input_size=64,
                       heatmap_size=32, sigma=2.0)
 """A keypoint network that trains in seconds, for classes whose default model is not trained yet:
 rough keypoints, but apart (a tinier one puts them all at one place, which perception refuses).
 At 40 steps, on an AMD EPYC machine, a cup's keypoints came out so rough that synthesis found a
-single handover grasp, not from above; training's floats differ between processors."""
+single handover grasp, not from above; at 100, a hammer's gave one handover candidate that closed on
+nothing; training's floats differ between processors."""
 
 
 def keypoint_model(object_class: str, directory: Path) -> TrainedModel:

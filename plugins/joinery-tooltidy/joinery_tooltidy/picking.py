@@ -153,6 +153,7 @@ class PickUpForF:
             lifted = yield from lift(context, context.tidy.lift)
             gap = world.panda.finger_width()
             data |= {"score": grasp.score, "rank": grasp.rank, "tries": len(failures) + 1, "finger_gap": gap,
+                     "near_rejected": avoided, "planned_in_tool": (frame.inverse() @ candidate.pose).position.tolist(),
                      "contacts": [c.round(5).tolist() for c in contacts], "seconds": world.time - start}
             if world.held() is None or gap < SHUT:
                 return SkillOutcome(False, f"{call}: {tool} was lost while lifting (gap {gap * 1000:.1f} mm)", data)
