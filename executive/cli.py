@@ -341,7 +341,8 @@ def main(argv: Sequence[str] | None = None) -> int:
 def _main(argv: Sequence[str] | None) -> int:
     args = _parser().parse_args(argv)
     level = {0: logging.WARNING, 1: logging.INFO}.get(args.verbose, logging.DEBUG)
-    logging.basicConfig(level=level, format="%(levelname)s %(name)s: %(message)s", force=True)
+    logging.basicConfig(format="%(levelname)s %(name)s: %(message)s")
+    logging.getLogger().setLevel(level)
     commands = {"plan": _plan, "run": _run, "sweep": _sweep, "tree": _tree, "skills": _skills, "domains": _domains,
                 "scan": _scan, "grasp": _grasp, "train-keypoints": _train_keypoints}
     try:
