@@ -110,7 +110,6 @@ class Plan(_Behaviour):
             return Status.RUNNING
         rt = self.runtime
         if rt.given_up is not None:
-            rt.last_failure = rt.given_up
             return Status.FAILURE
         if self.error is not None or self.result is None:
             rt.internal_errors += 1

@@ -29,12 +29,12 @@ import time
 from collections import deque
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
-from types import FrameType, TracebackType
+from types import TracebackType
 from typing import Any
 
 from joinery.errors import ClusterError, ConfigError
 
-from .signals import Terminated
+from .signals import Terminated, stop_on_sigterm, terminations
 
 log = logging.getLogger(__name__)
 
@@ -106,8 +106,7 @@ class Cluster:
         """Wall seconds ``ray.init`` took."""
         self._sigterm: Any = None
         """The SIGTERM handler from before Ray, put back at the end."""
-        self.terminated = False
-        """SIGTERM came while Ray was up."""
+        self._terminations = terminations()
 
     def __enter__(self) -> Cluster:
         import ray  # Ray loads only when calls are to run on it
@@ -131,8 +130,8 @@ class Cluster:
             if exc.code == signal.SIGTERM:
                 raise Terminated(f"signal {signal.SIGTERM.name}") from None
             raise
-        if threading.current_thread() is threading.main_thread():
-            signal.signal(signal.SIGTERM, self._on_sigterm)
+        self._terminations = terminations()
+        stop_on_sigterm()
         self.start_seconds = time.monotonic() - started
         cpus = int(ray.cluster_resources().get("CPU", 1))  # type: ignore[no-untyped-call]
         self.slots = min(cpus, self.options.workers) if self.options.workers else cpus
@@ -150,11 +149,10 @@ class Cluster:
         finally:
             self._restore()
 
-    def _on_sigterm(self, signum: int, frame: FrameType | None) -> None:
-        """SIGTERM: ``Terminated``, and remembered (Ray makes an exception raised in a signal handler while
-        it waits a plain ``KeyboardInterrupt``)."""
-        self.terminated = True
-        raise Terminated(f"signal {signal.Signals(signum).name}")
+    @property
+    def terminated(self) -> bool:
+        """SIGTERM came while Ray was up."""
+        return terminations() > self._terminations
 
     def _restore(self) -> None:
         if self._sigterm is not None and threading.current_thread() is threading.main_thread():

@@ -78,7 +78,7 @@ class Runtime:
         if repeatable:
             self.repeats[why] += 1
             if self.repeats[why] >= REPEATS:
-                self.given_up = f"stopped replanning, the same failure {REPEATS} times: {why}"
+                self.given_up = self.last_failure = f"stopped replanning, the same failure {REPEATS} times: {why}"
 
     def note_completion(self, completion: float) -> None:
         """Add a point to the completion-over-time curve when completion changed."""

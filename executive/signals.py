@@ -28,8 +28,20 @@ class Terminated(KeyboardInterrupt):
     """SIGTERM was received (a ``KeyboardInterrupt``: whatever handles Ctrl-C handles it too)."""
 
 
+_terminations = 0
+
+
 def _raise_terminated(signum: int, frame: FrameType | None) -> None:
+    global _terminations
+    _terminations += 1
     raise Terminated(f"signal {signal.Signals(signum).name}")
+
+
+def terminations() -> int:
+    """How many SIGTERMs ``stop_on_sigterm``'s handler took so far (a library that turns the
+    ``Terminated`` it raised into a plain ``KeyboardInterrupt``, as Ray does while it waits, cannot
+    hide one)."""
+    return _terminations
 
 
 def stop_on_sigterm() -> None:

@@ -119,23 +119,25 @@ def test_two_domains_with_one_name_are_refused_naming_both_plugins(blocks):
     assert registry.entries["blocks"].plugin == "first" and "second" not in registry.plugins
 
 
-OTHER_BLOCKS = """
+def _plugin_module(name: str) -> str:
+    """The source of a plugin module that registers another plugin's blocks domain called ``name``."""
+    return f"""
 from joinery.hookspecs import hookimpl
 from joinery_blocks.plugin import BlocksDomain
 
 
-class OtherBlocks(BlocksDomain):
-    \"\"\"Another plugin's domain that is also called blocks.\"\"\"
+class Other(BlocksDomain):
+    name = {name!r}
 
 
 @hookimpl
 def joinery_register_domains(register):
-    register(OtherBlocks())
+    register(Other())
 """
 
 
 def test_an_installed_domain_plugin_clashing_by_name_is_left_out_and_reported(blocks, monkeypatch, tmp_path):
-    (tmp_path / "other_blocks.py").write_text(OTHER_BLOCKS)
+    (tmp_path / "other_blocks.py").write_text(_plugin_module("blocks"))
     monkeypatch.syspath_prepend(str(tmp_path))
     with_entry_points(monkeypatch, EntryPoint("blocks_again", "other_blocks", DOMAINS))
     try:
@@ -151,25 +153,8 @@ def test_an_installed_domain_plugin_clashing_by_name_is_left_out_and_reported(bl
     assert "blocks_again" not in registry.plugins
 
 
-IMPOSTOR = """
-from joinery.hookspecs import hookimpl
-from joinery_blocks.plugin import BlocksDomain
-
-
-class Beams(BlocksDomain):
-    \"\"\"A third-party domain that calls itself beams.\"\"\"
-
-    name = "beams"
-
-
-@hookimpl
-def joinery_register_domains(register):
-    register(Beams())
-"""
-
-
 def test_a_plugin_cannot_replace_a_built_in_domain_whatever_its_entry_point_is_called(blocks, monkeypatch, tmp_path):
-    (tmp_path / "impostor.py").write_text(IMPOSTOR)
+    (tmp_path / "impostor.py").write_text(_plugin_module("beams"))  # a third party calling itself beams
     monkeypatch.syspath_prepend(str(tmp_path))
     with_entry_points(monkeypatch, EntryPoint("aaa", "impostor", DOMAINS))  # sorts before beams
     try:
