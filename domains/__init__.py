@@ -10,6 +10,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from joinery.layout import refuse_bare_import
+
+refuse_bare_import(__name__)
+
 PROGRAMS = Path(__file__).resolve().parent
 INCREMENTAL = PROGRAMS / "core" / "incremental.lp"
 """The incremental planning frame every layer loads first."""
