@@ -32,9 +32,9 @@ import time
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
-from joinery.domains.beams.ladder import write_ladder
-from joinery.domains.beams.pddl import coarse_actions, write_pddl
-from joinery.domains.beams.task import BeamTask
+from joinery.domains.beams.model.ladder import write_ladder
+from joinery.domains.beams.planning.pddl import coarse_actions, write_pddl
+from joinery.domains.beams.planning.task import BeamTask
 from joinery.errors import JoineryError
 from joinery.planners import child
 from joinery.planners.peer import PeerResult, fast_downward, fast_downward_driver

@@ -1,6 +1,6 @@
 """What a task domain hands the executive: the protocols of a domain plugin.
 
-A domain plugin (entry-point group ``joinery.domains``, see ``joinery.hookspecs``)
+A domain plugin (entry-point group ``joinery.domains``, see ``domains.registry.DomainHooks``)
 registers one ``Domain`` per task family. The executive knows nothing else of a
 task: it reads the generic keys of a task file itself and hands the rest to the
 domain (``Domain.read``), loads the task (``Domain.load``), and from the loaded

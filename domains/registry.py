@@ -7,7 +7,10 @@ Unknown domains, two domains with one name and broken plugins are reported by na
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 from joinery.errors import DomainError
+from joinery.hookspecs import hookspec
 from joinery.plugins import PluginHost
 
 from .api import Domain
@@ -17,12 +20,26 @@ DEFAULT = "beams"
 """The domain of a task file without a ``domain`` key."""
 
 
+class DomainHooks:
+    """The hook of ``joinery.domains`` plugins."""
+
+    @hookspec
+    def joinery_register_domains(self, register: Callable[[Domain], None]) -> None:
+        """Fires once while the domain registry loads a plugin of ``joinery.domains``.
+
+        Call ``register(domain)`` for every task domain the plugin provides; the registry
+        rejects a second domain with the same name, naming both plugins. The return value
+        is ignored.
+        """
+
+
 class DomainRegistry(PluginHost[Domain]):
     """Task domains by name."""
 
     group = GROUP
     kind = "domain"
     hook = "joinery_register_domains"
+    specs = DomainHooks
     error = DomainError
 
     def invalid(self, item: object) -> str | None:

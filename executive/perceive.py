@@ -87,8 +87,8 @@ def scan_command(args: argparse.Namespace) -> int:
 
 def grasp_command(args: argparse.Namespace) -> int:
     """``joinery grasp``: check the command line, load the hand and the keypoint model, run the trial."""
+    from joinery.cache import cache_path
     from joinery.perception.grasping import trial
-    from joinery.perception.grasping.cache import cache_path
 
     problems: list[str] = []
     instance = _instance(args.object_class, args.instance, problems)

@@ -1,7 +1,8 @@
-"""The hook specifications of Joinery's plugins, and the markers plugins use.
+"""The markers of Joinery's plugin hooks; each hook is specified beside its registry.
 
 A plugin is a module (or object) implementing one or both hooks, exposed through an
-entry point of its group::
+entry point of its group (the hooks: ``skills.registry.SkillHooks``,
+``domains.registry.DomainHooks``)::
 
     [project.entry-points."joinery.skills"]
     my_skills = "my_package.skills"          # implements joinery_register_skills
@@ -14,35 +15,8 @@ Hooks are called with keyword arguments only; specs only ever gain arguments.
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from typing import TYPE_CHECKING
-
 import pluggy
-
-if TYPE_CHECKING:
-    from joinery.domains.api import Domain
-    from joinery.skills.api import Skill
 
 PROJECT = "joinery"
 hookspec = pluggy.HookspecMarker(PROJECT)
 hookimpl = pluggy.HookimplMarker(PROJECT)
-
-
-@hookspec
-def joinery_register_skills(register: Callable[[Skill], None]) -> None:
-    """Fires once while the skill registry loads a plugin of ``joinery.skills``.
-
-    Call ``register(skill)`` for every skill the plugin provides; the registry
-    rejects a second skill for the same action name, naming both plugins. The
-    return value is ignored.
-    """
-
-
-@hookspec
-def joinery_register_domains(register: Callable[[Domain], None]) -> None:
-    """Fires once while the domain registry loads a plugin of ``joinery.domains``.
-
-    Call ``register(domain)`` for every task domain the plugin provides; the registry
-    rejects a second domain with the same name, naming both plugins. The return value
-    is ignored.
-    """

@@ -65,18 +65,19 @@ class PluginHost(Generic[T]):
     """Items of one kind by name, registered by the plugins of one entry-point group.
 
     Subclasses set ``group`` (entry-point group), ``kind`` (what an item is called in
-    messages), ``hook`` (the registration hook's name) and ``error`` (the error raised
-    for misuse), and say what a valid item is in ``invalid``.
+    messages), ``hook`` (the registration hook's name), ``specs`` (the class that specifies
+    it) and ``error`` (the error raised for misuse), and say what a valid item is in ``invalid``.
     """
 
     group: str
     kind: str
     hook: str
+    specs: type
     error: type[JoineryError] = JoineryError
 
     def __init__(self) -> None:
         self.manager = pluggy.PluginManager(hookspecs.PROJECT)
-        self.manager.add_hookspecs(hookspecs)
+        self.manager.add_hookspecs(self.specs)
         self.entries: dict[str, Entry[T]] = {}
         self.load_errors: list[str] = []
         self.plugins: dict[str, str] = {}

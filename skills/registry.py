@@ -10,7 +10,10 @@ two skills for one action and broken plugins are reported by name (see
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 from joinery.errors import SkillError
+from joinery.hookspecs import hookspec
 from joinery.plugins import PluginHost
 
 from .api import Skill
@@ -28,12 +31,26 @@ def key(name: str, domain: str | None = None) -> str:
     return name if domain is None else f"{domain}/{name}"
 
 
+class SkillHooks:
+    """The hook of ``joinery.skills`` plugins."""
+
+    @hookspec
+    def joinery_register_skills(self, register: Callable[[Skill], None]) -> None:
+        """Fires once while the skill registry loads a plugin of ``joinery.skills``.
+
+        Call ``register(skill)`` for every skill the plugin provides; the registry
+        rejects a second skill for the same action name, naming both plugins. The
+        return value is ignored.
+        """
+
+
 class SkillRegistry(PluginHost[Skill]):
     """Skills by the name of the fine action they execute (and the domain they serve)."""
 
     group = GROUP
     kind = "skill"
     hook = "joinery_register_skills"
+    specs = SkillHooks
     error = SkillError
 
     def invalid(self, item: object) -> str | None:

@@ -47,10 +47,11 @@ def test_the_wheel_holds_only_the_joinery_package(wheel):
     assert tops == {"joinery", record.split("/")[0]}
     names = {row[0] for row in rows}
     for expected in ("joinery/planners/solver.py", "joinery/domains/robot/coarse.lp", "joinery/trees/assembly.yaml",
-                     "joinery/domains/beams/data/tasks/d1.yaml", "joinery/perception/grasping/hands/three_finger.urdf"):
+                     "joinery/domains/beams/data/tasks/d1.yaml", "joinery/perception/grasping/hands/three_finger.urdf",
+                     "joinery/domains/beams/planning/coarse.lp", "joinery/domains/beams/planning/coarse.pddl"):
         assert expected in names
     assert "beams = joinery.domains.beams.plugin" in entry_points
-    assert "builtin = joinery.skills.builtin" in entry_points
+    assert "beams = joinery.domains.beams.skills" in entry_points
 
 
 def test_the_installed_wheel_imports_and_plans(wheel, tmp_path):

@@ -2,7 +2,7 @@
 
 A beams task file names the assembly and the beam set (paths relative to the file),
 and how the cell observes the beams and pegs (``camera``, the default: the cell's
-cameras and registration, ``domains/beams/sensing.py``; ``ground_truth``: the
+cameras and registration, ``domains/beams/perception/sensing.py``; ``ground_truth``: the
 simulation's poses, for tests and for runs that study something else)::
 
     assembly: ../d1.xml
@@ -22,6 +22,16 @@ from weakref import WeakKeyDictionary
 import numpy as np
 
 from joinery.domains.api import Domain, Progress, TaskSettings, World
+from joinery.domains.beams.cell import faults
+from joinery.domains.beams.cell.world import SimWorld
+from joinery.domains.beams.model.assembly import ROBOT
+from joinery.domains.beams.perception.camera_placements import CAMERAS, Placements
+from joinery.domains.beams.perception.observe import Observer, mismatches
+from joinery.domains.beams.planning.fluents import fastened_pegs_f, misaligned, misaligned_beams, things_in_assembly
+from joinery.domains.beams.planning.pddl import write_pddl
+from joinery.domains.beams.planning.task import BeamTask
+from joinery.domains.beams.skills.context import SkillContext
+from joinery.domains.beams.skills.settings import SkillSettings
 from joinery.domains.robot.fluents import held_part
 from joinery.errors import ConfigError
 from joinery.hookspecs import hookimpl
@@ -30,20 +40,10 @@ from joinery.planners.result import Action, State
 from joinery.se3 import Pose
 from joinery.settings import kind, shown
 from joinery.skills.api import SkillCall
-from joinery.skills.context import SkillContext, SkillSettings
 from joinery.skills.sim.settings import SimSettings
-from joinery.skills.sim.world import SimWorld
-
-from . import faults
-from .camera_placements import CAMERAS, Placements
-from .facts import ROBOT
-from .fluents import fastened_pegs_f, misaligned, misaligned_beams, things_in_assembly
-from .observe import Observer, mismatches
-from .pddl import write_pddl
-from .task import BeamTask
 
 if TYPE_CHECKING:
-    from .sensing import CameraPoses
+    from joinery.domains.beams.perception.sensing import CameraPoses
 
 OBSERVATIONS = ("camera", "ground_truth")
 """How a beams task observes its things (key ``observation``)."""
@@ -115,7 +115,9 @@ class BeamDomain:
         assert isinstance(settings, BeamSettings)
         task = BeamTask.load(settings.assembly, settings.beams)
         if settings.observation == "camera":
-            from .camera import CellCameras  # open3d: loaded only by runs that observe by camera
+            from joinery.domains.beams.perception.camera import (
+                CellCameras,  # open3d: loaded only by runs that observe by camera
+            )
 
             problems = CellCameras(task, settings.cameras).coverage_problems()
             if problems:
@@ -209,7 +211,9 @@ class BeamCellTask:
     def _camera(self, world: SimWorld) -> CameraPoses:
         """The camera observer of ``world`` (made at its first use)."""
         if world not in self._cameras:
-            from .sensing import CameraPoses  # open3d: loaded only by runs that observe by camera
+            from joinery.domains.beams.perception.sensing import (
+                CameraPoses,  # open3d: loaded only by runs that observe by camera
+            )
 
             self._cameras[world] = CameraPoses(self.task, world.seed, self.cameras)
         return self._cameras[world]

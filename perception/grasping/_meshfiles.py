@@ -10,9 +10,8 @@ from pathlib import Path
 
 import numpy as np
 
+from joinery.cache import write_atomic
 from joinery.errors import ConfigError
-
-from .cache import write_atomic
 
 
 def write_obj(path: Path, shapes: list[tuple[np.ndarray, np.ndarray]]) -> None:

@@ -30,6 +30,7 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial import ConvexHull, QhullError
 
+from joinery.cache import cache_dir
 from joinery.errors import PerceptionError
 
 from ..mesh import Mesh
@@ -38,7 +39,6 @@ from ._meshfiles import write_obj
 from ._polygons import convex_polygons
 from ._solids import hull_volume, outside_reach, solid_volume
 from ._vhacd import vhacd_pieces
-from .cache import cache_dir
 
 log = logging.getLogger(__name__)
 

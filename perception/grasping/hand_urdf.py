@@ -11,9 +11,9 @@ import hashlib
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
+from joinery.cache import cache_dir, write_atomic
 from joinery.errors import PerceptionError
 
-from .cache import cache_dir, write_atomic
 from .hand_spec import HandSpec
 
 

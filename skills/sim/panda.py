@@ -24,8 +24,8 @@ from pathlib import Path
 import numpy as np
 import pybullet_data
 
+from joinery.cache import cache_dir, write_atomic
 from joinery.errors import SimulationError
-from joinery.perception.grasping.cache import cache_dir, write_atomic
 from joinery.se3 import Pose, pose_error
 
 from .physics import Physics

@@ -11,10 +11,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from joinery.domains.beams.facts import ROBOT
-from joinery.domains.beams.fluents import misaligned, misaligned_beams
-from joinery.domains.beams.locations import LocationKind
-from joinery.domains.beams.task import BeamTask
+from joinery.domains.beams.model.assembly import ROBOT
+from joinery.domains.beams.planning.fluents import misaligned, misaligned_beams
+from joinery.domains.beams.planning.locations import LocationKind
+from joinery.domains.beams.planning.task import BeamTask
 from joinery.domains.robot.fluents import held_part, loc_f, location_of, moved_f
 from joinery.hookspecs import hookimpl
 from joinery.planners.result import Action

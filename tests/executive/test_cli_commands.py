@@ -111,7 +111,7 @@ def test_skills_json_lists_skills_with_plugin_and_distribution(capsys):
     assert set(data) == {"skills", "load_errors"}
     assert data["load_errors"] == []
     assert all(set(entry) == {"skill", "domain", "plugin", "distribution"} for entry in data["skills"])
-    assert {"skill": "fasten", "domain": "beams", "plugin": "builtin", "distribution": "joinery"} in data["skills"]
+    assert {"skill": "fasten", "domain": "beams", "plugin": "beams", "distribution": "joinery"} in data["skills"]
     if _example_installed():
         assert {"skill": "wait", "domain": "*", "plugin": "example",
                 "distribution": "joinery-example-skill"} in data["skills"]

@@ -23,6 +23,7 @@ import py_trees
 import pytest
 from py_trees.common import Status
 
+from joinery.domains.beams.skills.motion import MoveF as BeamMoveF
 from joinery.domains.registry import GROUP as DOMAINS
 from joinery.domains.registry import DomainRegistry
 from joinery.errors import ConfigError, DomainError
@@ -36,7 +37,6 @@ from joinery.hookspecs import hookimpl
 from joinery.planners.pipeline import PlanOptions, plan_task
 from joinery.planners.result import Action, PlanStatus
 from joinery.skills.api import SkillCall
-from joinery.skills.builtin.motion import MoveF as BeamMoveF
 from joinery.skills.registry import SkillRegistry
 from joinery.skills.sim.settings import SimSettings
 from tests.executive.blocks import DISTRIBUTION, SKILLS, STACK, stack_config, with_entry_points
@@ -61,7 +61,7 @@ def test_its_skills_serve_the_blocks_domain_beside_the_built_in_ones_of_the_same
     listed = registry.listing()
     for name in SKILLS:
         assert {"skill": name, "domain": "blocks", "plugin": "blocks", "distribution": DISTRIBUTION} in listed
-        assert {"skill": name, "domain": "beams", "plugin": "builtin", "distribution": "joinery"} in listed
+        assert {"skill": name, "domain": "beams", "plugin": "beams", "distribution": "joinery"} in listed
     assert registry.load_errors == []
     assert isinstance(registry.get("move_f", "blocks"), blocks.skills.MoveF)
     assert isinstance(registry.get("move_f", "beams"), BeamMoveF)

@@ -10,8 +10,8 @@ import numpy as np
 import py_trees
 import pytest
 
+from joinery.domains.beams.planning.task import BeamTask
 from joinery.domains.beams.plugin import BeamCellTask
-from joinery.domains.beams.task import BeamTask
 from joinery.executive.config import TaskConfig, task_for
 from joinery.executive.faults import FaultInjector
 from joinery.executive.record import RunRecord

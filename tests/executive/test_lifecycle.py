@@ -13,9 +13,9 @@ import py_trees
 import pytest
 from py_trees.common import Status
 
-from joinery.domains.beams.ladder import write_ladder
+from joinery.domains.beams.model.ladder import write_ladder
+from joinery.domains.beams.planning.task import BeamTask
 from joinery.domains.beams.plugin import BeamCellTask
-from joinery.domains.beams.task import BeamTask
 from joinery.executive.behaviours import Execute, Plan
 from joinery.executive.config import task_for
 from joinery.executive.faults import FaultInjector
@@ -144,8 +144,8 @@ EXIT_WHILE_PLANNING = """
 import sys
 from pathlib import Path
 from tests.executive.test_lifecycle import HoldingPlugin, _runtime, _tree
-from joinery.domains.beams.ladder import write_ladder
-from joinery.domains.beams.task import BeamTask
+from joinery.domains.beams.model.ladder import write_ladder
+from joinery.domains.beams.planning.task import BeamTask
 out = Path(sys.argv[1])
 assembly, beams = write_ladder(12, out / "ladder")
 runtime = _runtime(out, BeamTask.load(assembly, beams), HoldingPlugin())

@@ -208,7 +208,7 @@ def test_each_broken_plugin_is_left_out_alone_and_reported_by_name(monkeypatch):
     assert "skill plugin zclash (clash_plugin" in errors and "two skills named beams/move_f" in errors
     assert "skill plugin exits (exits_plugin" in errors and "SystemExit" in errors
     assert "half_registered" not in registry.entries  # taken back with its plugin
-    assert registry.entries["beams/move_f"].plugin == "builtin"  # the built-ins still load
+    assert registry.entries["beams/move_f"].plugin == "beams"  # the built-ins still load
 
 
 def test_a_skill_for_one_domain_serves_it_before_a_skill_for_every_domain():
@@ -231,7 +231,7 @@ def test_a_skill_for_one_domain_serves_it_before_a_skill_for_every_domain():
 
 
 def test_one_module_behind_two_entry_points_is_loaded_once():
-    from joinery.skills import builtin
+    from joinery.domains.beams import skills as builtin
 
     registry = SkillRegistry()
     registry.add(builtin, "builtin")

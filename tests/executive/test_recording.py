@@ -8,10 +8,11 @@ import numpy as np
 from PIL import Image
 
 from joinery.domains.api import Posable
+from joinery.domains.beams.cell.world import SimWorld
+from joinery.domains.beams.planning.task import BeamTask
 from joinery.domains.beams.plugin import BeamCellTask
-from joinery.domains.beams.task import BeamTask
 from joinery.executive.recording import InlineRecorder, RenderProcess, recorder
-from joinery.skills.sim import SimSettings, SimWorld
+from joinery.skills.sim import SimSettings
 from tests.conftest import DATA
 
 SMALL = SimSettings(frame_width=96, frame_height=72)

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from joinery.domains.beams.task import BeamTask
+from joinery.domains.beams.planning.task import BeamTask
 from joinery.executive.config import load_task
 from joinery.planners.pipeline import PlanOptions, plan_task
 from joinery.planners.result import PlanStatus

@@ -5,7 +5,7 @@ from __future__ import annotations
 import functools
 from pathlib import Path
 
-from joinery.domains.beams.task import BeamTask
+from joinery.domains.beams.planning.task import BeamTask
 from joinery.planners.pipeline import PlanOptions, plan_task
 from joinery.planners.result import PlanResult
 

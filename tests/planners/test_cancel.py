@@ -12,8 +12,8 @@ from typing import TypeVar
 
 import pytest
 
-from joinery.domains.beams.ladder import write_ladder
-from joinery.domains.beams.task import BeamTask
+from joinery.domains.beams.model.ladder import write_ladder
+from joinery.domains.beams.planning.task import BeamTask
 from joinery.planners import solver
 from joinery.planners.pipeline import PlanOptions, plan_task
 from joinery.planners.problem import Problem

@@ -6,9 +6,9 @@ from pathlib import Path
 
 import pytest
 
-from joinery.domains.beams.bounds import coarse_lower_bound
-from joinery.domains.beams.model import FitKind
-from joinery.domains.beams.task import BeamTask
+from joinery.domains.beams.model.assembly import FitKind
+from joinery.domains.beams.planning.bounds import coarse_lower_bound
+from joinery.domains.beams.planning.task import BeamTask
 from joinery.planners.pipeline import PlanOptions, plan_task
 from joinery.planners.result import PlanResult, PlanStatus
 from joinery.planners.validate import replay, validate

@@ -9,10 +9,10 @@ from pathlib import Path
 import pytest
 
 from joinery.domains import INCREMENTAL, PROGRAMS, ROBOT_COARSE
-from joinery.domains.beams import facts as beam_facts
-from joinery.domains.beams.fluents import things_in_assembly
-from joinery.domains.beams.task import ABSTRACT, COARSE, DIAGNOSIS, FINE_MOTION, FINE_TASK, BeamTask
-from joinery.domains.beams.transitions import Sequencing
+from joinery.domains.beams.planning import facts as beam_facts
+from joinery.domains.beams.planning.fluents import things_in_assembly
+from joinery.domains.beams.planning.task import ABSTRACT, COARSE, DIAGNOSIS, FINE_MOTION, FINE_TASK, BeamTask
+from joinery.domains.beams.planning.transitions import Sequencing
 from joinery.planners.problem import Problem
 from joinery.planners.result import Action, PlanStatus
 from joinery.planners.solver import optimise, plan

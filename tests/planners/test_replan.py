@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from joinery.domains.beams.task import BeamTask
+from joinery.domains.beams.planning.task import BeamTask
 from joinery.domains.robot.fluents import in_hand_f, moved_f
 from joinery.planners.pipeline import Start, plan_task
 from joinery.planners.result import PlanStatus

@@ -8,8 +8,8 @@ import time
 
 import pytest
 
-from joinery.domains.beams.ladder import write_ladder
-from joinery.domains.beams.task import BeamTask
+from joinery.domains.beams.model.ladder import write_ladder
+from joinery.domains.beams.planning.task import BeamTask
 from joinery.executive.cli import main
 from joinery.planners.pipeline import PlanOptions, checked_time_limit, plan_task
 from tests.planners._instances import planned

@@ -7,7 +7,7 @@ from dataclasses import replace
 
 import pytest
 
-from joinery.domains.beams.task import BeamTask
+from joinery.domains.beams.planning.task import BeamTask
 from joinery.errors import PlanValidationError
 from joinery.planners.result import Action, PlanResult, Refinement
 from joinery.planners.validate import validate

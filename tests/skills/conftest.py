@@ -6,16 +6,16 @@ from collections.abc import Iterator, Sequence
 
 import pytest
 
-from joinery.domains.beams.task import BeamTask
+from joinery.domains.beams.planning.task import BeamTask
+from joinery.domains.beams.skills import beam_skills
+from joinery.domains.beams.skills.context import SkillContext
 from joinery.skills.api import SkillCall, SkillOutcome
-from joinery.skills.builtin import builtin_skills
-from joinery.skills.context import SkillContext
 from tests.conftest import DATA
 
 D1 = DATA / "d1.xml"
 RAMP_BEAMS = DATA / "ramp_beams.xml"
 
-SKILLS = {skill.name: skill for skill in builtin_skills()}
+SKILLS = {skill.name: skill for skill in beam_skills()}
 
 # The first fine actions of the D1 plan (`joinery plan domains/beams/data/d1.xml --beams ...`).
 PICK_B4 = [("move_f", "above_input_area"), ("move_f", "in_b4"), ("pick_up_f", "b4l1")]

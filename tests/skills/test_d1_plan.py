@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from joinery.domains.beams.skills.context import SkillContext
 from joinery.planners.pipeline import plan_task
 from joinery.planners.result import PlanStatus
 from joinery.skills.api import SkillCall
-from joinery.skills.context import SkillContext
 from joinery.skills.registry import SkillRegistry
 
 

@@ -7,9 +7,10 @@ import math
 import numpy as np
 import pytest
 
+from joinery.domains.beams.cell.world import SimWorld
 from joinery.errors import SimulationError
 from joinery.se3 import Pose, pose_error
-from joinery.skills.sim import HOME, JointLimits, JointTrajectory, LineLimits, SimWorld, arc, interpolate, line
+from joinery.skills.sim import HOME, JointLimits, JointTrajectory, LineLimits, arc, interpolate, line
 
 
 def test_ik_is_sub_millimetre_at_every_reachable_location(d1_reachable):

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from joinery.domains.beams.task import BeamTask
-from joinery.skills.context import SkillContext
+from joinery.domains.beams.planning.task import BeamTask
+from joinery.domains.beams.skills.context import SkillContext
 from tests.conftest import DATA
 
 from .conftest import RAMP_BEAMS, execute, execute_all

@@ -31,7 +31,7 @@ def test_move_f_to_an_unknown_location_is_misuse(context):
 
 
 def test_move_local_servos_onto_a_location_from_near_it(context):
-    from joinery.skills.builtin.arm import line_move
+    from joinery.skills.arm import line_move
     execute_all(context, [("move_f", "above_input_area")])
     near = context.location_pose("above_input_area").shifted(np.array([0.01, -0.008, 0.005]))
     run = line_move(context, near, LineLimits())
@@ -139,20 +139,20 @@ def test_push_of_an_aligned_beam_does_nothing(context):
     assert outcome.success and "already aligned" in outcome.message
 
 
-def test_builtin_entry_point_registers_every_skill():
+def test_the_beams_entry_point_registers_every_beam_skill():
     registry = SkillRegistry.discover()
     assert not registry.load_errors
-    builtin = {e["skill"] for e in registry.listing() if e["plugin"] == "builtin"}
+    builtin = {e["skill"] for e in registry.listing() if e["plugin"] == "beams"}
     assert builtin == BUILTIN
     for name in BUILTIN:
         skill = registry.get(name, "beams")
         assert isinstance(skill, Skill) and skill.name == name and skill.domains == ("beams",)
 
 
-def test_builtin_skills_register_inline():
-    from joinery.skills import builtin
+def test_the_beam_skills_register_inline():
+    from joinery.domains.beams import skills as beam_skills
     registry = SkillRegistry()
-    registry.add(builtin, "builtin")
+    registry.add(beam_skills, "beams")
     assert set(registry.entries) == {f"beams/{name}" for name in BUILTIN}
 
 

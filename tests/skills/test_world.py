@@ -5,11 +5,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from joinery.domains.beams.locations import LocationKind
+from joinery.domains.beams.cell.scene import PEG_LENGTH, PROFILE
+from joinery.domains.beams.cell.world import SimWorld
+from joinery.domains.beams.planning.locations import LocationKind
+from joinery.domains.beams.skills.context import SkillContext
+from joinery.domains.beams.skills.settings import SkillSettings
 from joinery.errors import SimulationError
 from joinery.se3 import Pose, pose_error
-from joinery.skills.context import SkillContext, SkillSettings
-from joinery.skills.sim import PEG_LENGTH, PROFILE, SimSettings, SimWorld
+from joinery.skills.sim import SimSettings
 
 from .conftest import PICK_B4, execute_all
 

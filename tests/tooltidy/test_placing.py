@@ -12,8 +12,8 @@ import pytest
 
 from joinery.perception.objects import make_instance
 from joinery.se3 import Pose
+from joinery.skills import arm
 from joinery.skills.api import SkillCall, drive
-from joinery.skills.builtin import arm
 from joinery.skills.sim.panda import ARM
 
 from .test_belief import _tool

@@ -1,6 +1,6 @@
 """What Tool Tidy's skills run with: the cell, the belief, the task's model, randomness, settings.
 
-``TidyContext`` is an ``ArmContext`` (``joinery.skills.builtin.arm``): the arm helpers
+``TidyContext`` is an ``ArmContext`` (``joinery.skills.arm``): the arm helpers
 drive the Panda with it. Gripper poses of the fine locations (world frame, grasp
 target, z pointing down, fingers along the world y unless a grasp says otherwise):
 
@@ -23,7 +23,7 @@ import numpy as np
 
 from joinery.errors import SkillError
 from joinery.se3 import Pose
-from joinery.skills.context import SkillSettings
+from joinery.skills.arm import ArmSettings
 
 from . import board as _board
 from .belief import Belief
@@ -38,7 +38,7 @@ PREGRASP = 0.20
 
 @dataclass(frozen=True)
 class TidySkillSettings:
-    """Tool Tidy's own skill settings (the arm's are ``SkillSettings``)."""
+    """Tool Tidy's own skill settings (the arm's are ``ArmSettings``)."""
 
     view_scale: float = 0.5
     """Resolution of the wrist camera's views as a fraction of the D415's 1280 x 720."""
@@ -66,7 +66,7 @@ class TidyContext:
     belief: Belief
     pockets: tuple[Pocket, ...]
     rng: np.random.Generator
-    settings: SkillSettings = field(default_factory=SkillSettings)
+    settings: ArmSettings = field(default_factory=ArmSettings)
     tidy: TidySkillSettings = field(default_factory=TidySkillSettings)
 
     @property

@@ -9,7 +9,7 @@ import logging
 import numpy as np
 
 from joinery.errors import SimulationError
-from joinery.skills.builtin.arm import (
+from joinery.skills.arm import (
     Gen,
     close_fingers,
     commanded_pose,

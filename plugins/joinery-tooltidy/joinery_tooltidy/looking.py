@@ -25,7 +25,7 @@ from joinery.perception.keypoints import training
 from joinery.perception.keypoints.model import TrainSettings, model_path
 from joinery.perception.render import View
 from joinery.skills.api import SkillCall, SkillOutcome, SkillRun
-from joinery.skills.builtin.arm import Gen, move_to, settle, wait
+from joinery.skills.arm import Gen, move_to, settle, wait
 
 from .belief import STOWED, PerceivedTool
 from .context import TidyContext, looking_down

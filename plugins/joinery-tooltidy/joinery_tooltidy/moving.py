@@ -10,7 +10,7 @@ over a pocket, with a tool in hand, it already places the tool's estimated frame
   the held tool's now, levelled (its estimated yaw kept) through the grasp in hand
   (``HeldGrasp.gripper_in_tool``). Between two pocket locations of one pocket the line is vertical.
 
-Success: the measured gripper pose within the reach tolerance (``SkillSettings``) of the goal,
+Success: the measured gripper pose within the reach tolerance (``ArmSettings``) of the goal,
 and a tool held at the start still held.
 """
 
@@ -25,7 +25,7 @@ import numpy as np
 from joinery.errors import SimulationError
 from joinery.se3 import Pose, pose_error
 from joinery.skills.api import SkillCall, SkillOutcome, SkillRun
-from joinery.skills.builtin.arm import Gen, PathResult, free_limits, joint_move, line_move, move_to
+from joinery.skills.arm import Gen, PathResult, free_limits, joint_move, line_move, move_to
 
 from .belief import HeldGrasp
 from .context import TidyContext

@@ -28,7 +28,7 @@ from joinery.perception.grasping.regions import region_mask
 from joinery.perception.objects import make_instance
 from joinery.se3 import Pose
 from joinery.skills.api import SkillCall, SkillOutcome, SkillRun
-from joinery.skills.builtin.arm import Gen, commanded_pose, free_limits, line_move, open_fingers, wait
+from joinery.skills.arm import Gen, commanded_pose, free_limits, line_move, open_fingers, wait
 from joinery.skills.sim.panda import FINGERS
 
 from . import belief as _belief

@@ -25,7 +25,7 @@ from scipy.spatial.transform import Rotation
 
 from joinery.errors import PerceptionError, SimulationError
 from joinery.se3 import Pose
-from joinery.skills.builtin.arm import Gen, commanded_pose, free_limits, joint_move, line_move, open_fingers, wait
+from joinery.skills.arm import Gen, commanded_pose, free_limits, joint_move, line_move, open_fingers, wait
 from joinery.skills.sim.panda import Panda
 
 from .belief import Belief, PerceivedTool

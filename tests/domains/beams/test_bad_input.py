@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from joinery.domains.beams.xml_io import MAX_COMPONENTS, load_assembly, load_beamset
+from joinery.domains.beams.model.xml_io import MAX_COMPONENTS, load_assembly, load_beamset
 from joinery.errors import InputError
 from joinery.executive.cli import main
 from tests.conftest import DATA

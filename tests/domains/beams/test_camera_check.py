@@ -10,7 +10,7 @@ import textwrap
 
 import pytest
 
-from joinery.domains.beams.ladder import write_ladder
+from joinery.domains.beams.model.ladder import write_ladder
 from joinery.executive.cli import main
 
 
@@ -35,7 +35,7 @@ def test_the_readme_plan_runs_no_camera_check(data):
         import sys
         from joinery.executive.cli import main
         code = main(["plan", {str(data / "d4.xml")!r}, "--beams", {str(data / "ramp_beams.xml")!r}, "--json"])
-        print(code, "joinery.domains.beams.camera" in sys.modules)
+        print(code, "joinery.domains.beams.perception.camera" in sys.modules)
     """)
     done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=300)
     assert done.stdout.split()[-2:] == ["0", "False"], done.stderr

@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from joinery.domains.beams.fluents import (
+from joinery.domains.beams.model.assembly import Connection, FitKind
+from joinery.domains.beams.planning.fluents import (
     coarse_beam_fluent,
     fastened,
     fastened_beams,
@@ -20,7 +21,6 @@ from joinery.domains.beams.fluents import (
     misaligned_beams,
     things_in_assembly,
 )
-from joinery.domains.beams.model import Connection, FitKind
 from joinery.domains.robot.fluents import loc
 
 C1 = Connection("c1", "b4", "b4j1", "b7", "b7j2", FitKind.INTO, "peg_c1")

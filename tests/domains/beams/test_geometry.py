@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from joinery.domains.beams.geometry import solve_geometry
-from joinery.domains.beams.xml_io import load_assembly, load_beamset
+from joinery.domains.beams.model.geometry import solve_geometry
+from joinery.domains.beams.model.xml_io import load_assembly, load_beamset
 from joinery.errors import GeometryError
 from tests.conftest import DATA, PLANNABLE_RAMP, RAMP
 

@@ -7,10 +7,10 @@ import math
 import numpy as np
 import pytest
 
-from joinery.domains.beams.geometry import solve_geometry
-from joinery.domains.beams.ladder import PITCH_MM, RUNG_LINK_MM, ladder_xml, write_ladder
-from joinery.domains.beams.model import FitKind
-from joinery.domains.beams.xml_io import load_assembly, load_beamset
+from joinery.domains.beams.model.assembly import FitKind
+from joinery.domains.beams.model.geometry import solve_geometry
+from joinery.domains.beams.model.ladder import PITCH_MM, RUNG_LINK_MM, ladder_xml, write_ladder
+from joinery.domains.beams.model.xml_io import load_assembly, load_beamset
 
 RUNG_SPAN_MM = 8.6 + RUNG_LINK_MM + 8.6  # in-m-end at both ends
 

@@ -5,9 +5,16 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from joinery.domains.beams.geometry import solve_geometry
-from joinery.domains.beams.locations import AREAS, ASSEMBLY_AREA, INPUT_AREA, Layout, LocationKind, build_location_graph
-from joinery.domains.beams.xml_io import load_assembly, load_beamset
+from joinery.domains.beams.model.geometry import solve_geometry
+from joinery.domains.beams.model.xml_io import load_assembly, load_beamset
+from joinery.domains.beams.planning.locations import (
+    AREAS,
+    ASSEMBLY_AREA,
+    INPUT_AREA,
+    Layout,
+    LocationKind,
+    build_location_graph,
+)
 from tests.conftest import DATA
 
 

@@ -7,8 +7,8 @@ from pathlib import Path
 
 import pytest
 
-from joinery.domains.beams.pddl import coarse_actions, pddl_names, write_pddl
-from joinery.domains.beams.task import BeamTask
+from joinery.domains.beams.planning.pddl import coarse_actions, pddl_names, write_pddl
+from joinery.domains.beams.planning.task import BeamTask
 from joinery.planners import solver
 from joinery.planners.peer import fast_downward, fast_downward_driver, parse_plan
 from joinery.planners.result import Action, PlanStatus

@@ -5,14 +5,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from joinery.domains.beams.camera import CellCameras
-from joinery.domains.beams.locations import LocationKind
+from joinery.domains.beams.cell.world import ROBOT, SimWorld
+from joinery.domains.beams.perception.camera import CellCameras
+from joinery.domains.beams.perception.sensing import CameraPoses
+from joinery.domains.beams.planning.locations import LocationKind
+from joinery.domains.beams.planning.task import BeamTask
 from joinery.domains.beams.plugin import BeamCellTask
-from joinery.domains.beams.sensing import CameraPoses
-from joinery.domains.beams.task import BeamTask
 from joinery.perception.registration import ModelCloud, register, register_upright
 from joinery.se3 import Pose, pose_error
-from joinery.skills.sim import ROBOT, SimWorld
 from joinery.skills.sim.panda import ARM
 from tests.conftest import DATA
 

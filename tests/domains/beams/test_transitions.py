@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import pytest
 
-from joinery.domains.beams.facts import ROBOT, coarse_initial_state, fine_initial_state
-from joinery.domains.beams.fluents import misaligned_beams
-from joinery.domains.beams.geometry import solve_geometry
-from joinery.domains.beams.locations import build_location_graph
-from joinery.domains.beams.transitions import CoarseSystem, FineSystem, Sequencing
-from joinery.domains.beams.xml_io import load_assembly, load_beamset
+from joinery.domains.beams.model.assembly import ROBOT
+from joinery.domains.beams.model.geometry import solve_geometry
+from joinery.domains.beams.model.xml_io import load_assembly, load_beamset
+from joinery.domains.beams.planning.facts import coarse_initial_state, fine_initial_state
+from joinery.domains.beams.planning.fluents import misaligned_beams
+from joinery.domains.beams.planning.locations import build_location_graph
+from joinery.domains.beams.planning.transitions import CoarseSystem, FineSystem, Sequencing
 from joinery.planners.result import Action
 from tests.conftest import DATA
 

@@ -8,8 +8,8 @@ from pathlib import Path
 
 import pytest
 
-from joinery.domains.beams.model import FitKind
-from joinery.domains.beams.xml_io import load_assembly, load_beamset
+from joinery.domains.beams.model.assembly import FitKind
+from joinery.domains.beams.model.xml_io import load_assembly, load_beamset
 from joinery.errors import InputError
 from tests.conftest import DATA, PLANNABLE_RAMP, RAMP
 

@@ -26,6 +26,10 @@ from pathlib import Path
 
 import numpy as np
 
+from joinery.domains.beams.cell.scene import PEG_LENGTH, PEG_RADIUS, beam_boxes, beam_frame_in_com
+from joinery.domains.beams.cell.world import ROBOT, SimWorld
+from joinery.domains.beams.planning.locations import LocationKind
+from joinery.domains.beams.planning.task import BeamTask
 from joinery.perception.camera import D415, Camera, look_at
 from joinery.perception.grasping._meshfiles import read_obj
 from joinery.perception.mesh import Mesh
@@ -33,12 +37,8 @@ from joinery.perception.noise import MAX_INCIDENCE, sigma_mm
 from joinery.perception.primitives import box, lathe
 from joinery.perception.render import Scene
 from joinery.se3 import Pose
-from joinery.skills.sim.scene import PEG_LENGTH, PEG_RADIUS, beam_boxes, beam_frame_in_com
-from joinery.skills.sim.world import ROBOT, SimWorld
 
 from .camera_placements import CAMERAS, Placements
-from .locations import LocationKind
-from .task import BeamTask
 
 SCALE = 0.5
 """The cameras' resolution as a share of the D415's 1280 × 720; each view is the central square of

@@ -14,9 +14,8 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterable
 
+from joinery.domains.beams.model.assembly import Connection
 from joinery.planners.result import Fluent
-
-from .model import Connection
 
 IN_ASSEMBLY = "in_assembly"
 MISALIGNED = "misaligned"

@@ -2,7 +2,7 @@
 
 Frames (world frame: robot base at the origin, z up, metres):
 
-- A beam's own frame is the one of ``domains/beams/geometry.py`` (x along the beam
+- A beam's own frame is the one of ``domains/beams/model/geometry.py`` (x along the beam
   from its first hole, z its peg axis, y = z × x) at table level, as in
   ``LocationGraph.object_poses``; its axis runs ``AXIS_HEIGHT`` above that frame,
   in world z. The body's base frame (what pybullet reports) is the beam's centre
@@ -22,13 +22,12 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from joinery.domains.beams.model import Beam
+from joinery.domains.beams.model.assembly import Beam
 from joinery.se3 import Pose
-
-from .physics import Physics
+from joinery.skills.sim.physics import Physics
 
 if TYPE_CHECKING:
-    from joinery.domains.beams.task import BeamTask
+    from joinery.domains.beams.planning.task import BeamTask
 
 PROFILE = 0.020
 """Side of the square extrusion (m)."""

@@ -22,14 +22,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from joinery.domains.beams.locations import LocationKind
+from joinery.domains.beams.cell.world import ROBOT
+from joinery.domains.beams.planning.locations import LocationKind
+from joinery.domains.beams.skills.context import SkillContext
 from joinery.se3 import Pose, pose_error
-
-from ..api import SkillCall, SkillOutcome, SkillRun
-from ..context import SkillContext
-from ..sim.motion import TimedPath, arc, line
-from ..sim.world import ROBOT
-from .arm import correct_held, follow_path, grip_transform, insert_limits, settle
+from joinery.skills.api import SkillCall, SkillOutcome, SkillRun
+from joinery.skills.arm import correct_held, follow_path, grip_transform, insert_limits, settle
+from joinery.skills.sim.motion import TimedPath, arc, line
 
 KINDS = ("square", "cap", "through", "rotate")
 

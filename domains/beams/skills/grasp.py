@@ -13,9 +13,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..api import SkillCall, SkillOutcome, SkillRun
-from ..context import SkillContext
-from .arm import close_fingers, commanded_pose, insert_limits, line_move, open_fingers, ready_width, wait
+from joinery.domains.beams.skills.context import SkillContext
+from joinery.skills.api import SkillCall, SkillOutcome, SkillRun
+from joinery.skills.arm import close_fingers, commanded_pose, insert_limits, line_move, open_fingers, ready_width, wait
 
 DESCENT_RANGE = 0.05
 """A pick descends at most this far (m) to the thing's grasp height."""

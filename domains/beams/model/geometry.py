@@ -16,10 +16,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from joinery.domains.beams.model.assembly import Assembly, Connection, FitKind
 from joinery.errors import GeometryError
 from joinery.se3 import Pose
-
-from .model import Assembly, Connection, FitKind
 
 log = logging.getLogger(__name__)
 

@@ -12,12 +12,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from joinery.domains.beams.cell.world import SimWorld
+from joinery.domains.beams.planning.locations import LocationKind
+from joinery.domains.beams.planning.task import BeamTask
 from joinery.se3 import Pose
 from joinery.skills.api import SkillCall
-from joinery.skills.sim.world import SimWorld
-
-from .locations import LocationKind
-from .task import BeamTask
 
 KNOCK_M = 0.008
 """How far a blow drives a knocked beam."""

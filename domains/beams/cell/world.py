@@ -37,16 +37,16 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from joinery.domains.beams.locations import LocationKind
-from joinery.domains.beams.model import Connection
+from joinery.domains.beams.model.assembly import Connection
+from joinery.domains.beams.planning.locations import LocationKind
 from joinery.errors import SimulationError
 from joinery.se3 import Pose
+from joinery.skills.sim.cell import PandaCell
+from joinery.skills.sim.gripper import GRASP_TOLERANCE, Gripper
+from joinery.skills.sim.panda import Panda
+from joinery.skills.sim.physics import Contact, Physics
 from joinery.skills.sim.settings import SimSettings
 
-from .cell import PandaCell
-from .gripper import GRASP_TOLERANCE, Gripper
-from .panda import Panda
-from .physics import Contact, Physics
 from .scene import (
     AXIS_HEIGHT,
     HOLE_CLEARANCE,
@@ -59,7 +59,7 @@ from .scene import (
 )
 
 if TYPE_CHECKING:
-    from joinery.domains.beams.task import BeamTask
+    from joinery.domains.beams.planning.task import BeamTask
 
 log = logging.getLogger(__name__)
 

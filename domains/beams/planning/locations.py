@@ -15,10 +15,9 @@ from functools import cached_property
 
 import numpy as np
 
+from joinery.domains.beams.model.assembly import Assembly, Connection, FitKind
+from joinery.domains.beams.model.geometry import AssemblyGeometry, Placement
 from joinery.se3 import Pose
-
-from .geometry import AssemblyGeometry, Placement
-from .model import Assembly, Connection, FitKind
 
 INPUT_AREA, INTERMEDIATE_AREA, ASSEMBLY_AREA = "input_area", "intermediate_area", "assembly_area"
 AREAS = (INPUT_AREA, INTERMEDIATE_AREA, ASSEMBLY_AREA)

@@ -15,11 +15,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from joinery.domains.beams.skills.context import SkillContext
 from joinery.se3 import pose_error
-
-from ..api import SkillCall, SkillOutcome, SkillRun
-from ..context import SkillContext
-from .arm import (
+from joinery.skills.api import SkillCall, SkillOutcome, SkillRun
+from joinery.skills.arm import (
     close_fingers,
     commanded_pose,
     correct_held,

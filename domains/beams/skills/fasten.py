@@ -16,12 +16,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from joinery.domains.beams.locations import LocationKind
-
-from ..api import SkillCall, SkillOutcome, SkillRun
-from ..context import SkillContext
-from ..sim.scene import PROFILE
-from .arm import insert_limits, line_move, open_fingers, ready_width, settle, wait
+from joinery.domains.beams.cell.scene import PROFILE
+from joinery.domains.beams.planning.locations import LocationKind
+from joinery.domains.beams.skills.context import SkillContext
+from joinery.skills.api import SkillCall, SkillOutcome, SkillRun
+from joinery.skills.arm import insert_limits, line_move, open_fingers, ready_width, settle, wait
 
 START_ABOVE = 0.003
 """The search starts with the peg this far above the surface (m)."""

@@ -8,13 +8,13 @@ the locations that belong to things outside that set.
 
 from __future__ import annotations
 
+from joinery.domains.beams.model.assembly import Assembly
 from joinery.domains.robot.fluents import held_thing, place_of
 from joinery.planners.result import Action, Fluent, State
 
-from .facts import ROBOT
+from ..model.assembly import ROBOT
 from .fluents import things_in_assembly
 from .locations import LocationGraph
-from .model import Assembly
 
 
 def relevant_things(assembly: Assembly, before: State, action: Action, after: State) -> set[str]:

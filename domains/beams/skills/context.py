@@ -9,69 +9,23 @@ world-frame (metres); object poses are those of the things' own frames, as in
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 import numpy as np
 
-from joinery.domains.beams.locations import Location, LocationKind
-from joinery.domains.beams.model import Connection, FitKind
+from joinery.domains.beams.cell.world import SimWorld
+from joinery.domains.beams.model.assembly import Connection, FitKind
+from joinery.domains.beams.planning.locations import Location, LocationKind
+from joinery.domains.beams.skills.settings import SkillSettings
 from joinery.errors import SkillError
 from joinery.se3 import Pose, pose_error
+from joinery.skills.api import Skill, SkillCall, SkillOutcome, drive
 from joinery.skills.sim.settings import SimSettings
 
-from .api import Skill, SkillCall, SkillOutcome, drive
-from .sim.world import SimWorld
-
 if TYPE_CHECKING:
-    from joinery.domains.beams.task import BeamTask
-
-
-@dataclass(frozen=True)
-class SkillSettings:
-    """Tolerances (m, rad), speeds and force thresholds of the built-in skills."""
-
-    position_tolerance: float = 0.002
-    """Largest position error of a placed beam or reached pose (m)."""
-    angle_tolerance: float = math.radians(2.0)
-    reach_tolerance: float = 0.003
-    """Largest gripper position error after move_f (m)."""
-    joint_speed: float = 0.6
-    """Fraction of the Panda's joint velocity limits used by free motions."""
-    free_speed: float = 0.25
-    """Speed of Cartesian free motions (m/s)."""
-    insert_speed: float = 0.04
-    """Speed of insertions and pushes (m/s)."""
-    low_height: float = 0.06
-    """Below this gripper height (m) motions start and end with vertical Cartesian lines."""
-    hover: float = 0.05
-    """Height of those vertical lines (m)."""
-    contact_stop: float = 40.0
-    """An insertion stops when the contact force on the beam exceeds this (N)."""
-    compliance: float = 4000.0
-    """Stiffness of the admittance that yields to contact during insertions (N/m)."""
-    compliance_limit: float = 0.004
-    """Largest yield of that admittance (m)."""
-    finger_margin: float = 0.006
-    """Opening beyond an object's width before a grasp (m)."""
-    spiral_pitch: float = 0.0007
-    """Growth of the fastening spiral per turn (m)."""
-    spiral_speed: float = 0.006
-    """Tangential speed along the spiral (m/s)."""
-    spiral_radius: float = 0.004
-    """The search gives up beyond this radius (m)."""
-    press_force: float = 3.0
-    """Force the peg keeps on the surface while searching (N)."""
-    peg_depth: float = 0.018
-    """Depth a fastened peg must reach below the beams' top surface (m)."""
-    timeout: float = 20.0
-    """Longest a single skill runs (simulated s)."""
-
-    def placed(self, distance: float, angle: float) -> bool:
-        """A pose error (m, rad) small enough for a beam to count as placed."""
-        return distance <= self.position_tolerance and angle <= self.angle_tolerance
+    from joinery.domains.beams.planning.task import BeamTask
 
 
 @dataclass

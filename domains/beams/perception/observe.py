@@ -12,16 +12,22 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from joinery.domains.beams.model.assembly import ROBOT
+from joinery.domains.beams.planning.fluents import (
+    fastened_f_of,
+    in_assembly,
+    is_fastened_f,
+    is_misaligned,
+    misaligned,
+    things_in_assembly,
+)
+from joinery.domains.beams.planning.locations import LocationKind
+from joinery.domains.beams.planning.task import BeamTask
+from joinery.domains.beams.skills.settings import SkillSettings
 from joinery.domains.robot.fluents import held_part, in_hand_f, is_in_hand_f, loc_f, location_of, locations, things_at
 from joinery.planners.pipeline import Start
 from joinery.planners.result import Fluent, State
 from joinery.se3 import Pose, pose_error
-from joinery.skills.context import SkillSettings
-
-from .facts import ROBOT
-from .fluents import fastened_f_of, in_assembly, is_fastened_f, is_misaligned, misaligned, things_in_assembly
-from .locations import LocationKind
-from .task import BeamTask
 
 NEAR_RADIUS = 0.06
 """A thing within this distance (m) of a location, but not at it, is near it."""

@@ -10,6 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from functools import cached_property
 
+from joinery.domains.beams.model.assembly import Assembly, Connection, FitKind
 from joinery.domains.robot.fluents import (
     coarse_robot_fluent,
     held_part,
@@ -23,7 +24,7 @@ from joinery.domains.robot.fluents import (
 )
 from joinery.planners.result import Action, State
 
-from .facts import ROBOT
+from ..model.assembly import ROBOT
 from .fluents import (
     coarse_beam_fluent,
     fastened,
@@ -34,7 +35,6 @@ from .fluents import (
     things_in_assembly,
 )
 from .locations import AREA_LINKS, ASSEMBLY_AREA, LocationGraph, LocationKind
-from .model import Assembly, Connection, FitKind
 
 
 @dataclass(frozen=True)

@@ -24,15 +24,15 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from joinery.domains.beams.cell.world import SimWorld
+from joinery.domains.beams.planning.locations import LocationKind
+from joinery.domains.beams.planning.task import BeamTask
 from joinery.perception.registration import MIN_POINTS, ModelCloud, PoseEstimate, register, register_upright
 from joinery.se3 import Pose, pose_error
 from joinery.skills.sim.motion import interpolate
-from joinery.skills.sim.world import SimWorld
 
 from .camera import CellCameras
 from .camera_placements import CAMERAS, Placements
-from .locations import LocationKind
-from .task import BeamTask
 
 log = logging.getLogger(__name__)
 

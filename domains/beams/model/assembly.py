@@ -12,6 +12,9 @@ from functools import cached_property
 
 from .parts import PartType
 
+ROBOT = "rob0"
+"""The robot's name in the model and in every layer's facts (no beam or peg may take it)."""
+
 
 @dataclass(frozen=True)
 class Joint:

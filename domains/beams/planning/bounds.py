@@ -9,13 +9,13 @@ from __future__ import annotations
 from collections import deque
 from collections.abc import Iterable
 
+from joinery.domains.beams.model.assembly import Assembly
 from joinery.domains.robot.fluents import held_thing, location_of, place_of
 from joinery.planners.result import Action, Fluent, State
 
-from .facts import ROBOT
+from ..model.assembly import ROBOT
 from .fluents import fastened_beams, fastened_pegs, misaligned_beams, things_in_assembly
 from .locations import ASSEMBLY_AREA, LocationGraph, LocationKind, area_distance
-from .model import Assembly
 
 
 def _where(thing: str, place: str | None) -> str:

@@ -22,10 +22,9 @@ from collections import deque
 from dataclasses import dataclass
 from pathlib import Path
 
+from joinery.domains.beams.model.assembly import ROBOT, Assembly, Beam, BeamSet, Connection, FitKind, layout_chain
 from joinery.errors import InputError
 
-from .facts import ROBOT
-from .model import Assembly, Beam, BeamSet, Connection, FitKind, layout_chain
 from .parts import PartType, Sex
 
 log = logging.getLogger(__name__)

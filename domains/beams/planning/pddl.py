@@ -17,11 +17,11 @@ from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, TypeGuard
 
+from joinery.domains.beams.planning import facts
 from joinery.domains.robot.fluents import held_thing
 from joinery.errors import JoineryError
 from joinery.planners.result import Action, Fluent, Term
 
-from . import facts
 from .locations import ASSEMBLY_AREA
 
 if TYPE_CHECKING:
@@ -110,7 +110,7 @@ def problem_text(task: BeamTask) -> str:
     initial = sorted(task.coarse_initial())
     initial += [("hand_empty", r) for r in _objects(instance)["robot"] if held_thing(initial, r) is None]
     goal = [_atom(f, names) for f in task.full_goal()]
-    lines = [f"; {task.name}: the whole coarse task, initial state to full goal (domains/beams/pddl.py)",
+    lines = [f"; {task.name}: the whole coarse task, initial state to full goal (domains/beams/planning/pddl.py)",
              f"(define (problem {pddl_names([task.name])[task.name]})",
              f"  (:domain {DOMAIN_NAME})",
              "  (:objects", *declared, "  )",

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 
+from joinery.domains.beams.model.assembly import ROBOT, Assembly, FitKind
 from joinery.domains.robot.fluents import loc, loc_f
 from joinery.planners.result import Fluent, Term
 
@@ -22,9 +23,6 @@ from .locations import (
     LocationKind,
     area_distance,
 )
-from .model import Assembly, FitKind
-
-ROBOT = "rob0"
 
 
 def sequencing_facts(assembly: Assembly) -> list[Fluent]:

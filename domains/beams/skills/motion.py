@@ -13,12 +13,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from joinery.domains.beams.skills.context import SkillContext
 from joinery.errors import SimulationError
 from joinery.se3 import pose_error
-
-from ..api import SkillCall, SkillOutcome, SkillRun
-from ..context import SkillContext
-from .arm import move_to, servo
+from joinery.skills.api import SkillCall, SkillOutcome, SkillRun
+from joinery.skills.arm import move_to, servo
 
 LOCAL_RANGE = 0.03
 """move_local only starts this close (m) to its location."""

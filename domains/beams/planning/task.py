@@ -9,19 +9,19 @@ from functools import cached_property
 from pathlib import Path
 
 from joinery.domains import INCREMENTAL, ROBOT_COARSE, ROBOT_FINE
+from joinery.domains.beams.model.assembly import ROBOT, Assembly
+from joinery.domains.beams.model.geometry import AssemblyGeometry, solve_geometry
+from joinery.domains.beams.model.xml_io import load_assembly, load_beamset
+from joinery.domains.beams.planning import facts
 from joinery.domains.robot.fluents import held_things, location_of
 from joinery.planners import solver
 from joinery.planners.problem import Problem
 from joinery.planners.result import Action, Fluent, PlanStatus, State, Term
 
-from . import facts
 from .bounds import coarse_lower_bound, coarse_upper_bound, fine_lower_bound
 from .fluents import in_assembly, things_in_assembly
-from .geometry import AssemblyGeometry, solve_geometry
 from .locations import AREAS, Layout, LocationGraph, build_location_graph
-from .model import Assembly
 from .transitions import AbstractSystem, CoarseSystem, FineSystem
-from .xml_io import load_assembly, load_beamset
 from .zoom import relevant_places, relevant_things, restrict, zoom_locations
 
 log = logging.getLogger(__name__)
@@ -103,7 +103,7 @@ class BeamTask:
         """Only the robot, the goal's things and the assembled beams take part (others are never touched)."""
         items = {a for g in goal for a in g[1:]}
         assembled = things_in_assembly(state) & set(self.assembly.components)
-        initial = restrict(state, items | assembled | held_things(state) | {facts.ROBOT} | set(AREAS))
+        initial = restrict(state, items | assembled | held_things(state) | {ROBOT} | set(AREAS))
         return Problem(label, COARSE, self._coarse_facts, initial, goal,
                        coarse_lower_bound(self.assembly, state, goal), coarse_upper_bound(self.assembly, state, goal))
 
@@ -115,11 +115,11 @@ class BeamTask:
         """The zoomed fine problem whose plans implement ``before --action--> after``."""
         things = relevant_things(self.assembly, before, action, after)
         places = relevant_places(before, after)
-        robot_at = location_of(state, facts.ROBOT)
+        robot_at = location_of(state, ROBOT)
         if robot_at is None:
-            raise ValueError(f"{facts.ROBOT} is nowhere in the fine state of {self.name}")
+            raise ValueError(f"{ROBOT} is nowhere in the fine state of {self.name}")
         locations = zoom_locations(self.graph, places, things, robot_at, prune)
-        names = things | {facts.ROBOT} | locations | places | self._parts(things)
+        names = things | {ROBOT} | locations | places | self._parts(things)
         initial = restrict(state, names)
         start = restrict(before, names)
         goal = tuple(sorted(restrict(after, names)))

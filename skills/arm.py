@@ -3,11 +3,12 @@
 Each helper commands the Panda, yields (the executive then steps the world) and
 returns what happened. Gripper poses are world-frame grasp-target poses. They take
 any ``ArmContext`` (the beam cell's ``SkillContext``, a task domain's own context):
-a world with a Panda, the control period and the arm's ``SkillSettings``.
+a world with a Panda, the control period and the arm's ``ArmSettings``.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Generator
 from dataclasses import dataclass
 from typing import Protocol, TypeVar
@@ -16,10 +17,8 @@ import numpy as np
 
 from joinery.se3 import Pose, pose_error
 
-from ..context import SkillSettings
-from ..sim.motion import JointLimits, JointTrajectory, LineLimits, TimedPath, interpolate, line
-from ..sim.panda import HOME, Panda
-from ..sim.scene import PROFILE
+from .sim.motion import JointLimits, JointTrajectory, LineLimits, TimedPath, interpolate, line
+from .sim.panda import HOME, Panda
 
 T = TypeVar("T")
 Gen = Generator[None, None, T]
@@ -28,6 +27,33 @@ PATH_IK_TOLERANCE = 0.002
 """A Cartesian path stops when IK cannot follow it closer than this (m)."""
 PATH_JOINT_STEP = 0.1
 """A Cartesian path stops when IK jumps further than this (rad) in one control period."""
+
+
+@dataclass(frozen=True)
+class ArmSettings:
+    """Tolerances (m, rad), speeds and openings of the arm helpers, in any cell."""
+
+    position_tolerance: float = 0.002
+    """Largest position error of a placed object or reached pose (m)."""
+    angle_tolerance: float = math.radians(2.0)
+    reach_tolerance: float = 0.003
+    """Largest gripper position error after a free motion (m)."""
+    joint_speed: float = 0.6
+    """Fraction of the Panda's joint velocity limits used by free motions."""
+    free_speed: float = 0.25
+    """Speed of Cartesian free motions (m/s)."""
+    insert_speed: float = 0.04
+    """Speed of insertions and pushes (m/s)."""
+    low_height: float = 0.06
+    """Below this gripper height (m) motions start and end with vertical Cartesian lines."""
+    hover: float = 0.05
+    """Height of those vertical lines (m)."""
+    finger_margin: float = 0.006
+    """Opening beyond an object's width before a grasp (m)."""
+    ready_gap: float = 0.020
+    """Width of the widest thing a free hand must be ready to take between its fingers (m)."""
+    timeout: float = 20.0
+    """Longest a single skill runs (simulated s)."""
 
 
 class ArmWorld(Protocol):
@@ -50,7 +76,7 @@ class ArmContext(Protocol):
     def dt(self) -> float: ...
 
     @property
-    def settings(self) -> SkillSettings: ...
+    def settings(self) -> ArmSettings: ...
 
 
 @dataclass(frozen=True)
@@ -63,8 +89,8 @@ class PathResult:
 
 
 def ready_width(context: ArmContext) -> float:
-    """Finger gap kept whenever nothing is held: a beam fits between the fingers with margin."""
-    return PROFILE + 2 * context.settings.finger_margin
+    """Finger gap kept whenever nothing is held: the ready gap with margin on both sides."""
+    return context.settings.ready_gap + 2 * context.settings.finger_margin
 
 
 def wait(context: ArmContext, seconds: float) -> Gen[None]:
