@@ -3,10 +3,9 @@
 A domain plugin (entry-point group ``joinery.domains``, see ``domains.registry.DomainHooks``)
 registers one ``Domain`` per task family. The executive knows nothing else of a
 task: it reads the generic keys of a task file itself and hands the rest to the
-domain (``Domain.read``), loads the task (``Domain.load``), and from the loaded
-``DomainTask`` takes the planning problems, the simulated world, the skill
-context, the observer, the completion measure and the names of the skills the
-fine plans need.
+domain (``Domain.read``), loads the static ``Task`` (``Domain.load``: its planning
+problems and the names of the skills its fine plans need) and starts one ``Episode``
+per run (``Task.start``), which owns the run's world, skill context and observer.
 
 Frames and units are the domain's own; the executive only steps the world,
 captures frames of it and compares fluents.
@@ -14,6 +13,7 @@ captures frames of it and compares fluents.
 
 from __future__ import annotations
 
+import inspect
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -92,15 +92,15 @@ class TaskSettings(Protocol):
         ...
 
 
-class DomainTask(Protocol):
-    """One loaded task of a domain: everything task-specific the executive needs."""
+class Task(Protocol):
+    """One loaded task of a domain, static: its name, skills and planning problems."""
 
     @property
     def name(self) -> str: ...
 
     @property
     def planning(self) -> TaskDomain:
-        """The abstract, coarse and fine problems for ``planners``."""
+        """The abstract, coarse and fine problems for ``planners``, as known before any run."""
         ...
 
     @property
@@ -108,15 +108,30 @@ class DomainTask(Protocol):
         """Names of the skills the task's fine actions need."""
         ...
 
-    def build_world(self, settings: SimSettings, seed: int) -> World:
-        """The simulated cell for ``seed`` (rebuilt per run: the same seed repeats exactly)."""
+    def start(self, simulation: SimSettings, seed: int) -> Episode:
+        """A run of the task in a fresh simulated cell for ``seed`` (the same seed repeats exactly)."""
         ...
 
-    def skill_context(self, world: World, rng: np.random.Generator) -> object:
-        """What the domain's skills run with in ``world``."""
+
+class Episode(Protocol):
+    """One run of a task: it owns the run's world, what its skills run with, and its observer or
+    belief. ``domains.episode.EpisodeBase`` gives the defaults of every member but ``skill_context``,
+    ``observe`` and ``progress``."""
+
+    @property
+    def world(self) -> World: ...
+
+    @property
+    def skill_context(self) -> object:
+        """What the domain's skills run with."""
         ...
 
-    def observe(self, world: World) -> Start:
+    @property
+    def planning(self) -> TaskDomain:
+        """The layer problems as the task is known now (a belief may have grown since the start)."""
+        ...
+
+    def observe(self) -> Start:
         """The world in the planner's vocabulary: the fine state and its coarse projection."""
         ...
 
@@ -124,7 +139,7 @@ class DomainTask(Protocol):
         """Why the world is off plan after an action (empty: it is on plan)."""
         ...
 
-    def needless(self, action: Action, world: World) -> str | None:
+    def needless(self, action: Action) -> str | None:
         """Why a planned action may be skipped as the world is now (None: run it); called before
         every action, so it observes the world only for the actions it may skip."""
         ...
@@ -137,11 +152,11 @@ class DomainTask(Protocol):
         """What the run record's observation events show of a fine state (JSON-ready)."""
         ...
 
-    def inject_fault(self, call: SkillCall, world: World, rng: np.random.Generator) -> str | None:
+    def inject_fault(self, call: SkillCall, rng: np.random.Generator) -> str | None:
         """Perturb the world after ``call`` succeeded, as a fault of it; what was done (None: nothing)."""
         ...
 
-    def audit(self, world: World) -> dict[str, Any]:
+    def audit(self) -> dict[str, Any]:
         """What the simulation knows beyond the observer, at the end of a run (JSON-ready ground
         truth for benchmarks and for checking the observer; empty when the observer reads the truth).
 
@@ -149,6 +164,22 @@ class DomainTask(Protocol):
         that believes its goal reached is not ``complete`` when it is False, and its reason gives
         ``contradicts`` (a list of texts: what the belief claims that the truth does not show)."""
         ...
+
+    def close(self) -> None:
+        """Free the world."""
+
+
+TASK_MEMBERS = ("name", "planning", "skills", "start")
+"""What a loaded ``Task`` must have (``missing``)."""
+EPISODE_MEMBERS = ("world", "skill_context", "planning", "observe", "mismatches", "needless", "progress", "describe",
+                   "inject_fault", "audit", "close")
+"""What a started ``Episode`` must have."""
+
+
+def missing(item: object, members: Sequence[str]) -> list[str]:
+    """The members ``item`` lacks, looked up without calling them (a property is not evaluated)."""
+    absent = object()
+    return [m for m in members if inspect.getattr_static(item, m, absent) is absent]
 
 
 class Domain(Protocol):
@@ -174,7 +205,7 @@ class Domain(Protocol):
         """
         ...
 
-    def load(self, settings: TaskSettings) -> DomainTask:
+    def load(self, settings: TaskSettings) -> Task:
         """The task the settings describe (``InputError`` for bad task input)."""
         ...
 

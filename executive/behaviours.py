@@ -54,7 +54,7 @@ class Observe(_Behaviour):
 
     def update(self) -> Status:
         rt = self.runtime
-        self.blackboard.set(OBSERVED, rt.task.observe(rt.world))
+        self.blackboard.set(OBSERVED, rt.episode.observe())
         return Status.SUCCESS
 
 
@@ -99,7 +99,7 @@ class Plan(_Behaviour):
 
     def _plan(self, start: Start, cancel: threading.Event) -> None:
         try:
-            self.planning = self.runtime.task.planning  # the problems as the task is now known; Execute replays
+            self.planning = self.runtime.episode.planning  # the problems as the task is now known; Execute replays
             self.result = plan_task(self.planning, self.runtime.options, start, cancel=cancel)
         except Exception as error:  # reported on the blackboard's behalf, never lost
             self.error = traceback.format_exc()
@@ -181,7 +181,7 @@ class Execute(_Behaviour):
             if self.index >= len(self.plan.fine):
                 return Status.SUCCESS
             action = self.plan.fine[self.index]
-            reason = rt.task.needless(action, rt.world)
+            reason = rt.episode.needless(action)
             if reason is not None:
                 rt.event("action_end", action=str(action), step=action.step, status="skipped", message=reason)
                 self._advance(action)
@@ -233,7 +233,7 @@ class Execute(_Behaviour):
         rt.event("action_start", action=str(action), step=action.step)
         rt.progress(f"[{rt.world.time:7.1f} s] {action}")
         try:
-            self.run = rt.skills.get(action.name, rt.domain).run(rt.skill_context, self.call)
+            self.run = rt.skills.get(action.name, rt.domain).run(rt.episode.skill_context, self.call)
         except Exception as exc:  # an unknown or broken skill fails its action
             self.run = _failed(f"{type(exc).__name__}: {exc}")
 
@@ -253,7 +253,7 @@ class Execute(_Behaviour):
     def _inject_fault(self, action: Action, outcome: SkillOutcome) -> None:
         rt, call = self.runtime, self.call
         assert call is not None
-        fault = rt.faults.after(call, rt.world, rt.task) if outcome.success else None
+        fault = rt.faults.after(call, rt.episode) if outcome.success else None
         if fault:
             rt.failures[action.name] = rt.failures.get(action.name, 0) + 1
             rt.event("fault", action=str(action), message=fault)
@@ -261,12 +261,12 @@ class Execute(_Behaviour):
     def _observe(self, action: Action, outcome: SkillOutcome) -> list[str]:
         """Observe the world after the action; what differs from what the plan expects."""
         rt = self.runtime
-        observed = rt.task.observe(rt.world).fine
-        problems = rt.task.mismatches(self.expected, observed)
+        observed = rt.episode.observe().fine
+        problems = rt.episode.mismatches(self.expected, observed)
         rt.event("action_end", action=str(action), step=action.step, status="success" if outcome.success else "failure",
                  message=outcome.message, **({"data": outcome.data} if outcome.data else {}))
-        rt.event("observation", action=str(action), mismatches=problems, **rt.task.describe(observed))
-        rt.note_completion(rt.task.progress(observed).completion)
+        rt.event("observation", action=str(action), mismatches=problems, **rt.episode.describe(observed))
+        rt.note_completion(rt.episode.progress(observed).completion)
         return problems
 
     def _note_failure(self, action: Action, outcome: SkillOutcome, problems: list[str]) -> None:
@@ -305,7 +305,7 @@ class UntilGoal(py_trees.decorators.Decorator):
         if status is not Status.SUCCESS:
             return status
         rt = self.runtime
-        if rt.task.progress(rt.task.observe(rt.world).fine).complete:
+        if rt.episode.progress(rt.episode.observe().fine).complete:
             return Status.SUCCESS
         self.done += 1
         if self.done >= self.rounds:

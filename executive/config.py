@@ -41,7 +41,7 @@ from typing import Annotated, Any
 from annotated_types import Ge, Interval
 
 from joinery import trees
-from joinery.domains.api import DomainTask, TaskSettings
+from joinery.domains.api import Task, TaskSettings
 from joinery.domains.registry import DEFAULT, DomainRegistry
 from joinery.errors import ConfigError
 from joinery.planners.pipeline import PlanOptions
@@ -101,7 +101,7 @@ class TaskConfig:
         """The task's name: the task file's stem, else the domain task's."""
         return self.path.stem if self.path is not None else self.task.name
 
-    def load(self, domains: DomainRegistry | None = None) -> DomainTask:
+    def load(self, domains: DomainRegistry | None = None) -> Task:
         """The domain's task (the domain is looked up among the installed ones by default)."""
         return (domains or DomainRegistry.discover()).get(self.domain).load(self.task)
 

@@ -2,7 +2,7 @@
 
 Probabilities are per skill name; a name also covers the skills it prefixes with
 an underscore (``assemble`` covers ``assemble_f_square``, ``assemble_f_cap``, ...).
-What a fault does to the world is the task domain's (``DomainTask.inject_fault``).
+What a fault does to the world is the task domain's (``Episode.inject_fault``).
 """
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from joinery.domains.api import DomainTask, World
+from joinery.domains.api import Episode
 from joinery.skills.api import SkillCall
 
 
@@ -40,8 +40,8 @@ class FaultInjector:
         p = self.probabilities.get(key, 0.0) if key is not None else 0.0
         return p > 0 and float(self.rng.random()) < p
 
-    def after(self, call: SkillCall, world: World, task: DomainTask) -> str | None:
-        """Maybe perturb the world after ``call`` succeeded; return what was done."""
+    def after(self, call: SkillCall, episode: Episode) -> str | None:
+        """Maybe perturb the episode's world after ``call`` succeeded; return what was done."""
         if not self._chance(call.name):
             return None
-        return task.inject_fault(call, world, self.rng)
+        return episode.inject_fault(call, self.rng)

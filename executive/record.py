@@ -104,7 +104,7 @@ class Summary:
     reason: str = ""
     """Why the run stopped: the goal reached, the replan budget spent, a time limit, interrupted..."""
     audit: Mapping[str, Any] = field(default_factory=dict)
-    """The simulation's ground truth beside the observer's figures (``DomainTask.audit``; empty: none)."""
+    """The simulation's ground truth beside the observer's figures (``Episode.audit``; empty: none)."""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "status", RunStatus(self.status))

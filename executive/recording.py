@@ -33,7 +33,7 @@ from typing import Protocol
 import numpy as np
 from PIL import Image
 
-from joinery.domains.api import DomainTask, Posable, World
+from joinery.domains.api import Posable, Task, World
 from joinery.skills.sim.settings import SimSettings
 
 from .report import write_gif
@@ -101,7 +101,7 @@ def _written(frames: Sequence[np.ndarray | Image.Image], path: Path, seconds_per
     return GifResult(path, len(frames), time.perf_counter() - started)
 
 
-def _render(task: DomainTask, sim: SimSettings, seed: int, frames: Connection, results: Connection,
+def _render(task: Task, sim: SimSettings, seed: int, frames: Connection, results: Connection,
             parent: int) -> None:
     """The render process: a copy of the world, posed and rendered per snapshot received."""
     die_with_parent()
@@ -114,14 +114,15 @@ def _render(task: DomainTask, sim: SimSettings, seed: int, frames: Connection, r
     images: list[Image.Image] = []
     size = (sim.frame_width, sim.frame_height)
     try:
-        world = task.build_world(replace(sim, gui=False, robot_visuals="hulls"), seed)
+        copy = task.start(replace(sim, gui=False, robot_visuals="hulls"), seed)
+        world = copy.world
         assert isinstance(world, Posable)
         try:
             while (message := frames.recv()) is not None:
                 world.show(message)
-                images.append(Image.fromarray(world.capture(*size)).quantize(colors=255))
+                images.append(Image.fromarray(copy.world.capture(*size)).quantize(colors=255))
         finally:
-            world.close()
+            copy.close()
         path = frames.recv()
         results.send(_written(images, path, sim.frame_every, started) if images else
                      GifResult(None, 0, time.perf_counter() - started))
@@ -132,7 +133,7 @@ def _render(task: DomainTask, sim: SimSettings, seed: int, frames: Connection, r
 class RenderProcess:
     """Sends snapshots to a render process that holds a copy of the world (see the module docstring)."""
 
-    def __init__(self, task: DomainTask, sim: SimSettings, seed: int):
+    def __init__(self, task: Task, sim: SimSettings, seed: int):
         context = multiprocessing.get_context("fork")
         receive_frames, self._frames = context.Pipe(duplex=False)
         self._results, send_results = context.Pipe(duplex=False)
@@ -180,7 +181,7 @@ class RenderProcess:
         self._results.close()
 
 
-def recorder(task: DomainTask, world: World, sim: SimSettings, seed: int) -> Recorder | None:
+def recorder(task: Task, world: World, sim: SimSettings, seed: int) -> Recorder | None:
     """The run's recorder: None without a GIF; a render process for a posable world."""
     if not sim.gif:
         return None

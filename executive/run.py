@@ -15,7 +15,7 @@ import numpy as np
 import py_trees
 from py_trees.common import Status
 
-from joinery.domains.api import DomainTask, Preparable
+from joinery.domains.api import EPISODE_MEMBERS, TASK_MEMBERS, Preparable, Task, missing
 from joinery.domains.registry import DomainRegistry
 from joinery.errors import ConfigError, DomainError, JoineryError, RecordError
 from joinery.skills.registry import SkillRegistry
@@ -48,7 +48,7 @@ def blamed(origin: str, call: str) -> Iterator[None]:
         raise DomainError(f"{origin}: {call} raised {type(error).__name__}: {error}") from error
 
 
-def check_skills(config: TaskConfig, task: DomainTask, skills: SkillRegistry) -> None:
+def check_skills(config: TaskConfig, task: Task, skills: SkillRegistry) -> None:
     """Refuse a run whose fine actions lack a skill, or whose faults name no skill (before any work)."""
     source = str(config.path or "command line")
     problems = []
@@ -78,6 +78,7 @@ def run_task(config: TaskConfig, progress: Callable[[str], None] = lambda text: 
     origin = domains.origin(config.domain)
     with blamed(origin, "load"):
         task = config.load(domains)
+    checked(origin, "task", task, TASK_MEMBERS)
     skills = skills or SkillRegistry.discover()
     check_skills(config, task, skills)
     source = str(config.path or "command line")
@@ -90,24 +91,39 @@ def run_task(config: TaskConfig, progress: Callable[[str], None] = lambda text: 
         return _run(config, task, skills, out, origin, progress)
 
 
-def _run(config: TaskConfig, task: DomainTask, skills: SkillRegistry, out: Path, origin: str,
+def checked(origin: str, what: str, item: Any, members: tuple[str, ...]) -> None:
+    """Refuse a domain's ``Task`` or ``Episode`` that lacks a member of the contract, naming each."""
+    absent = missing(item, members)
+    if absent:
+        raise DomainError(f"{origin}: its {what} ({type(item).__name__}) lacks {', '.join(absent)} "
+                          f"(domains.api.{what.capitalize()})")
+
+
+def _run(config: TaskConfig, task: Task, skills: SkillRegistry, out: Path, origin: str,
          progress: Callable[[str], None]) -> Summary:
     if isinstance(task, Preparable):  # made before the tree starts: no tick blocks on it
         with blamed(origin, "prepare"):
             task.prepare(progress)
     tree = build_tree(config)
     sim = config.simulation
-    with blamed(origin, "build_world"):
-        world = task.build_world(sim, config.seed)
+    with blamed(origin, "start"):
+        episode = task.start(sim, config.seed)
+    try:
+        checked(origin, "episode", episode, EPISODE_MEMBERS)
+    except DomainError:
+        if callable(close := getattr(episode, "close", None)):
+            close()
+        raise
+    world = episode.world
     record = RunRecord(out, sim_clock=lambda: world.time)
     progress(f"record: {record.work_dir} (moved to {out} when the run ends)")
     for message in skills.load_errors:
         progress(f"warning: {message}")
         record.event("error", where="skills", message=message)
     with blamed(origin, "skill_context"):
-        context = task.skill_context(world, np.random.default_rng(config.seed + 1))
-    runtime = Runtime(domain=config.domain, task=task, world=world, skills=skills, skill_context=context,
-                      record=record, options=config.planner, origin=origin,
+        episode.skill_context  # noqa: B018 (made before the tree starts: a domain that fails here is named)
+    runtime = Runtime(domain=config.domain, task=task, episode=episode, skills=skills, record=record,
+                      options=config.planner, origin=origin,
                       faults=FaultInjector(dict(config.faults), np.random.default_rng(config.seed)),
                       progress=progress, recorder=recorder(task, world, sim, config.seed), frame_every=sim.frame_every)
     runtime.event("status", message="start", task=str(config.path), domain=config.domain, seed=config.seed,
@@ -123,8 +139,8 @@ def _run(config: TaskConfig, task: DomainTask, skills: SkillRegistry, out: Path,
             if tree.root.status is Status.RUNNING:  # a limit or Ctrl-C: stop a planner or skill still running
                 tree.root.stop(Status.INVALID)
         with blamed(origin, "observe, progress or audit"):
-            reached = task.progress(task.observe(world).fine)
-            audit = task.audit(world)
+            reached = episode.progress(episode.observe().fine)
+            audit = episode.audit()
         disputed = _disputed(audit) if reached.complete else None
         status = RunStatus.COMPLETE if reached.complete and disputed is None else (
             RunStatus.ERROR if runtime.internal_errors else RunStatus.INCOMPLETE)
@@ -155,7 +171,7 @@ def _run(config: TaskConfig, task: DomainTask, skills: SkillRegistry, out: Path,
         [(0.0, 0.0), *runtime.completion, (world.time, summary.completion)], path,
         f"{task.name} (seed {config.seed})"))
     record.close()
-    world.close()
+    episode.close()
     if interrupt is not None:
         raise interrupt
     if record.unwritten:

@@ -1,4 +1,4 @@
-"""Everything a run's behaviours share: the task, its world, skills, record and options."""
+"""Everything a run's behaviours share: the task, its episode, skills, record and options."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
-from joinery.domains.api import DomainTask, World
+from joinery.domains.api import Episode, Task, World
 from joinery.planners.pipeline import PlanOptions
 from joinery.skills.registry import SkillRegistry
 
@@ -25,10 +25,9 @@ class Runtime:
     """Handed to every behaviour's ``setup``; mutable run statistics live here too."""
 
     domain: str
-    task: DomainTask
-    world: World
+    task: Task
+    episode: Episode
     skills: SkillRegistry
-    skill_context: object
     record: RunRecord
     options: PlanOptions
     faults: FaultInjector
@@ -55,6 +54,11 @@ class Runtime:
     internal_errors: int = 0
     """Failures of the executive's own machinery (a planner that raised): the run's status is error."""
     _next_frame: float = 0.0
+
+    @property
+    def world(self) -> World:
+        """The episode's world."""
+        return self.episode.world
 
     def wall(self) -> float:
         """Wall-clock seconds since the run started."""

@@ -16,12 +16,11 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, cast
-from weakref import WeakKeyDictionary
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from joinery.domains.api import Domain, Progress, TaskSettings, World
+from joinery.domains.api import Domain, Progress, TaskSettings
 from joinery.domains.beams.cell import faults
 from joinery.domains.beams.cell.world import SimWorld
 from joinery.domains.beams.model.assembly import ROBOT
@@ -32,6 +31,7 @@ from joinery.domains.beams.planning.pddl import write_pddl
 from joinery.domains.beams.planning.task import BeamTask
 from joinery.domains.beams.skills.context import SkillContext
 from joinery.domains.beams.skills.settings import SkillSettings
+from joinery.domains.episode import EpisodeBase
 from joinery.domains.robot.fluents import held_part
 from joinery.errors import ConfigError
 from joinery.hookspecs import hookimpl
@@ -167,8 +167,6 @@ class BeamCellTask:
     """``camera`` or ``ground_truth``."""
     cameras: Placements = CAMERAS
     """Where the cell's cameras stand (a camera run)."""
-    _cameras: WeakKeyDictionary[SimWorld, CameraPoses] = field(default_factory=WeakKeyDictionary, compare=False)
-    """The camera observer of each world this task observes (one per run)."""
 
     @property
     def name(self) -> str:
@@ -186,43 +184,54 @@ class BeamCellTask:
     def observer(self) -> Observer:
         return Observer(self.task, self.skill_settings)
 
-    def build_world(self, settings: SimSettings, seed: int) -> SimWorld:
-        return SimWorld(self.task, settings, seed)
+    def start(self, simulation: SimSettings, seed: int) -> BeamEpisode:
+        return BeamEpisode(self, SimWorld(self.task, simulation, seed), seed)
 
-    def skill_context(self, world: World, rng: np.random.Generator) -> SkillContext:
-        world = cast(SimWorld, world)
-        belief = self._camera(world).believed if self.observation == "camera" else None
-        return SkillContext(world=world, task=self.task, rng=rng, settings=self.skill_settings, belief=belief)
+    def write_pddl(self, directory: Path) -> list[Path]:
+        return write_pddl(self.task, directory)
 
-    def observe(self, world: World) -> Start:
+
+class BeamEpisode(EpisodeBase[SimWorld]):
+    """One run of a beam task: its cell, the beam skills' context and, for a camera run, the cameras."""
+
+    def __init__(self, cell_task: BeamCellTask, world: SimWorld, seed: int):
+        super().__init__(world, cell_task.task, seed)
+        self.cell_task = cell_task
+        self.task = cell_task.task
+
+    @cached_property
+    def cameras(self) -> CameraPoses | None:
+        """The camera observer (None: the run reads the simulation's poses)."""
+        if self.cell_task.observation != "camera":
+            return None
+        from joinery.domains.beams.perception.sensing import (
+            CameraPoses,  # open3d: loaded only by runs that observe by camera
+        )
+
+        return CameraPoses(self.task, self.world.seed, self.cell_task.cameras)
+
+    @cached_property
+    def skill_context(self) -> SkillContext:
+        belief = self.cameras.believed if self.cameras is not None else None
+        return SkillContext(world=self.world, task=self.task, rng=self.rng, settings=self.cell_task.skill_settings,
+                            belief=belief)
+
+    def observe(self) -> Start:
         """What the cameras show (``observation: camera``), or the world's poses."""
-        world = cast(SimWorld, world)
-        return self.observer.observe(self.poses(world), world.gripper_pose(), world.held())
+        return self.cell_task.observer.observe(self.poses(), self.world.gripper_pose(), self.world.held())
 
-    def poses(self, world: SimWorld) -> dict[str, Pose]:
+    def poses(self) -> dict[str, Pose]:
         """Every beam's and peg's pose as observed."""
-        if self.observation == "camera":
-            return self._camera(world).poses(world)
-        return self._true_poses(world)
+        return self.cameras.poses(self.world) if self.cameras is not None else self._true_poses()
 
-    def _true_poses(self, world: SimWorld) -> dict[str, Pose]:
-        return {t: world.pose(t) for t in (*self.task.assembly.movable, *self.task.assembly.pegs)}
-
-    def _camera(self, world: SimWorld) -> CameraPoses:
-        """The camera observer of ``world`` (made at its first use)."""
-        if world not in self._cameras:
-            from joinery.domains.beams.perception.sensing import (
-                CameraPoses,  # open3d: loaded only by runs that observe by camera
-            )
-
-            self._cameras[world] = CameraPoses(self.task, world.seed, self.cameras)
-        return self._cameras[world]
+    def _true_poses(self) -> dict[str, Pose]:
+        return {t: self.world.pose(t) for t in (*self.task.assembly.movable, *self.task.assembly.pegs)}
 
     def mismatches(self, expected: State, observed: State) -> list[str]:
         return mismatches(expected, observed)
 
-    def needless(self, action: Action, world: World) -> str | None:
-        if action.name == "push" and misaligned(action.args[1]) not in self.observe(world).fine:
+    def needless(self, action: Action) -> str | None:
+        if action.name == "push" and misaligned(action.args[1]) not in self.observe().fine:
             return "the beam is aligned: no push needed"
         return None
 
@@ -240,22 +249,18 @@ class BeamCellTask:
         return {"fastened": sorted(fastened_pegs_f(state)), "misaligned": sorted(misaligned_beams(state)),
                 "held": held_part(state, ROBOT)}
 
-    def write_pddl(self, directory: Path) -> list[Path]:
-        return write_pddl(self.task, directory)
+    def inject_fault(self, call: SkillCall, rng: np.random.Generator) -> str | None:
+        return faults.perturb(call, self.world, self.task, rng)
 
-    def inject_fault(self, call: SkillCall, world: World, rng: np.random.Generator) -> str | None:
-        return faults.perturb(call, cast(SimWorld, world), self.task, rng)
-
-    def audit(self, world: World) -> dict[str, Any]:
+    def audit(self) -> dict[str, Any]:
         """The camera observer's estimates against the truth, and the completion the truth shows
         (nothing when the run read the truth)."""
-        world = cast(SimWorld, world)
-        cameras = self._cameras.get(world)
-        if cameras is None:
+        if self.cell_task.observation != "camera" or "cameras" not in self.__dict__:
             return {}
-        truth = self.observer.observe(self._true_poses(world), world.gripper_pose(), world.held())
+        assert self.cameras is not None
+        truth = self.cell_task.observer.observe(self._true_poses(), self.world.gripper_pose(), self.world.held())
         reached = self.progress(truth.fine)
-        return {"pose_estimates": cameras.errors.summary(), "truth_completion": round(reached.completion, 3),
+        return {"pose_estimates": self.cameras.errors.summary(), "truth_completion": round(reached.completion, 3),
                 "truth_complete": reached.complete}
 
 

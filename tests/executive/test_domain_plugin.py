@@ -17,12 +17,14 @@ import time
 from dataclasses import replace
 from importlib.metadata import EntryPoint
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import py_trees
 import pytest
 from py_trees.common import Status
 
+from joinery.domains.api import EPISODE_MEMBERS
 from joinery.domains.beams.skills.motion import MoveF as BeamMoveF
 from joinery.domains.registry import GROUP as DOMAINS
 from joinery.domains.registry import DomainRegistry
@@ -168,31 +170,62 @@ def test_a_plugin_cannot_replace_a_built_in_domain_whatever_its_entry_point_is_c
     assert "two domains named beams: plugin beams (joinery) and plugin aaa (?)" in message
 
 
-def _break(monkeypatch, blocks, member: str) -> None:
-    """Make the installed blocks domain's task raise in ``member`` (a method or a property)."""
+def _break(monkeypatch, blocks, member: str, owner: str = "BlocksCellTask") -> None:
+    """Make the installed blocks domain's task (or episode) raise in ``member`` (a method or a property)."""
 
     def boom(*args, **kwargs):
         raise RuntimeError("boom")
 
-    task = blocks.plugin.BlocksCellTask
-    monkeypatch.setattr(task, member, property(boom) if isinstance(getattr(task, member), property) else boom)
+    cls = getattr(blocks.plugin, owner)
+    monkeypatch.setattr(cls, member, property(boom) if isinstance(getattr(cls, member), property) else boom)
 
 
 def test_a_domain_whose_world_cannot_be_built_is_named_with_its_distribution(blocks, monkeypatch, tmp_path, capsys):
     from joinery.executive.cli import main
 
-    _break(monkeypatch, blocks, "build_world")
+    _break(monkeypatch, blocks, "start")
     assert main(["run", str(STACK), "--out", str(tmp_path / "run")]) == 3
     err = capsys.readouterr().err
-    assert (f"error: domain blocks (plugin blocks, distribution {DISTRIBUTION}): build_world raised "
+    assert (f"error: domain blocks (plugin blocks, distribution {DISTRIBUTION}): start raised "
             "RuntimeError: boom") in err
     assert "internal error" not in err and "Traceback" not in err and not (tmp_path / "run").exists()
+
+
+def test_a_task_missing_a_member_is_named_before_any_work(blocks, monkeypatch, tmp_path, capsys):
+    from joinery.executive.cli import main
+
+    monkeypatch.delattr(blocks.plugin.BlocksCellTask, "start")
+    assert main(["run", str(STACK), "--out", str(tmp_path / "run")]) == 3
+    err = capsys.readouterr().err
+    assert (f"error: domain blocks (plugin blocks, distribution {DISTRIBUTION}): its task (BlocksCellTask) lacks "
+            "start (domains.api.Task)") in err
+    assert "internal error" not in err and "Traceback" not in err and not (tmp_path / "run").exists()
+
+
+def test_an_episode_missing_members_is_named_and_its_world_closed(blocks, monkeypatch, tmp_path, capsys):
+    from joinery.executive.cli import main
+
+    started = []
+
+    def start(self, simulation, seed):  # an episode written without EpisodeBase that forgot two members
+        episode = blocks.plugin.BlocksEpisode(self, blocks.plugin.BlocksWorld(self.task.cell, simulation, seed), seed)
+        started.append(episode)
+        return SimpleNamespace(**{m: getattr(episode, m) for m in EPISODE_MEMBERS if m not in ("audit", "needless")})
+
+    monkeypatch.setattr(blocks.plugin.BlocksCellTask, "start", start)
+    assert main(["run", str(STACK), "--out", str(tmp_path / "run")]) == 3
+    err = capsys.readouterr().err
+    assert (f"error: domain blocks (plugin blocks, distribution {DISTRIBUTION}): its episode (SimpleNamespace) "
+            "lacks needless, audit (domains.api.Episode)") in err
+    assert not (tmp_path / "run").exists()
+    with pytest.raises(Exception, match="Not connected to physics server"):
+        started[0].world.physics.step()  # closed
 
 
 def test_a_domain_whose_planning_raises_ends_the_run_in_error_naming_it(blocks, monkeypatch, tmp_path, capsys):
     from joinery.executive.cli import main
 
-    _break(monkeypatch, blocks, "planning")
+    _break(monkeypatch, blocks, "planning", "BlocksEpisode")
     assert main(["run", str(STACK), "--out", str(tmp_path / "run")]) == 3
     err = capsys.readouterr().err
     assert "error: stack ended in error: " in err
@@ -203,10 +236,10 @@ def test_a_domain_whose_planning_raises_ends_the_run_in_error_naming_it(blocks, 
 
 
 def test_a_run_whose_audit_denies_the_goal_it_believes_reached_is_not_complete(blocks, monkeypatch, tmp_path):
-    def audit(self, world):
+    def audit(self):
         return {"truth_complete": False, "contradicts": ["a: believed on b, but on the table"]}
 
-    monkeypatch.setattr(blocks.plugin.BlocksCellTask, "audit", audit)
+    monkeypatch.setattr(blocks.plugin.BlocksEpisode, "audit", audit)
     summary = run_task(stack_config(tmp_path))
     assert summary.status is RunStatus.INCOMPLETE and summary.completion == 1.0
     assert summary.reason == ("the goal is believed reached, but the simulation's truth disagrees: "
@@ -288,7 +321,7 @@ def test_the_stack_task_plans_with_the_general_robot_domain(blocks, tmp_path, la
 
 
 def test_the_coarse_and_fine_layers_load_the_shared_robot_domain(blocks):
-    shared = Path(importlib.import_module("joinery.domains").__file__).parent
+    shared = Path(importlib.import_module("joinery.domains").__file__).resolve().parent
     assert shared / "robot/coarse.lp" in blocks.planning.COARSE
     assert shared / "robot/fine.lp" in blocks.planning.FINE
     assert all(p.suffix == ".lp" and p.is_file() for p in (*blocks.planning.ABSTRACT, *blocks.planning.COARSE,
@@ -344,15 +377,20 @@ def cell_task(blocks, tmp_path):
 
 
 @pytest.fixture
-def world(cell_task):
-    world = cell_task.build_world(SimSettings(gif=False), seed=0)
-    yield world
-    world.close()
+def episode(cell_task):
+    episode = cell_task.start(SimSettings(gif=False), seed=0)
+    yield episode
+    episode.close()
 
 
-def drive(cell_task, world, *actions: str):
+@pytest.fixture
+def world(episode):
+    return episode.world
+
+
+def drive(episode, *actions: str):
     """Run fine actions ``name(rob, arg)`` one after another through the fixture's skills; their outcomes."""
-    context = cell_task.skill_context(world, np.random.default_rng(1))
+    context = episode.skill_context
     registry = SkillRegistry.discover()
     outcomes = []
     for text in actions:
@@ -362,28 +400,28 @@ def drive(cell_task, world, *actions: str):
     return outcomes
 
 
-def test_the_world_starts_as_the_task_says(cell_task, world):
-    assert cell_task.observe(world).fine == cell_task.planning.fine_initial()
+def test_the_world_starts_as_the_task_says(cell_task, episode, world):
+    assert episode.observe().fine == cell_task.planning.fine_initial()
     assert world.time == 0.0 and world.held() is None
     assert world.capture(32, 24).shape == (24, 32, 3)
 
 
-def test_a_pick_away_from_the_block_fails_and_holds_nothing(cell_task, world):
-    outcome, = drive(cell_task, world, "pick_up_f(rob, a)")
+def test_a_pick_away_from_the_block_fails_and_holds_nothing(cell_task, episode, world):
+    outcome, = drive(episode, "pick_up_f(rob, a)")
     assert not outcome.success and "mm from the top of a" in outcome.message
     assert world.held() is None
 
 
-def test_a_block_let_go_above_an_empty_level_falls_to_the_table(cell_task, world):
-    *outcomes, last = drive(cell_task, world, "move_f(rob, above_left)", "move_f(rob, left_1)", "pick_up_f(rob, a)",
+def test_a_block_let_go_above_an_empty_level_falls_to_the_table(cell_task, episode, world):
+    *outcomes, last = drive(episode, "move_f(rob, above_left)", "move_f(rob, left_1)", "pick_up_f(rob, a)",
                             "move_f(rob, above_left)", "move_f(rob, left_2)", "putdown_f(rob, a)")
     assert all(o.success for o in outcomes)
     assert not last.success and "came to rest 50" in last.message
-    assert ("loc_f", "a", "left_1") in cell_task.observe(world).fine
+    assert ("loc_f", "a", "left_1") in episode.observe().fine
 
 
-def test_the_skills_stack_a_on_b_physically(cell_task, world):
-    outcomes = drive(cell_task, world, *FINE_PLAN)
+def test_the_skills_stack_a_on_b_physically(cell_task, episode, world):
+    outcomes = drive(episode, *FINE_PLAN)
     assert all(o.success for o in outcomes), [o.message for o in outcomes]
     assert_a_rests_on_b(world)
 
@@ -445,10 +483,10 @@ def test_a_block_that_slips_out_of_the_gripper_is_picked_again_after_replanning(
 def test_the_tree_ticks_through_its_statuses_to_a_stacked_tower(blocks, tmp_path):
     config = stack_config(tmp_path)
     task = config.load()
-    world = task.build_world(config.simulation, config.seed)
+    episode = task.start(config.simulation, config.seed)
+    world = episode.world
     record = RunRecord(tmp_path, sim_clock=lambda: world.time)
-    runtime = Runtime(domain=config.domain, task=task, world=world, skills=SkillRegistry.discover(),
-                      skill_context=task.skill_context(world, np.random.default_rng(config.seed + 1)),
+    runtime = Runtime(domain=config.domain, task=task, episode=episode, skills=SkillRegistry.discover(),
                       record=record, options=config.planner, faults=FaultInjector({}, np.random.default_rng(0)))
     tree = build_tree(config)
     try:
@@ -469,7 +507,7 @@ def test_the_tree_ticks_through_its_statuses_to_a_stacked_tower(blocks, tmp_path
         assert seen["Observe"] == [Status.SUCCESS]
         assert seen["Plan"] in ([Status.RUNNING, Status.SUCCESS], [Status.SUCCESS])
         assert seen["Execute"] == [Status.INVALID, Status.RUNNING, Status.SUCCESS]
-        assert task.progress(task.observe(world).fine).complete
+        assert episode.progress(episode.observe().fine).complete
         assert_a_rests_on_b(world)
         assert runtime.actions_executed == 7 and runtime.replans == 0
     finally:

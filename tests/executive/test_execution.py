@@ -4,14 +4,13 @@ from __future__ import annotations
 
 import json
 import time
-from types import SimpleNamespace
 
 import numpy as np
 import py_trees
 import pytest
 
 from joinery.domains.beams.planning.task import BeamTask
-from joinery.domains.beams.plugin import BeamCellTask
+from joinery.domains.beams.plugin import BeamCellTask, BeamEpisode
 from joinery.executive.config import TaskConfig, task_for
 from joinery.executive.faults import FaultInjector
 from joinery.executive.record import RunRecord
@@ -36,8 +35,9 @@ def _runtime(tmp_path, plugin: ScriptedPlugin) -> Runtime:
     world = ScriptedWorld(task)
     registry = SkillRegistry()
     registry.add(plugin, "scripted")
-    return Runtime(domain="beams", task=BeamCellTask(task, observation="ground_truth"), world=world, skills=registry,
-                   skill_context=SimpleNamespace(world=world), record=RunRecord(tmp_path, sim_clock=lambda: world.time),
+    cell_task = BeamCellTask(task, observation="ground_truth")
+    return Runtime(domain="beams", task=cell_task, episode=BeamEpisode(cell_task, world, 0), skills=registry,
+                   record=RunRecord(tmp_path, sim_clock=lambda: world.time),
                    options=PlanOptions(), faults=FaultInjector({}, np.random.default_rng(0)))
 
 
@@ -87,7 +87,7 @@ def test_d1_is_built_action_by_action(tmp_path):
     plugin = ScriptedPlugin()
     runtime = _runtime(tmp_path, plugin)
     assert _tick_to_end(_tree(runtime)) is py_trees.common.Status.SUCCESS
-    observed = runtime.task.observe(runtime.world)
+    observed = runtime.episode.observe()
     assert sum(1 for f in observed.fine if f[0] == "fastened_f") == 4
     events = _events(runtime.record)
     starts = [e for e in events if e["kind"] == "action_start"]

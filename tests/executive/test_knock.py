@@ -32,14 +32,14 @@ def test_a_knocked_beam_is_seen_by_the_cameras_and_pushed_back(tmp_path):
     config = task_for("beams", {"assembly": str(DATA / "d1.xml"), "beams": str(DATA / "ramp_beams.xml"),
                                 "observation": "camera"}, DATA)
     task = config.load()
-    world = task.build_world(config.simulation, 0)
+    episode = task.start(config.simulation, 0)
+    world = episode.world
     record = RunRecord(tmp_path / "run", sim_clock=lambda: world.time)
-    runtime = Runtime(domain="beams", task=task, world=world, skills=SkillRegistry.discover(),
-                      skill_context=task.skill_context(world, np.random.default_rng(1)), record=record,
+    runtime = Runtime(domain="beams", task=task, episode=episode, skills=SkillRegistry.discover(), record=record,
                       options=PlanOptions(), faults=FaultInjector({}, np.random.default_rng(0)))
     tree = build_tree(config)
     tree.setup(timeout=30, runtime=runtime)
-    target = task.skill_context(world, np.random.default_rng(0)).target_pose("b4")
+    target = episode.skill_context.target_pose("b4")
     knocked_at, events, pushed, actions = None, [], [], 0
     end = time.monotonic() + 300
     try:

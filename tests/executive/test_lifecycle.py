@@ -6,7 +6,6 @@ from __future__ import annotations
 import threading
 import time
 from dataclasses import dataclass, field, replace
-from types import SimpleNamespace
 
 import numpy as np
 import py_trees
@@ -15,7 +14,7 @@ from py_trees.common import Status
 
 from joinery.domains.beams.model.ladder import write_ladder
 from joinery.domains.beams.planning.task import BeamTask
-from joinery.domains.beams.plugin import BeamCellTask
+from joinery.domains.beams.plugin import BeamCellTask, BeamEpisode
 from joinery.executive.behaviours import Execute, Plan
 from joinery.executive.config import task_for
 from joinery.executive.faults import FaultInjector
@@ -70,8 +69,9 @@ def _runtime(tmp_path, task: BeamTask, plugin) -> Runtime:
     world = ScriptedWorld(task)
     registry = SkillRegistry()
     registry.add(plugin, "holding")
-    return Runtime(domain="beams", task=BeamCellTask(task, observation="ground_truth"), world=world, skills=registry,
-                   skill_context=SimpleNamespace(world=world), record=RunRecord(tmp_path / "run", lambda: world.time),
+    cell_task = BeamCellTask(task, observation="ground_truth")
+    return Runtime(domain="beams", task=cell_task, episode=BeamEpisode(cell_task, world, 0), skills=registry,
+                   record=RunRecord(tmp_path / "run", lambda: world.time),
                    options=PlanOptions(), faults=FaultInjector({}, np.random.default_rng(0)))
 
 

@@ -10,7 +10,7 @@ from PIL import Image
 from joinery.domains.api import Posable
 from joinery.domains.beams.cell.world import SimWorld
 from joinery.domains.beams.planning.task import BeamTask
-from joinery.domains.beams.plugin import BeamCellTask
+from joinery.domains.beams.plugin import BeamCellTask, BeamEpisode
 from joinery.executive.recording import InlineRecorder, RenderProcess, recorder
 from joinery.skills.sim import SimSettings
 from tests.conftest import DATA
@@ -32,7 +32,7 @@ def _moved(world: SimWorld) -> None:
 
 def test_a_copy_posed_from_a_snapshot_shows_what_the_world_shows():
     task = _task()
-    with task.build_world(SMALL, 0) as world, task.build_world(SMALL, 0) as copy:
+    with task.start(SMALL, 0).world as world, task.start(SMALL, 0).world as copy:
         _moved(world)
         assert isinstance(world, Posable)
         copy.show(world.snapshot())
@@ -44,7 +44,7 @@ def test_a_copy_posed_from_a_snapshot_shows_what_the_world_shows():
 
 def test_the_render_process_draws_every_snapshot_into_the_gif(tmp_path):
     task = _task()
-    with task.build_world(SMALL, 0) as world:
+    with task.start(SMALL, 0).world as world:
         process = RenderProcess(task, SMALL, 0)
         for _ in range(3):
             process.capture(world)
@@ -62,17 +62,17 @@ def test_the_render_process_draws_every_snapshot_into_the_gif(tmp_path):
 
 @dataclass(frozen=True)
 class _Unbuildable:
-    """A task whose world cannot be built (in the render process it fails there)."""
+    """A task whose episode cannot start (in the render process it fails there)."""
 
     task: BeamCellTask
 
-    def build_world(self, settings: SimSettings, seed: int) -> SimWorld:
+    def start(self, settings: SimSettings, seed: int) -> BeamEpisode:
         raise RuntimeError("no cell for this task")
 
 
 def test_a_render_process_that_fails_says_why_and_writes_nothing(tmp_path):
     task = _task()
-    with task.build_world(SMALL, 0) as world:
+    with task.start(SMALL, 0).world as world:
         process = RenderProcess(_Unbuildable(task), SMALL, 0)  # type: ignore[arg-type]
         process.capture(world)
         result = process.finish(tmp_path / "run.gif")

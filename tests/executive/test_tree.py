@@ -163,12 +163,12 @@ def test_missing_tree_file(tmp_path):
 
 @dataclass
 class _Learning:
-    """A task whose goal is reached after ``needed`` observations that follow a success (scripted)."""
+    """An episode whose goal is reached after ``needed`` observations that follow a success (scripted)."""
 
     needed: int
     observed: int = 0
 
-    def observe(self, world: object) -> SimpleNamespace:
+    def observe(self) -> SimpleNamespace:
         self.observed += 1
         return SimpleNamespace(fine=frozenset())
 
@@ -176,11 +176,11 @@ class _Learning:
         return Progress(1.0 if self.observed >= self.needed else 0.0, self.observed >= self.needed)
 
 
-def _rounds(tmp_path: Path, task: _Learning, rounds: int) -> tuple[py_trees.trees.BehaviourTree, SimpleNamespace]:
+def _rounds(tmp_path: Path, episode: _Learning, rounds: int) -> tuple[py_trees.trees.BehaviourTree, SimpleNamespace]:
     tree = _tree(tmp_path, f"until_goal: {{name: Rounds, rounds: {rounds}, child: {{sequence: {{children: "
                            f"[{{observe: }}]}}}}}}")
     events: list[tuple[str, dict]] = []
-    runtime = SimpleNamespace(task=task, world=None, event=lambda kind, **f: events.append((kind, f)),
+    runtime = SimpleNamespace(episode=episode, world=None, event=lambda kind, **f: events.append((kind, f)),
                               progress=lambda text: None, events=events,
                               failed=lambda why: events.append(("failed", {"why": why})))
     tree.setup(runtime=runtime)

@@ -18,7 +18,7 @@ from joinery.planners.result import Action, PlanStatus
 from joinery.planners.solver import optimise, plan
 from joinery.planners.validate import replay
 
-SEQUENCING = PROGRAMS / "beams/sequencing.lp"
+SEQUENCING = PROGRAMS / "beams/planning/sequencing.lp"
 PROBE = Path(__file__).with_name("placeable_probe.lp")
 
 

@@ -70,8 +70,6 @@ def test_a_loaded_task_knows_the_board_but_no_tool_before_its_run_looks(tooltidy
     task = tooltidy.plugin.TidyDomain().load(settings)
     assert len(task.pockets) == 4 and task.skills >= {"look_f", "pick_up_for_f", "stow_f", "hand_over_f"}
     assert task.planning.name.endswith(":unexplored") and task.planning.abstract_goal() == (("perceived", "workbench"),)
-    assert task.progress(frozenset()).counts == {"tools_stowed": 0, "tools_total": 4, "handovers_done": 0,
-                                                 "handovers_total": 0}
 
 
 def test_discovered_through_the_entry_point(tooltidy):

@@ -32,9 +32,12 @@ def test_the_pocket_look_and_the_audit_judge_stowed_by_one_rule(tooltidy, horizo
 def test_a_goal_believed_reached_that_the_truth_contradicts_is_named_by_the_audit(tooltidy):
     settings = _read(tooltidy, _section("tidy_4"), "tidy_4.yaml")
     task = tooltidy.plugin.TidyDomain().load(settings)
-    world = task.build_world(tooltidy.world.TIDY_SIMULATION, 0)
+    episode = task.start(tooltidy.world.TIDY_SIMULATION, 0)
+    world = episode.world
     try:
-        context = task.skill_context(world, np.random.default_rng(0))
+        context = episode.skill_context
+        assert episode.progress(frozenset()).counts == {"tools_stowed": 0, "tools_total": 4, "handovers_done": 0,
+                                                        "handovers_total": 0}
         pockets = {p.tool: p for p in task.pockets}
         in_pocket = "hammer_1"
         world.set_pose(in_pocket, world.pocket_pose(in_pocket).shifted(np.array([0.0, 0.0, 0.001])))
@@ -43,8 +46,8 @@ def test_a_goal_believed_reached_that_the_truth_contradicts_is_named_by_the_audi
         for name, pocket in pockets.items():  # the belief has every tool stowed; only the hammer is
             belief.tools[name] = replace(_tool(tooltidy, name, pocket.rest.x, pocket.rest.y, 0.0), pocket=pocket.name)
             belief.finish(name, tooltidy.belief.STOWED)
-        assert task.progress(task.observe(world).fine).complete  # what the run's status goes by
-        audit = task.audit(world)
+        assert episode.progress(episode.observe().fine).complete  # what the run's status goes by
+        audit = episode.audit()
         assert audit["truth_complete"] is False and audit["tools_stowed"] == 1 and audit["truth_completion"] == 0.25
         assert audit["tools"][in_pocket]["stowed"]
         contradicts = audit["contradicts"]

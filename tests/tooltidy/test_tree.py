@@ -48,8 +48,7 @@ def _run(tooltidy, tmp_path, name: str = "tidy_4", plugin: ScriptedPlugin | None
     skills = SkillRegistry()
     skills.add(plugin, "scripted")
     assert skills.missing(task.skills, "tooltidy") == []
-    runtime = Runtime(domain="tooltidy", task=task, world=world, skills=skills,
-                      skill_context=task.skill_context(world, np.random.default_rng(1)),
+    runtime = Runtime(domain="tooltidy", task=task, episode=tooltidy.plugin.TidyEpisode(task, world, 0), skills=skills,
                       record=RunRecord(tmp_path / "run", sim_clock=lambda: world.time), options=config.planner,
                       faults=FaultInjector({}, np.random.default_rng(0)))
     tree = build_tree(config)
@@ -91,7 +90,7 @@ def _rounds(events: list[dict]) -> list[list[str]]:
 
 
 def _complete(runtime: Runtime) -> bool:
-    return runtime.task.progress(runtime.task.observe(runtime.world).fine).complete
+    return runtime.episode.progress(runtime.episode.observe().fine).complete
 
 
 def test_first_ticks_observe_then_plan_without_blocking(tooltidy, tmp_path):
@@ -125,7 +124,7 @@ def test_a_perceiving_round_then_a_tidying_round_reach_the_goal(tooltidy, tmp_pa
     assert "look_f" not in second and second.count("pick_up_for_f") == stowed + handed
     assert second.count("stow_f") == stowed and second.count("hand_over_f") == handed
     assert set(runtime.world.where().values()) <= {"stowed", "handed"}
-    assert sorted(runtime.task.context.belief.done.values()) == ["handed"] * handed + ["stowed"] * stowed
+    assert sorted(runtime.episode.context.belief.done.values()) == ["handed"] * handed + ["stowed"] * stowed
     assert runtime.world.steps == 2 * sum(len(r) for r in (first, second))  # two periods per scripted action
     assert _stop_reason(config, runtime, tree, complete=True) == "the goal is reached"
 
@@ -157,7 +156,7 @@ def test_a_second_look_that_changes_a_class_is_replanned_with_the_renamed_tool(t
     assert _tick_to_end(tree, runtime) is Status.SUCCESS
     assert _complete(runtime) and runtime.replans == 1
     assert [str(c) for c in plugin.skills["identify_f"].calls] == ["identify_f(rob, hammer_1)"]
-    belief = runtime.task.context.belief
+    belief = runtime.episode.context.belief
     assert runtime.world.seen_as["cup_1"] == "extra_1" and not belief.tools["cup_1"].uncertain
     assert "hammer_1" not in belief.tools and "hammer_1" not in belief.done
     events = _events(runtime)
@@ -182,7 +181,7 @@ def test_a_class_the_workbench_lacks_stops_after_the_replan_budget(tooltidy, tmp
     assert all("brush" in p["reason"] and "does not hold" in p["reason"] for p in plans[1:])
     assert sum(1 for e in events if e["kind"] == "round") == 1
     assert len(plugin.skills["look_f"].calls) == 3 and plugin.skills["pick_up_for_f"].calls == []
-    reached = runtime.task.progress(runtime.task.observe(runtime.world).fine)
+    reached = runtime.episode.progress(runtime.episode.observe().fine)
     status = RunStatus.COMPLETE if reached.complete else (
         RunStatus.ERROR if runtime.internal_errors else RunStatus.INCOMPLETE)  # as run_task decides
     assert status is RunStatus.INCOMPLETE

@@ -13,11 +13,12 @@ import math
 from collections import Counter
 from collections.abc import Callable, Mapping
 from pathlib import Path
-from typing import Any, cast
+from typing import Any
 
 import numpy as np
 
-from joinery.domains.api import Domain, Progress, TaskSettings, World
+from joinery.domains.api import Domain, Progress, TaskSettings
+from joinery.domains.episode import EpisodeBase
 from joinery.errors import ConfigError, GeometryError
 from joinery.hookspecs import hookimpl
 from joinery.planners.pipeline import Start
@@ -81,7 +82,7 @@ class TidyDomain:
 
 
 class TidyCellTask:
-    """One Tool Tidy task in the simulated cell; the belief is the run's (made with its skill context).
+    """One Tool Tidy task in the simulated cell.
 
     Loading it refuses (``ConfigError`` naming the task file and key) a task with a pose the arm
     does not reach (``reach.unreachable``: the views, the handover point, each pocket's look and
@@ -93,7 +94,6 @@ class TidyCellTask:
         far = unreachable(settings, self.pockets, TidySkillSettings().view_scale)
         if far:
             raise ConfigError(settings.source, far)
-        self.context: TidyContext | None = None
 
     @property
     def name(self) -> str:
@@ -101,9 +101,8 @@ class TidyCellTask:
 
     @property
     def planning(self) -> TidyPlanning:
-        """The layer problems for the cell as now believed (unexplored before the run's first look)."""
-        observation = self.context.belief.observation() if self.context is not None else None
-        return TidyPlanning(TidyModel(self.settings, self.pockets, observation))
+        """The layer problems before any look: the workbench unexplored."""
+        return TidyPlanning(TidyModel(self.settings, self.pockets, None))
 
     @property
     def skills(self) -> frozenset[str]:
@@ -114,28 +113,38 @@ class TidyCellTask:
         (a line to ``progress`` for each: what, where, roughly how long); the looking skills use them."""
         prepare_models(self.settings.handover, progress)
 
-    def build_world(self, settings: SimSettings, seed: int) -> TidyWorld:
-        return TidyWorld(self.settings, settings, seed)
+    def start(self, simulation: SimSettings, seed: int) -> TidyEpisode:
+        return TidyEpisode(self, TidyWorld(self.settings, simulation, seed), seed)
 
-    def skill_context(self, world: World, rng: np.random.Generator) -> TidyContext:
-        """A fresh belief for the run in ``world``: the agent knows the board, no tool."""
+
+class TidyEpisode(EpisodeBase[TidyWorld]):
+    """One run of a Tool Tidy task: its cell and the agent's belief, which starts knowing the board
+    and no tool (the skill context holds it)."""
+
+    def __init__(self, task: TidyCellTask, world: TidyWorld, seed: int):
+        super().__init__(world, task.planning, seed)
+        self.settings = task.settings
         tidy = TidySkillSettings(baseline=self.settings.grasping == "baseline")
-        self.context = TidyContext(cast(TidyWorld, world), Belief(), self.pockets, rng, tidy=tidy)
+        self.context = TidyContext(world, Belief(), task.pockets, self.rng, tidy=tidy)
+        self.pockets = task.pockets
+
+    @property
+    def skill_context(self) -> TidyContext:
         return self.context
 
-    def _context(self, world: World) -> TidyContext:
-        if self.context is None or self.context.world is not world:
-            raise RuntimeError("observe before skill_context: the belief belongs to the run's context")
-        return self.context
+    @property
+    def planning(self) -> TidyPlanning:
+        """The layer problems for the cell as now believed."""
+        return TidyPlanning(TidyModel(self.settings, self.pockets, self.context.belief.observation()))
 
-    def observe(self, world: World) -> Start:
-        return observe(self._context(world))
+    def observe(self) -> Start:
+        return observe(self.context)
 
     def mismatches(self, expected: State, observed: State) -> list[str]:
         return mismatches(expected, observed)
 
-    def needless(self, action: Action, world: World) -> str | None:
-        if action.name == "look_f" and action.args[1] in self._context(world).belief.view_names:
+    def needless(self, action: Action) -> str | None:
+        if action.name == "look_f" and action.args[1] in self.context.belief.view_names:
             return "the workbench was already seen from there"
         return None
 
@@ -154,23 +163,23 @@ class TidyCellTask:
                          "handovers_total": total_hand})
 
     def describe(self, state: State) -> dict[str, Any]:
-        belief = self.context.belief if self.context is not None else Belief()
+        belief = self.context.belief
         return {"tools": {t.name: {"class": t.object_class, "probability": round(t.probability, 3),
                                    "uncertain": t.uncertain, "pocket": t.pocket}
                           for t in belief.tools.values()},
                 "done": dict(belief.done), "held": belief.held.tool if belief.held else None}
 
-    def inject_fault(self, call: SkillCall, world: World, rng: np.random.Generator) -> str | None:
-        return faults.perturb(call, cast(TidyWorld, world), rng)
+    def inject_fault(self, call: SkillCall, rng: np.random.Generator) -> str | None:
+        return faults.perturb(call, self.world, rng)
 
-    def audit(self, world: World) -> dict[str, Any]:
+    def audit(self) -> dict[str, Any]:
         """The truth beside the belief: each tool's class and whether it is really stowed (by the one
         rule, ``stowing``) or handed over by its handle; each perceived tool's class against the true
         tool nearest where it was seen; the requests met in truth (``tools_stowed``, ``handovers_done``,
         ``truth_completion``, ``truth_complete``) and where the belief claims more than the truth
         shows (``contradicts``: a tool believed stowed that is not, a handover believed done)."""
-        cell = cast(TidyWorld, world)
-        belief = self.context.belief if self.context is not None else Belief()
+        cell = self.world
+        belief = self.context.belief
         truth: dict[str, dict[str, Any]] = {}
         errors = cell.settled_stow_errors()
         for name, tool in cell.tools.items():

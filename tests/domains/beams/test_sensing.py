@@ -10,7 +10,7 @@ from joinery.domains.beams.perception.camera import CellCameras
 from joinery.domains.beams.perception.sensing import CameraPoses
 from joinery.domains.beams.planning.locations import LocationKind
 from joinery.domains.beams.planning.task import BeamTask
-from joinery.domains.beams.plugin import BeamCellTask
+from joinery.domains.beams.plugin import BeamCellTask, BeamEpisode
 from joinery.perception.registration import ModelCloud, register, register_upright
 from joinery.se3 import Pose, pose_error
 from joinery.skills.sim.panda import ARM
@@ -111,8 +111,9 @@ def test_a_knocked_beam_is_believed_moved_once_two_views_agree(d1):
 
 
 def test_the_camera_task_observes_d1_as_the_truth_does(d1):
-    truth, camera = BeamCellTask(d1), BeamCellTask(d1, observation="camera")
     with _settled(d1) as world:
-        assert camera.observe(world).fine == truth.observe(world).fine
-        audit = camera.audit(world)["pose_estimates"]
+        truth = BeamEpisode(BeamCellTask(d1, observation="ground_truth"), world, 0)
+        camera = BeamEpisode(BeamCellTask(d1, observation="camera"), world, 0)
+        assert camera.observe().fine == truth.observe().fine
+        audit = camera.audit()["pose_estimates"]
         assert audit["estimates"] > 0 and audit["beam_position_mm_median"] < 1.0
