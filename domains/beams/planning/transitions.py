@@ -18,10 +18,10 @@ from joinery.domains.robot.fluents import (
     in_hand,
     in_hand_f,
     location_of,
-    moved,
     moved_f,
     place_of,
 )
+from joinery.domains.robot.transitions import FINE, RobotSystem
 from joinery.planners.result import Action, State
 
 from ..model.assembly import ROBOT
@@ -110,45 +110,45 @@ class AbstractSystem:
         return state | {in_assembly(action.args[0])}
 
 
-class CoarseSystem:
-    """The coarse robot-task domain: move, pick_up, putdown, assemble, fasten, push."""
+class CoarseSystem(RobotSystem):
+    """The coarse robot-task domain: the robot domain's move, pick_up, putdown; assemble, fasten, push."""
 
     def __init__(self, assembly: Assembly):
+        super().__init__(ROBOT)
         self.assembly = assembly
         self.sequencing = Sequencing(assembly)
         self.adjacent = {(a, b) for a, b in AREA_LINKS} | {(b, a) for a, b in AREA_LINKS}
         self.things = set(assembly.movable) | set(assembly.pegs)
 
-    def check(self, state: State, action: Action) -> str | None:
+    def check_move(self, state: State, target: str, here: str | None) -> str | None:
+        if (here, target) not in self.adjacent:
+            return f"{target} is not next to {here}"
+        held = held_thing(state, ROBOT)
+        return f"holding {held}, which is in the assembly" if held in things_in_assembly(state) else None
+
+    def check_pick_up(self, state: State, target: str, here: str | None) -> str | None:
+        if target not in self.things or target in things_in_assembly(state):
+            return f"{target} cannot be picked up"
+        return super().check_pick_up(state, target, here)
+
+    def check_putdown(self, state: State, target: str, here: str | None) -> str | None:
+        if here == ASSEMBLY_AREA and target not in things_in_assembly(state):
+            return f"{target} cannot rest in the assembly area before it is assembled"
+        return None
+
+    def check_own(self, state: State, action: Action) -> str | None:
         a = action.args
         here = place_of(state, ROBOT)
         held = held_thing(state, ROBOT)
         assembled = things_in_assembly(state)
         unaligned = misaligned_beams(state)
-        if action.name == "move":
-            if (here, a[1]) not in self.adjacent:
-                return f"{a[1]} is not next to {here}"
-            if held in assembled:
-                return f"holding {held}, which is in the assembly"
-        elif action.name == "pick_up":
-            if a[1] not in self.things or a[1] in assembled:
-                return f"{a[1]} cannot be picked up"
-            if held is not None:
-                return f"already holding {held}"
-            if place_of(state, a[1]) != here:
-                return f"{a[1]} is not at {here}"
-        elif action.name == "putdown":
-            if held != a[1]:
-                return f"not holding {a[1]}"
-            if here == ASSEMBLY_AREA and a[1] not in assembled:
-                return f"{a[1]} cannot rest in the assembly area before it is assembled"
-        elif action.name == "assemble":
+        if action.name == "assemble" and len(a) == 2:
             if held != a[1] or here != ASSEMBLY_AREA:
                 return f"{a[1]} is not held in the assembly area"
             if unaligned:
                 return f"misaligned beams first: {', '.join(sorted(unaligned))}"
             return self.sequencing.why_not_placeable(a[1], assembled)
-        elif action.name == "fasten":
+        elif action.name == "fasten" and len(a) == 4:
             male, female, peg = a[1], a[2], a[3]
             c = _pinned_by(self.assembly, peg)
             if c is None or (c.male_beam, c.female_beam) != (male, female):
@@ -157,25 +157,17 @@ class CoarseSystem:
                 return f"{peg} is not held in the assembly area"
             if not {male, female} <= assembled or {male, female} & unaligned:
                 return f"{male} and {female} are not both assembled and aligned"
-        elif action.name == "push":
+        elif action.name == "push" and len(a) == 2:
             if a[1] not in unaligned or held is not None or here != ASSEMBLY_AREA:
                 return f"cannot push {a[1]} (not misaligned, hand full or robot away)"
         else:
             return f"unknown coarse action {action}"
         return None
 
-    def apply(self, state: State, action: Action) -> State:
+    def apply_own(self, state: State, action: Action) -> State:
         a = action.args
         s = set(state)
-        held = held_thing(state, ROBOT)
-        if action.name == "move":
-            for obj in [ROBOT] + ([held] if held else []):
-                s = moved(s, obj, a[1])
-        elif action.name == "pick_up":
-            s.add(in_hand(ROBOT, a[1]))
-        elif action.name == "putdown":
-            s.discard(in_hand(ROBOT, a[1]))
-        elif action.name == "assemble":
+        if action.name == "assemble":
             for beam in things_in_assembly(state):
                 if beam != self.assembly.base and beam not in self.assembly.pegs:
                     s.add(misaligned(beam))
@@ -188,18 +180,25 @@ class CoarseSystem:
         return frozenset(s)
 
 
-class FineSystem:
+class FineSystem(RobotSystem):
     """The fine refinement over the location graph; ``project`` gives the coarse state."""
 
+    layer = FINE
+
     def __init__(self, assembly: Assembly, graph: LocationGraph, needs_rotation: frozenset[str]):
+        super().__init__(ROBOT)
         self.assembly, self.graph, self.needs_rotation = assembly, graph, needs_rotation
         self.coarse = CoarseSystem(assembly)
         self.part_of = {graph.grasp_links[b]: b for b in assembly.movable} | {p: p for p in assembly.pegs}
         self.neighbours = {spot.name: set(graph.neighbours(spot.name)) for spot in graph.locations}
 
+    def thing_of(self, part: str) -> str:
+        """The beam of a grasp link, or the peg itself."""
+        return self.part_of[part]
+
     def project(self, state: State) -> State:
         """The coarse state: the bridge axioms map each fine fluent; any other fluent stays."""
-        return frozenset(coarse_robot_fluent(f, self._area, self.part_of.__getitem__)
+        return frozenset(coarse_robot_fluent(f, self._area, self.thing_of)
                          or coarse_beam_fluent(f, self.assembly.beam_of_joint) or f for f in state)
 
     def _area(self, location: str) -> str:
@@ -220,38 +219,49 @@ class FineSystem:
         return self.graph.owned(owner, kind)
 
     def check(self, state: State, action: Action) -> str | None:
+        if location_of(state, ROBOT) is None:
+            return f"the robot is at no location before {action}"
+        return super().check(state, action)
+
+    def check_move(self, state: State, target: str, here: str | None, local: bool = False) -> str | None:
+        """``move_f`` along the graph, or ``move_local`` to a location near ``here`` (``local``)."""
+        loc = self.graph.by_name.get(target)
+        if loc is None or here is None:
+            return f"unknown location {target}"
+        if not local and target not in self.neighbours[here]:
+            return f"{target} is not next to {here}"
+        if local and (here, target) not in self.graph.near_to:
+            return f"{here} is not near to {target}"
+        held = self.carried(state)
+        if held is not None and (held in things_in_assembly(state) or (not local and loc.reached_only_by_assembly)):
+            return f"cannot move_f to {target} holding {held}"
+        return None
+
+    def check_pick_up(self, state: State, target: str, here: str | None) -> str | None:
+        thing = self.part_of.get(target)
+        if thing is None or thing in things_in_assembly(state):
+            return f"cannot pick up {target}"
+        return None if location_of(state, thing) == here else f"{thing} is not at {here}"
+
+    def check_putdown(self, state: State, target: str, here: str | None) -> str | None:
+        spot = self.graph.by_name[here or ""]
+        own = spot.owner == self.carried(state) and spot.kind in (LocationKind.INPUT, LocationKind.TARGET)
+        if spot.non_placement or not (own or spot.kind is LocationKind.TABLE):
+            return f"cannot put {target} down at {here}"
+        return None
+
+    def check_own(self, state: State, action: Action) -> str | None:
         a = action.args
         here = location_of(state, ROBOT)
-        if here is None:
-            return f"the robot is at no location before {action}"
+        held = self.carried(state)
         part = held_part(state, ROBOT)
-        held = self.part_of.get(part) if part else None
         assembled = things_in_assembly(state)
         unaligned = misaligned_beams(state)
-        loc = self.graph.by_name.get(a[1]) if len(a) > 1 else None
-        if action.name in ("move_f", "move_local"):
-            if loc is None:
-                return f"unknown location {a[1]}"
-            if action.name == "move_f" and a[1] not in self.neighbours[here]:
-                return f"{a[1]} is not next to {here}"
-            if action.name == "move_local" and (here, a[1]) not in self.graph.near_to:
-                return f"{here} is not near to {a[1]}"
-            if held is not None and (held in assembled or (action.name == "move_f" and loc.reached_only_by_assembly)):
-                return f"cannot move_f to {a[1]} holding {held}"
-        elif action.name == "pick_up_f":
-            thing = self.part_of.get(a[1])
-            if thing is None or part is not None or thing in assembled:
-                return f"cannot pick up {a[1]}"
-            if location_of(state, thing) != here:
-                return f"{thing} is not at {here}"
-        elif action.name == "putdown_f":
-            spot = self.graph.by_name[here]
-            own = spot.owner == held and spot.kind in (LocationKind.INPUT, LocationKind.TARGET)
-            if part != a[1] or spot.non_placement or not (own or spot.kind is LocationKind.TABLE):
-                return f"cannot put {a[1]} down at {here}"
-        elif action.name.startswith("assemble_f_"):
+        if action.name == "move_local" and len(a) == 2:
+            return self.check_move(state, a[1], here, local=True)
+        if action.name.startswith("assemble_f_") and len(a) == 2:
             return self._check_assemble(action, here, held, assembled, unaligned)
-        elif action.name == "fasten":
+        elif action.name == "fasten" and len(a) == 4:
             jm, jf, peg = a[1], a[2], a[3]
             c = _pinned_by(self.assembly, peg)
             if c is None or (c.male_joint, c.female_joint) != (jm, jf):
@@ -260,7 +270,7 @@ class FineSystem:
                 return f"{peg} is not held at its approach location"
             if not {c.male_beam, c.female_beam} <= assembled or {c.male_beam, c.female_beam} & unaligned:
                 return f"{c.male_beam} and {c.female_beam} are not both assembled and aligned"
-        elif action.name == "push":
+        elif action.name == "push" and len(a) == 2:
             if a[1] not in unaligned or part is not None or location_of(state, a[1]) != here:
                 return f"cannot push {a[1]} from {here}"
         else:
@@ -295,25 +305,17 @@ class FineSystem:
             return f"{action.name}({joint}) must start at {location}, robot is at {here}"
         return None
 
-    def apply(self, state: State, action: Action) -> State:
+    def apply_own(self, state: State, action: Action) -> State:
         a = action.args
+        if action.name == "move_local":
+            return self.moved(state, a[1])
         s = set(state)
-        part = held_part(state, ROBOT)
-        held = self.part_of.get(part) if part else None
 
         def put(obj: str, where: str) -> None:
             nonlocal s
             s = moved_f(s, obj, where)
 
-        if action.name in ("move_f", "move_local"):
-            put(ROBOT, a[1])
-            if held:
-                put(held, a[1])
-        elif action.name == "pick_up_f":
-            s.add(in_hand_f(ROBOT, a[1]))
-        elif action.name == "putdown_f":
-            s.discard(in_hand_f(ROBOT, a[1]))
-        elif action.name.startswith("assemble_f_"):
+        if action.name.startswith("assemble_f_"):
             beam = self.assembly.beam_of_joint(a[1])
             assembled = things_in_assembly(state)
             seats, _ = self._seats(beam, assembled)

@@ -16,10 +16,9 @@ from joinery.domains.robot.fluents import (
     in_hand_f,
     loc_f,
     location_of,
-    moved,
-    moved_f,
     place_of,
 )
+from joinery.domains.robot.transitions import FINE, RobotSystem
 from joinery.planners.result import Action, Fluent, State
 
 from .fluents import PURPOSES, STOW, TASK_FLUENTS, done, grasped_for, handed, perceived, purpose_of, seen, stowed
@@ -54,21 +53,27 @@ class AbstractSystem:
         return state | {added}
 
 
-class CoarseSystem:
-    """move, perceive, identify, pick_up_for, stow, hand_over over loc, in_hand and the task fluents."""
+class CoarseSystem(RobotSystem):
+    """The robot domain's move; perceive, identify, pick_up_for, stow, hand_over over the task fluents."""
 
     def __init__(self, model: TidyModel):
+        super().__init__(ROBOT)
         self.model = model
 
-    def check(self, state: State, action: Action) -> str | None:
+    def check_move(self, state: State, target: str, here: str | None) -> str | None:
+        return None if target in PLACES and target != here else f"{target} is not next to {here}"
+
+    def check_pick_up(self, state: State, target: str, here: str | None) -> str | None:
+        return f"{target} is picked up for a purpose (pick_up_for)"
+
+    def check_putdown(self, state: State, target: str, here: str | None) -> str | None:
+        return f"{target} is stowed or handed over, never put down"
+
+    def check_own(self, state: State, action: Action) -> str | None:
         args = action.args
-        if not args or args[0] != ROBOT:
-            return f"unknown coarse action {action}"
         here = place_of(state, ROBOT)
         held = held_thing(state, ROBOT)
         tools = self.model.tool_names
-        if action.name == "move" and len(args) == 2:
-            return None if args[1] in PLACES and args[1] != here else f"{args[1]} is not next to {here}"
         if action.name == "perceive" and len(args) == 2:
             if args[1] != WORKBENCH or here != WORKBENCH:
                 return f"cannot perceive {args[1]} from {here}"
@@ -103,14 +108,10 @@ class CoarseSystem:
             return None if here == PERSON else f"cannot hand over at {here}"
         return f"unknown coarse action {action}"
 
-    def apply(self, state: State, action: Action) -> State:
+    def apply_own(self, state: State, action: Action) -> State:
         args = action.args
-        held = held_thing(state, ROBOT)
         s = set(state)
-        if action.name == "move":
-            for obj in [ROBOT] + ([held] if held else []):
-                s = moved(s, obj, args[1])
-        elif action.name == "perceive":
+        if action.name == "perceive":
             s.add(perceived(args[1]))
         elif action.name == "identify":
             s.discard(uncertain_f(args[1]))
@@ -124,10 +125,14 @@ class CoarseSystem:
         return frozenset(s)
 
 
-class FineSystem:
-    """move_f, look_f, identify_f, pick_up_for_f, stow_f, hand_over_f; ``project`` gives the coarse state."""
+class FineSystem(RobotSystem):
+    """The robot domain's move_f; look_f, identify_f, pick_up_for_f, stow_f, hand_over_f; ``project``
+    gives the coarse state."""
+
+    layer = FINE
 
     def __init__(self, model: TidyModel):
+        super().__init__(ROBOT)
         self.model = model
 
     def _area(self, location: str) -> str:
@@ -141,15 +146,20 @@ class FineSystem:
             out.add(perceived(WORKBENCH))
         return frozenset(out)
 
-    def check(self, state: State, action: Action) -> str | None:
+    def check_move(self, state: State, target: str, here: str | None) -> str | None:
+        return None if target in self.model.neighbours.get(here or "", ()) else f"{target} is not next to {here}"
+
+    def check_pick_up(self, state: State, target: str, here: str | None) -> str | None:
+        return f"{target} is picked up for a purpose (pick_up_for_f)"
+
+    def check_putdown(self, state: State, target: str, here: str | None) -> str | None:
+        return f"{target} is stowed or handed over, never put down"
+
+    def check_own(self, state: State, action: Action) -> str | None:
         args = action.args
-        if not args or args[0] != ROBOT:
-            return f"unknown fine action {action}"
         model = self.model
         here = location_of(state, ROBOT)
         held = held_part(state, ROBOT)
-        if action.name == "move_f" and len(args) == 2:
-            return None if args[1] in model.neighbours.get(here or "", ()) else f"{args[1]} is not next to {here}"
         if action.name == "look_f" and len(args) == 2:
             view = args[1]
             if view not in model.views or here != view:
@@ -187,14 +197,10 @@ class FineSystem:
             return None if here == "handover" else "not at the handover pose"
         return f"unknown fine action {action}"
 
-    def apply(self, state: State, action: Action) -> State:
+    def apply_own(self, state: State, action: Action) -> State:
         args = action.args
-        held = held_part(state, ROBOT)
         s = set(state)
-        if action.name == "move_f":
-            for obj in [ROBOT] + ([held] if held else []):
-                s = moved_f(s, obj, args[1])
-        elif action.name == "look_f":
+        if action.name == "look_f":
             s.add(seen(args[1]))
         elif action.name == "identify_f":
             s.discard(uncertain_f(args[1]))
