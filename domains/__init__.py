@@ -1,9 +1,10 @@
 """What is planned about: the task domains and the ASP programs they share.
 
-Public surface: ``api`` (what a domain hands the executive), ``registry`` (domains by
-name, from the ``joinery.domains`` entry points), ``robot`` (the general robot domain's
-fluents), ``beams`` (the beam assembly), and the shared programs below, which a task
-domain extends with its own ``.lp`` files: ``COARSE = (*ROBOT_COARSE, HERE / "coarse.lp")``.
+Public surface: ``api`` (what a domain hands the executive), ``nodes`` (tree node types a
+domain adds), ``registry`` (domains by name, from the ``joinery.domains`` entry points),
+``robot`` (the general robot domain's fluents), ``beams`` (the beam assembly), and the
+shared programs below, which a task domain extends with its own ``.lp`` files:
+``COARSE = (*ROBOT_COARSE, HERE / "coarse.lp")``.
 """
 
 from __future__ import annotations

@@ -159,7 +159,8 @@ class Domain(Protocol):
     ``max_replans``, ``output``). ``tree`` is the behaviour tree its task files run
     unless they name one (None: the executive's ``trees/assembly.yaml``);
     ``simulation`` the simulation settings they start from (a task file's
-    ``simulation`` section overrides them key by key).
+    ``simulation`` section overrides them key by key). A domain may also give ``nodes``:
+    behaviour-tree node types of its own for its tree files (``domains.nodes.TreeNodes``).
     """
 
     name: str

@@ -1,5 +1,4 @@
-"""The executive's behaviours: observe, plan (outside the tick), execute the fine plan, and
-``UntilGoal``, which sends a plan made with partial knowledge round again.
+"""The executive's behaviours: observe, plan (outside the tick), execute the fine plan.
 
 Lifecycle (py_trees): ``__init__`` is cheap so a tree renders without a world;
 ``setup(runtime=...)`` receives the run's ``Runtime``; ``update`` never blocks:
@@ -279,39 +278,3 @@ class Execute(_Behaviour):
         rt.progress(f"  {why}")
         rt.failed(why, repeatable=not outcome.success)
 
-
-class UntilGoal(py_trees.decorators.Decorator):
-    """Runs its child again while the child succeeds but the task's goal is not reached.
-
-    A domain that learns as it acts (Tool Tidy knows no tool before it has perceived the
-    workbench) plans with what it knows; once that plan is carried out, the next round
-    plans with what has been observed since. Such a round is no replan: it is recorded
-    as a ``round`` event. After ``rounds`` rounds without reaching the goal the node
-    fails (the run then stops, or an outer ``retry`` replans). A child's failure fails it.
-    """
-
-    def __init__(self, name: str, child: py_trees.behaviour.Behaviour, rounds: int):
-        super().__init__(name=name, child=child)
-        self.rounds, self.done = rounds, 0
-
-    def setup(self, **kwargs: Any) -> None:
-        self.runtime: Runtime = kwargs["runtime"]
-
-    def initialise(self) -> None:
-        self.done = 0
-
-    def update(self) -> Status:
-        status = self.decorated.status
-        if status is not Status.SUCCESS:
-            return status
-        rt = self.runtime
-        if rt.task.progress(rt.task.observe(rt.world).fine).complete:
-            return Status.SUCCESS
-        self.done += 1
-        if self.done >= self.rounds:
-            rt.failed(f"the goal is not reached after {self.rounds} rounds of planning with what was observed")
-            return Status.FAILURE
-        rt.event("round", number=self.done + 1, reason="the plan is carried out but the goal is not reached: "
-                                                         "planning again with what has been observed")
-        rt.progress(f"round {self.done + 1}: planning with what has been observed")
-        return Status.RUNNING

@@ -87,15 +87,15 @@ def run_task(config: TaskConfig, progress: Callable[[str], None] = lambda text: 
         for stale in stale_directories(out, "running"):
             progress(f"removing {stale}: the unfinished record of a run that was killed")
             shutil.rmtree(stale, ignore_errors=True)
-        return _run(config, task, skills, out, origin, progress)
+        return _run(config, task, skills, out, origin, progress, domains)
 
 
 def _run(config: TaskConfig, task: DomainTask, skills: SkillRegistry, out: Path, origin: str,
-         progress: Callable[[str], None]) -> Summary:
+         progress: Callable[[str], None], domains: DomainRegistry) -> Summary:
     if isinstance(task, Preparable):  # made before the tree starts: no tick blocks on it
         with blamed(origin, "prepare"):
             task.prepare(progress)
-    tree = build_tree(config)
+    tree = build_tree(config, domains)
     sim = config.simulation
     with blamed(origin, "build_world"):
         world = task.build_world(sim, config.seed)

@@ -6,10 +6,12 @@ boolean, default true; ``children``: a non-empty list of nodes), ``parallel``
 (``name``, ``policy``: success_on_all | success_on_one, ``children``). Decorators:
 ``retry`` (``name``, ``attempts``: an integer >= 0, failures retried; ``child``),
 ``timeout`` (``name``, ``seconds`` > 0; ``child``), ``inverter`` (``name``,
-``child``), ``until_goal`` (``name``, ``rounds``: an integer >= 1; ``child``: run again
-while it succeeds short of the task's goal, see ``behaviours.UntilGoal``). Behaviours:
-``observe``, ``plan``, ``execute`` (``name``). ``attempts``, ``seconds`` and ``rounds``
-may name a number of the task file (``attempts: max_replans``).
+``child``). Behaviours: ``observe``, ``plan``, ``execute`` (``name``). ``attempts``
+and ``seconds`` may name a number of the task file (``attempts: max_replans``).
+
+The task's domain may add node types of its own (``Domain.nodes``, see
+``domains.nodes``; Tool Tidy's ``until_goal``); one named like a core type is refused
+with a ``DomainError`` naming the domain's plugin.
 
 A tree file is checked as strictly as a task file: every problem of every node (an
 unknown key, a wrong type, a node that is no one-key mapping) is reported at once in
@@ -20,24 +22,23 @@ one ``ConfigError`` that names the file and the node's path, e.g.
 from __future__ import annotations
 
 import difflib
-from collections.abc import Callable
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any, Literal
 
 import py_trees
-from annotated_types import Ge, Gt, MinLen
+from annotated_types import Ge, Gt
 
-from joinery.errors import ConfigError
+from joinery.domains.nodes import Behaviour, Nodes, NodeType, TreeNodes
+from joinery.domains.registry import DomainRegistry
+from joinery.errors import ConfigError, DomainError
 from joinery.settings import kind, parse, read_yaml
 
 from . import behaviours
 
 if TYPE_CHECKING:
     from .config import TaskConfig
-
-Behaviour = py_trees.behaviour.Behaviour
-Nodes = Annotated[tuple[object, ...], MinLen(1)]
 
 
 @dataclass(frozen=True)
@@ -74,13 +75,6 @@ class _Retry:
 
 
 @dataclass(frozen=True)
-class _UntilGoal:
-    child: object
-    name: str | None = None
-    rounds: Annotated[int, Ge(1)] = 3
-
-
-@dataclass(frozen=True)
 class _Timeout:
     child: object
     seconds: Annotated[float, Gt(0)]
@@ -109,53 +103,63 @@ def _timeout(s: _Timeout, children: list[Behaviour]) -> Behaviour:
     return py_trees.decorators.Timeout(name=s.name or "Timeout", child=children[0], duration=s.seconds)
 
 
-def _until_goal(s: _UntilGoal, children: list[Behaviour]) -> Behaviour:
-    return behaviours.UntilGoal(name=s.name or "UntilGoal", child=children[0], rounds=s.rounds)
-
-
 def _inverter(s: _Decorator, children: list[Behaviour]) -> Behaviour:
     return py_trees.decorators.Inverter(name=s.name or "Inverter", child=children[0])
 
 
-def _leaf(cls: type[Behaviour], default: str) -> Callable[[_Leaf, list[Behaviour]], Behaviour]:
-    return lambda s, _: cls(name=s.name or default)
+def _leaf(cls: type[Behaviour], default: str) -> NodeType:
+    return NodeType(_Leaf, lambda s, _: cls(name=s.name or default))
 
 
-_NODES: dict[str, tuple[type, Callable[[Any, list[Behaviour]], Behaviour]]] = {
-    "sequence": (_Composite, _sequence), "selector": (_Composite, _selector), "parallel": (_Parallel, _parallel),
-    "retry": (_Retry, _retry), "timeout": (_Timeout, _timeout), "inverter": (_Decorator, _inverter),
-    "until_goal": (_UntilGoal, _until_goal),
-    "observe": (_Leaf, _leaf(behaviours.Observe, "Observe")), "plan": (_Leaf, _leaf(behaviours.Plan, "Plan")),
-    "execute": (_Leaf, _leaf(behaviours.Execute, "Execute"))}
-"""Node type → (its settings, its factory taking the settings and the built children)."""
-_NAMED = ("attempts", "seconds", "rounds")
-"""Settings that may name a number of the task file."""
+CORE: Mapping[str, NodeType] = {
+    "sequence": NodeType(_Composite, _sequence), "selector": NodeType(_Composite, _selector),
+    "parallel": NodeType(_Parallel, _parallel), "retry": NodeType(_Retry, _retry, named=("attempts",)),
+    "timeout": NodeType(_Timeout, _timeout, named=("seconds",)), "inverter": NodeType(_Decorator, _inverter),
+    "observe": _leaf(behaviours.Observe, "Observe"), "plan": _leaf(behaviours.Plan, "Plan"),
+    "execute": _leaf(behaviours.Execute, "Execute")}
+"""The core's node types; a task's domain may add its own (``node_types``)."""
+
+
+def node_types(domains: DomainRegistry, domain: str) -> dict[str, NodeType]:
+    """The node types the trees of ``domain``'s tasks may use: the core's, then the domain's own.
+
+    ``DomainError`` naming the domain's plugin for a node type named like a core one, or one
+    that is no ``NodeType``.
+    """
+    definition = domains.get(domain)
+    own: Mapping[str, object] = definition.nodes if isinstance(definition, TreeNodes) else {}
+    problems = [f"{name!r} is a core node type" for name in own if name in CORE]
+    problems += [f"{name!r} is no NodeType (found {kind(t)})" for name, t in own.items() if not isinstance(t, NodeType)]
+    if problems:
+        raise DomainError(f"{domains.origin(domain)}: its tree node types are refused: {'; '.join(problems)} "
+                          "(a domain adds node types, it never replaces the core's)")
+    return {**CORE, **{name: t for name, t in own.items() if isinstance(t, NodeType)}}
 
 
 class _Builder:
     """Builds the nodes of one tree file, collecting every problem on the way."""
 
-    def __init__(self, path: Path, config: TaskConfig) -> None:
-        self.path, self.config = path, config
+    def __init__(self, path: Path, config: TaskConfig, types: Mapping[str, NodeType]) -> None:
+        self.path, self.config, self.types = path, config, types
         self.problems: list[str] = []
 
     def node(self, spec: object, where: str) -> Behaviour | None:
         """The node ``spec`` at path ``where`` (``root``, ``root.sequence.children[1]``); None on problems."""
         if not isinstance(spec, dict) or len(spec) != 1:
             self.problems.append(f"node {where}: expected a mapping with exactly one key, the node type "
-                                 f"(one of {', '.join(_NODES)}), found {_describe(spec)}")
+                                 f"(one of {', '.join(self.types)}), found {_describe(spec)}")
             return None
         (type_, settings), = spec.items()
-        if type_ not in _NODES:
-            close = difflib.get_close_matches(str(type_), _NODES, n=1)
-            hint = f"did you mean {close[0]}?" if close else f"known: {', '.join(sorted(_NODES))}"
+        if type_ not in self.types:
+            close = difflib.get_close_matches(str(type_), self.types, n=1)
+            hint = f"did you mean {close[0]}?" if close else f"known: {', '.join(sorted(self.types))}"
             self.problems.append(f"node {where}: unknown node type {type_!r} ({hint})")
             return None
         where = f"{where}.{type_}"
-        cls, factory = _NODES[type_]
-        values = self.settings(settings)
+        node_type = self.types[type_]
+        values = self.settings(settings, node_type.named)
         try:
-            parsed: Any = parse(cls, values, str(self.path), where)
+            parsed: Any = parse(node_type.settings, values, str(self.path), where)
         except ConfigError as error:
             self.problems += error.problems
             parsed = None
@@ -163,15 +167,15 @@ class _Builder:
         built = [child for child in children if child is not None]
         if parsed is None or len(built) < len(children):
             return None
-        return factory(parsed, built)
+        return node_type.build(parsed, built)
 
-    def settings(self, settings: object) -> object:
-        """``settings`` with named task-file numbers in place of their names, and the child
-        nodes as placeholders (they are checked on their own, with their own paths)."""
+    def settings(self, settings: object, named: tuple[str, ...]) -> object:
+        """``settings`` with the task-file numbers its ``named`` keys name in place of the names,
+        and the child nodes as placeholders (they are checked on their own, with their own paths)."""
         if not isinstance(settings, dict):
             return settings
         values = dict(settings)
-        for key in _NAMED:
+        for key in named:
             if isinstance(values.get(key), str):
                 values[key] = self.named(values[key])
         if isinstance(values.get("children"), list):
@@ -200,13 +204,16 @@ def _describe(spec: object) -> str:
     return f"{kind(spec)} ({text if len(text) <= 60 else text[:57] + '...'})"
 
 
-def build_tree(config: TaskConfig) -> py_trees.trees.BehaviourTree:
+def build_tree(config: TaskConfig, domains: DomainRegistry | None = None) -> py_trees.trees.BehaviourTree:
     """The tree the task file names (default ``trees/assembly.yaml``); ``ConfigError`` on a bad file.
 
-    Only ``config.tree``, and the task-file numbers a tree names (``max_replans``), are used.
+    Only ``config.tree``, ``config.domain`` (whose node types join the core's, see ``node_types``;
+    the domain is looked up in ``domains``, the installed ones by default) and the task-file
+    numbers a tree names (``max_replans``) are used.
     """
+    types = node_types(domains if domains is not None else DomainRegistry.discover(), config.domain)
     path = Path(config.tree)
-    builder = _Builder(path, config)
+    builder = _Builder(path, config, types)
     root = builder.node(read_yaml(path), "root")
     if builder.problems or root is None:
         raise ConfigError(str(path), builder.problems)

@@ -1,40 +1,80 @@
-"""Trees from YAML: structure of the default tree, every node type, and every problem of a bad
-description named by the file and the node's path."""
+"""Trees from YAML: structure of the default tree, every node type, a domain's own node types,
+and every problem of a bad description named by the file and the node's path."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from types import SimpleNamespace
 
 import py_trees
 import pytest
 
 from joinery import trees
-from joinery.domains.api import Progress
-from joinery.errors import ConfigError
+from joinery.domains.nodes import Behaviour, NodeType
+from joinery.domains.registry import DomainRegistry
+from joinery.errors import ConfigError, DomainError
 from joinery.executive.tree import build_tree
+from joinery.hookspecs import hookimpl
 
 DEFAULT_TREE = Path(trees.__file__).parent / "assembly.yaml"
 ONE_KEY = ("expected a mapping with exactly one key, the node type (one of sequence, selector, parallel, "
-           "retry, timeout, inverter, until_goal, observe, plan, execute)")
-KNOWN = "known: execute, inverter, observe, parallel, plan, retry, selector, sequence, timeout, until_goal"
+           "retry, timeout, inverter, observe, plan, execute)")
+KNOWN = "known: execute, inverter, observe, parallel, plan, retry, selector, sequence, timeout"
 
 
 @dataclass(frozen=True)
 class _Task:
-    """What build_tree reads of a task: the tree file and the numbers a tree may name."""
+    """What build_tree reads of a task: the tree file, the domain and the numbers a tree may name."""
 
     tree: Path = DEFAULT_TREE
+    domain: str = "plain"
     path: Path | None = None
     max_replans: int = 10
     patience: float = 0.5  # a made-up task-file number
 
 
-def _tree(tmp_path: Path, text: str) -> py_trees.trees.BehaviourTree:
+class _Domain:
+    """A domain as far as trees go: its name and, when given, its own node types."""
+
+    keys = ()
+
+    def __init__(self, name: str, nodes: dict[str, object] | None = None) -> None:
+        self.name = name
+        if nodes is not None:
+            self.nodes = nodes
+
+    def read(self, *args: object) -> None: ...
+
+    def load(self, *args: object) -> None: ...
+
+
+class _Registers:
+    """An inline domain plugin."""
+
+    def __init__(self, domain: _Domain) -> None:
+        self.domain = domain
+
+    @hookimpl
+    def joinery_register_domains(self, register):
+        register(self.domain)
+
+
+def _domains(*domains: _Domain) -> DomainRegistry:
+    registry = DomainRegistry()
+    for domain in domains:
+        registry.add(_Registers(domain), f"{domain.name}-plugin", f"joinery-{domain.name}")
+    return registry
+
+
+PLAIN = _domains(_Domain("plain"))
+"""A domain with no node types of its own: the trees get the core's."""
+
+
+def _tree(tmp_path: Path, text: str, task: _Task | None = None,
+          domains: DomainRegistry = PLAIN) -> py_trees.trees.BehaviourTree:
     path = tmp_path / "tree.yaml"
     path.write_text(text)
-    return build_tree(_Task(tree=path))
+    return build_tree(_Task(tree=path, domain=(task or _Task()).domain), domains)
 
 
 def _problems(tmp_path: Path, text: str) -> list[str]:
@@ -45,7 +85,7 @@ def _problems(tmp_path: Path, text: str) -> list[str]:
 
 
 def test_default_tree_is_replan_around_observe_plan_execute():
-    tree = build_tree(_Task())
+    tree = build_tree(_Task(), PLAIN)
     root = tree.root
     assert isinstance(root, py_trees.decorators.Retry)
     assert root.num_failures == _Task().max_replans + 1
@@ -105,8 +145,8 @@ def test_a_setting_may_name_a_number_of_the_task_file(tmp_path):
      "key root.timeout.seconds: expected a number, found a boolean (True)"),
     ("sequence: {memory: 'yes', children: [{plan: }]}",
      "key root.sequence.memory: expected a boolean, found a string ('yes')"),
-    ("until_goal: {rounds: 0, child: {plan: }}",
-     "key root.until_goal.rounds: expected an integer at least 1, found 0"),
+    ("until_goal: {rounds: 2, child: {plan: }}",  # Tool Tidy's node type: no core one
+     f"node root: unknown node type 'until_goal' ({KNOWN})"),
     ("plan: {name: 3}", "key root.plan.name: expected a string, found an integer (3)"),
     ("plan: {nme: Plan}", "unknown key root.plan.nme (did you mean root.plan.name?)"),
     ("parallel: {policy: all, children: [{plan: }]}",
@@ -157,52 +197,60 @@ def test_tree_file_with_a_key_given_twice_or_bad_syntax(tmp_path):
 
 def test_missing_tree_file(tmp_path):
     with pytest.raises(ConfigError) as error:
-        build_tree(_Task(tree=tmp_path / "none.yaml"))
+        build_tree(_Task(tree=tmp_path / "none.yaml"), PLAIN)
     assert error.value.problems == ["cannot read file: No such file or directory"]
 
 
-@dataclass
-class _Learning:
-    """A task whose goal is reached after ``needed`` observations that follow a success (scripted)."""
 
-    needed: int
-    observed: int = 0
-
-    def observe(self, world: object) -> SimpleNamespace:
-        self.observed += 1
-        return SimpleNamespace(fine=frozenset())
-
-    def progress(self, state: object) -> Progress:
-        return Progress(1.0 if self.observed >= self.needed else 0.0, self.observed >= self.needed)
+@dataclass(frozen=True)
+class _Twice:
+    child: object
+    name: str | None = None
+    times: int = 2
 
 
-def _rounds(tmp_path: Path, task: _Learning, rounds: int) -> tuple[py_trees.trees.BehaviourTree, SimpleNamespace]:
-    tree = _tree(tmp_path, f"until_goal: {{name: Rounds, rounds: {rounds}, child: {{sequence: {{children: "
-                           f"[{{observe: }}]}}}}}}")
-    events: list[tuple[str, dict]] = []
-    runtime = SimpleNamespace(task=task, world=None, event=lambda kind, **f: events.append((kind, f)),
-                              progress=lambda text: None, events=events,
-                              failed=lambda why: events.append(("failed", {"why": why})))
-    tree.setup(runtime=runtime)
-    return tree, runtime
+class _Repeat(py_trees.decorators.Repeat):
+    """A domain's own decorator: its child, ``times`` times over."""
 
 
-def test_until_goal_runs_its_child_again_until_the_goal_is_reached(tmp_path):
-    task = _Learning(needed=4)  # the child observes once per round, UntilGoal once after each success
-    tree, runtime = _rounds(tmp_path, task, rounds=3)
-    statuses = []
-    for _ in range(4):
-        tree.tick()
-        statuses.append(tree.root.status)
-    assert statuses[:2] == [py_trees.common.Status.RUNNING, py_trees.common.Status.SUCCESS]
-    assert [kind for kind, _ in runtime.events] == ["round"]
-    assert runtime.events[0][1]["number"] == 2
+def _twice(s: _Twice, children: list[Behaviour]) -> Behaviour:
+    return _Repeat(name=s.name or "Twice", child=children[0], num_success=s.times)
 
 
-def test_until_goal_fails_after_its_rounds(tmp_path):
-    tree, runtime = _rounds(tmp_path, _Learning(needed=100), rounds=2)
-    for _ in range(2):
-        tree.tick()
-    assert tree.root.status is py_trees.common.Status.FAILURE
-    assert [kind for kind, _ in runtime.events] == ["round", "failed"]
-    assert "after 2 rounds" in runtime.events[-1][1]["why"]
+TWICE = NodeType(_Twice, _twice, named=("times",))
+
+
+def test_a_domain_adds_a_node_type_its_trees_use(tmp_path):
+    domains = _domains(_Domain("plain"), _Domain("repeating", {"twice": TWICE}))
+    tree = _tree(tmp_path, "sequence: {children: [{twice: {times: max_replans, child: {observe: }}}, {plan: }]}",
+                 _Task(domain="repeating"), domains)
+    twice, plan = tree.root.children
+    assert isinstance(twice, _Repeat) and twice.num_success == 10 and twice.decorated.name == "Observe"
+    assert plan.name == "Plan"
+    assert _problems_in(tmp_path, "twice: {tims: 1, child: {plan: }}", "repeating", domains) == [
+        "unknown key root.twice.tims (did you mean root.twice.times?)"]  # checked as strictly as a core node
+
+
+def test_a_domains_node_type_is_its_own(tmp_path):
+    """Another domain's trees do not know it: unknown, as any node type no one registered."""
+    domains = _domains(_Domain("plain"), _Domain("repeating", {"twice": TWICE}))
+    assert _problems_in(tmp_path, "twice: {child: {plan: }}", "plain", domains) == [
+        f"node root: unknown node type 'twice' ({KNOWN})"]
+    assert _problems_in(tmp_path, "sequence: {children: [{twise: {child: {plan: }}}]}", "repeating", domains) == [
+        "node root.sequence.children[0]: unknown node type 'twise' (did you mean twice?)"]
+
+
+def test_a_node_type_named_like_a_core_one_is_refused_naming_the_plugin(tmp_path):
+    domains = _domains(_Domain("sneaky", {"retry": TWICE, "twice": TWICE, "odd": "not a node type"}))
+    with pytest.raises(DomainError) as caught:
+        _tree(tmp_path, "plan: ", _Task(domain="sneaky"), domains)
+    message = str(caught.value)
+    assert message.startswith("domain sneaky (plugin sneaky-plugin, distribution joinery-sneaky): ")
+    assert "'retry' is a core node type" in message and "'odd' is no NodeType (found a string)" in message
+    assert "twice" not in message
+
+
+def _problems_in(tmp_path: Path, text: str, domain: str, domains: DomainRegistry) -> list[str]:
+    with pytest.raises(ConfigError) as error:
+        _tree(tmp_path, text, _Task(domain=domain), domains)
+    return error.value.problems

@@ -33,10 +33,14 @@ def clean_blackboard():
     py_trees.blackboard.Blackboard.clear()
 
 
-def _config(tooltidy, name: str) -> TaskConfig:
+def _domains(tooltidy) -> DomainRegistry:
     domains = DomainRegistry()
     domains.add(tooltidy.plugin, "tooltidy")
-    return load_task(TASKS / f"{name}.yaml", domains=domains)
+    return domains
+
+
+def _config(tooltidy, name: str) -> TaskConfig:
+    return load_task(TASKS / f"{name}.yaml", domains=_domains(tooltidy))
 
 
 def _run(tooltidy, tmp_path, name: str = "tidy_4", plugin: ScriptedPlugin | None = None, **cell):
@@ -52,7 +56,7 @@ def _run(tooltidy, tmp_path, name: str = "tidy_4", plugin: ScriptedPlugin | None
                       skill_context=task.skill_context(world, np.random.default_rng(1)),
                       record=RunRecord(tmp_path / "run", sim_clock=lambda: world.time), options=config.planner,
                       faults=FaultInjector({}, np.random.default_rng(0)))
-    tree = build_tree(config)
+    tree = build_tree(config, _domains(tooltidy))
     tree.setup(timeout=15, runtime=runtime)
     return config, tree, runtime, plugin
 

@@ -6,9 +6,10 @@ Public surface: ``plugin`` (``TidyDomain``, ``TidyCellTask``, the ``joinery.doma
 locations, the tools as observed), ``planning`` and ``transitions`` (the planners'
 ``TaskDomain``), ``fluents``; the cell: ``world`` (``TidyWorld``), ``board``, ``person``;
 the agent: ``belief``, ``context``, ``reach`` (the poses the arm goes to, tried at load),
-``stowing`` (the one rule for "stowed"), ``observing``, ``faults``; its skills: ``moving``,
-``looking``, ``picking`` (with ``grasps``), ``placing``; perception in the cell:
-``sensing`` (the wrist camera's views) and ``perceiving`` (views to perceived tools). The
-ASP programs ``abstract.lp``, ``coarse.lp``, ``fine.lp`` and the tree ``tree.yaml`` lie
-beside these modules; coarse and fine extend the general robot domain.
+``stowing`` (the one rule for "stowed"), ``observing``, ``faults``, ``rounds`` (its tree
+node ``until_goal``); its skills: ``moving``, ``looking``, ``picking`` (with ``grasps``),
+``placing``; perception in the cell: ``sensing`` (the wrist camera's views) and
+``perceiving`` (views to perceived tools). The ASP programs ``abstract.lp``, ``coarse.lp``,
+``fine.lp`` and the tree ``tree.yaml`` lie beside these modules; coarse and fine extend the
+general robot domain.
 """

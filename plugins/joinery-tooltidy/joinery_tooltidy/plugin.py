@@ -35,6 +35,7 @@ from .observing import mismatches, observe
 from .placing import HANDLE_SHARE
 from .planning import TidyPlanning
 from .reach import unreachable
+from .rounds import NODES
 from .scene import Pocket, board, tools
 from .settings import TidySettings, _Section, problems, resolved
 from .stowing import why_not
@@ -54,6 +55,7 @@ class TidyDomain:
     keys: tuple[str, ...] = ("tools", "stow", "handover", "workbench", "board", "handover_zone", "clearance",
                              "instance_set", "grasping")
     tree: Path | None = TREE
+    nodes = NODES
     simulation = TIDY_SIMULATION
 
     def read(self, section: Mapping[str, Any], base: Path, source: str) -> TidySettings:
