@@ -44,14 +44,18 @@ def _parser() -> argparse.ArgumentParser:
     def command(name: str, **options: Any) -> argparse.ArgumentParser:
         return subparsers.add_parser(name, parents=[verbosity], **options)
 
-    plan = command("plan", help="plan an assembly in three ASP layers")
-    plan.add_argument("assembly", help="assembly XML file")
-    plan.add_argument("--beams", required=True, help="beam-set XML file")
-    plan.add_argument("--layers", type=int, choices=(2, 3), default=3,
-                      help="3: abstract, coarse, fine (default); 2: the REBA baseline without the abstract layer")
+    plan = command("plan", help="plan a task in its ASP layers, from its initial state",
+                               description="Plan a task file (TASK.yaml, any domain) or an assembly (ASSEMBLY.xml "
+                                           "--beams BEAMSET.xml) from the task's initial state: nothing is observed "
+                                           "(a run plans from what it observes). Exit 0: solved, 1: no plan or the "
+                                           "time limit, 2: bad input, 3: a plugin or internal failure.")
+    _task_arguments(plan)
+    plan.add_argument("--layers", type=int, choices=(2, 3),
+                      help="3: abstract, coarse, fine (default); 2: the REBA baseline without the abstract layer "
+                           "(default: the task file's planner settings)")
     plan.add_argument("--no-prune", action="store_true", help="switch the location-pruning heuristic off")
 
-    def seconds(text: str) -> float | None:
+    def seconds(text: str) -> float:
         """A time limit: a number of seconds above 0, or inf for none (0, negatives and nan are refused)."""
         try:
             value = float(text)
@@ -59,10 +63,11 @@ def _parser() -> argparse.ArgumentParser:
             raise argparse.ArgumentTypeError(f"expected a number of seconds, found {text!r}") from None
         if not value > 0:  # NaN too
             raise argparse.ArgumentTypeError(f"must be more than 0 seconds (inf: no limit), found {text!r}")
-        return None if value == float("inf") else value
+        return value
 
-    plan.add_argument("--time-limit", type=seconds, default=None, metavar="S",
-                      help="give up after S seconds (inf: no limit, the default)")
+    plan.add_argument("--time-limit", type=seconds, metavar="S",
+                      help="give up after S seconds (inf: no limit; default: none for an assembly, the task "
+                           "file's planner.time_limit for a task file)")
     plan.add_argument("--json", action="store_true", help="print one JSON object")
     plan.add_argument("--pddl", metavar="DIR", help="also write the coarse task as PDDL domain and problem to DIR")
 
@@ -288,10 +293,19 @@ def _plan(args: argparse.Namespace) -> int:
                                                                else f"cannot be created: {existing} is a file")])
         if not os.access(existing, os.W_OK | os.X_OK):
             raise InputError(str(pddl), [f"--pddl {pddl}: cannot be written: no permission to write in {existing}"])
-    # planning observes nothing: the task loads as for a run that reads the truth, without the cameras' check
-    section = {"assembly": args.assembly, "beams": args.beams, "observation": "ground_truth"}
-    task = task_for("beams", section, Path.cwd()).load()
-    if pddl is not None and isinstance(task, PddlExport):
+    if Path(args.task).suffix.lower() == ".xml" and args.beams:
+        # planning observes nothing: the assembly loads as for a run that reads the truth, without the cameras' check
+        section = {"assembly": args.task, "beams": args.beams, "observation": "ground_truth"}
+        config, planner = task_for("beams", section, Path.cwd()), PlanOptions()
+    else:  # a task file as a run reads it (or the refusal of a bad command line)
+        config = _task_config(args)
+        planner = config.planner
+    given = {"layers": args.layers, "time_limit": args.time_limit, "prune": False if args.no_prune else None}
+    options = replace(planner, **{key: value for key, value in given.items() if value is not None})
+    task = config.load()
+    if pddl is not None:
+        if not isinstance(task, PddlExport):
+            raise InputError("command line", [f"--pddl {pddl}: domain {config.domain} cannot write PDDL"])
         try:
             written = task.write_pddl(pddl)
         except OSError as exc:
@@ -299,12 +313,14 @@ def _plan(args: argparse.Namespace) -> int:
             raise InputError(str(pddl), [problem]) from exc
         for path in written:
             print(f"wrote {path}", file=sys.stderr)
-    result = plan_task(task.planning, PlanOptions(layers=args.layers, prune=not args.no_prune,
-                                                  time_limit=args.time_limit))
+    planning = task.planning  # before any observation: what the task knows when it is loaded
+    result = plan_task(planning, options)
     if args.json:
-        print(json.dumps(result.as_dict()))
+        print(json.dumps({"task": config.name, "domain": config.domain, "start": "initial", **result.as_dict()}))
     else:
-        print(render(task.name, result))
+        print(render(config.name, result))
+        print(f"\nplanned from the initial state of {planning.name} (domain {config.domain}), before any "
+              "observation: a run plans from what it observes")
     return EXIT_OK if result.status is PlanStatus.SOLVED else EXIT_NO_PLAN
 
 

@@ -1,4 +1,5 @@
-"""The ``joinery plan`` command: output formats and exit codes (0 solved, 1 no plan, 2 bad input)."""
+"""The ``joinery plan`` command: an assembly or a task file, output formats and exit codes (0 solved,
+1 no plan, 2 bad input)."""
 
 from __future__ import annotations
 
@@ -37,7 +38,8 @@ def test_d1_prints_the_three_plans(capsys, data):
 def test_d1_json_has_the_documented_keys(capsys, data):
     code, result = run_json(capsys, str(data / "d1.xml"), "--beams", str(data / "ramp_beams.xml"))
     assert code == 0
-    assert set(result) == {"status", "reason", "abstract", "coarse", "fine", "seconds"}
+    assert set(result) == {"task", "domain", "start", "status", "reason", "abstract", "coarse", "fine", "seconds"}
+    assert (result["task"], result["domain"], result["start"]) == ("d1", "beams", "initial")
     assert set(result["seconds"]) == {"abstract", "coarse", "fine", "total"}
     assert (result["status"], result["reason"]) == ("solved", None)
     assert [len(result[layer]) for layer in ("abstract", "coarse", "fine")] == [3, 47, 92]
@@ -48,6 +50,58 @@ def test_d1_json_has_the_documented_keys(capsys, data):
         assert all(isinstance(e["action"], str) and all(isinstance(a, str) for a in e["args"]) for e in entries)
     assert result["coarse"][-1] == {"step": 47, "action": "fasten", "args": ["rob0", "b5", "b8", "peg_c4"]}
     assert result["seconds"]["total"] >= result["seconds"]["coarse"] > 0
+
+
+
+def test_a_beams_task_file_plans_as_its_assembly_does(capsys, data):
+    code, result = run_json(capsys, str(data / "tasks" / "d1.yaml"))
+    assert code == 0
+    assert (result["task"], result["domain"], result["start"], result["status"]) == ("d1", "beams", "initial", "solved")
+    assert [len(result[layer]) for layer in ("abstract", "coarse", "fine")] == [3, 47, 92]
+    code = main(["plan", str(data / "tasks" / "d1.yaml")])
+    out = capsys.readouterr().out
+    assert code == 0 and out.startswith("d1: solved") and all(title in out for title in SECTIONS)
+    assert out.rstrip().endswith("planned from the initial state of d1 (domain beams), before any observation: "
+                                 "a run plans from what it observes")
+
+
+def test_the_command_line_overrides_the_task_files_planner(capsys, data, tmp_path):
+    task = tmp_path / "d1.yaml"
+    task.write_text(f"assembly: {data / 'd1.xml'}\nbeams: {data / 'ramp_beams.xml'}\nobservation: ground_truth\n"
+                    "planner: {layers: 2, time_limit: 0.0001}\n")
+    code, result = run_json(capsys, str(task))
+    assert (code, result["status"]) == (1, "timeout")  # the file's limit
+    code, result = run_json(capsys, str(task), "--time-limit", "inf", "--layers", "3")
+    assert (code, result["status"], len(result["abstract"])) == (0, "solved", 3)
+    code, result = run_json(capsys, str(task), "--time-limit", "inf")
+    assert (code, result["status"], result["abstract"]) == (0, "solved", [])  # the file's two layers
+
+
+@pytest.mark.parametrize(("text", "problem"), [
+    ("domain: nowhere\n", "key domain: unknown domain 'nowhere' (installed: beams"),
+    ("assembly: missing.xml\nbeams: missing.xml\n", "key assembly: file not found: "),
+    ("assembly: a.xml\nbeems: b.xml\n", "unknown key beems (did you mean beams?)"),
+    ("max_replans: -1\n", "key max_replans: expected an integer at least 0, found -1"),
+    ("- a list\n", "expected a mapping of keys at the top level, found a list"),
+])
+def test_a_bad_task_file_exits_2_naming_the_file_and_key(capsys, tmp_path, text, problem):
+    task = tmp_path / "task.yaml"
+    task.write_text(text)
+    code = main(["plan", str(task)])
+    captured = capsys.readouterr()
+    assert (code, captured.out) == (2, "")
+    assert f"error: {task}" in captured.err and problem in captured.err
+
+
+@pytest.mark.parametrize(("argv", "problem"), [
+    (["d1.xml"], "an assembly file needs --beams BEAMSET.xml"),
+    (["tasks/d1.yaml", "--beams", "ramp_beams.xml"], "--beams is for an assembly file"),
+    (["d1.txt"], "expected a task file (.yaml) or an assembly file (.xml), found .txt"),
+])
+def test_a_bad_command_line_exits_2(capsys, data, argv, problem):
+    code = main(["plan", *(str(data / a) if "." in a else a for a in argv)])
+    captured = capsys.readouterr()
+    assert (code, captured.out) == (2, "") and problem in captured.err
 
 
 def test_two_layers_have_no_abstract_sequence(capsys, data):
