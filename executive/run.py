@@ -88,7 +88,7 @@ def run_task(config: TaskConfig, progress: Callable[[str], None] = lambda text: 
         for stale in stale_directories(out, "running"):
             progress(f"removing {stale}: the unfinished record of a run that was killed")
             shutil.rmtree(stale, ignore_errors=True)
-        return _run(config, task, skills, out, origin, progress)
+        return _run(config, task, skills, out, origin, progress, domains)
 
 
 def checked(origin: str, what: str, item: Any, members: tuple[str, ...]) -> None:
@@ -100,11 +100,11 @@ def checked(origin: str, what: str, item: Any, members: tuple[str, ...]) -> None
 
 
 def _run(config: TaskConfig, task: Task, skills: SkillRegistry, out: Path, origin: str,
-         progress: Callable[[str], None]) -> Summary:
+         progress: Callable[[str], None], domains: DomainRegistry) -> Summary:
     if isinstance(task, Preparable):  # made before the tree starts: no tick blocks on it
         with blamed(origin, "prepare"):
             task.prepare(progress)
-    tree = build_tree(config)
+    tree = build_tree(config, domains)
     sim = config.simulation
     with blamed(origin, "start"):
         episode = task.start(sim, config.seed)

@@ -63,7 +63,7 @@ class BeamSettings:
     cameras: Placements = CAMERAS
     """Eye and target (m, world) of each cell camera (key ``cameras``)."""
     source: str = field(default="command line", compare=False)
-    """Where the settings were read (the task file), for the problems found when the task loads."""
+    """Where the settings were read (the task file), for the problems found when a run starts."""
 
     @property
     def name(self) -> str:
@@ -109,20 +109,9 @@ class BeamDomain:
         return BeamSettings(paths["assembly"], paths["beams"], observation, cameras, source)
 
     def load(self, settings: TaskSettings) -> BeamCellTask:
-        """The task; a task that observes by camera is first checked for cameras that see every
-        beam and peg where it starts and ends, each camera some of them
-        (``CellCameras.coverage_problems``; ``ConfigError`` naming the task file and key ``cameras``)."""
         assert isinstance(settings, BeamSettings)
         task = BeamTask.load(settings.assembly, settings.beams)
-        if settings.observation == "camera":
-            from joinery.domains.beams.perception.camera import (
-                CellCameras,  # open3d: loaded only by runs that observe by camera
-            )
-
-            problems = CellCameras(task, settings.cameras).coverage_problems()
-            if problems:
-                raise ConfigError(settings.source, [f"key cameras: {p}" for p in problems])
-        return BeamCellTask(task, observation=settings.observation, cameras=settings.cameras)
+        return BeamCellTask(task, observation=settings.observation, cameras=settings.cameras, source=settings.source)
 
 
 def _cameras(value: Any, problems: list[str]) -> Placements:
@@ -167,6 +156,8 @@ class BeamCellTask:
     """``camera`` or ``ground_truth``."""
     cameras: Placements = CAMERAS
     """Where the cell's cameras stand (a camera run)."""
+    source: str = field(default="command line", compare=False)
+    """The task file, for the problems found when a run starts."""
 
     @property
     def name(self) -> str:
@@ -185,7 +176,23 @@ class BeamCellTask:
         return Observer(self.task, self.skill_settings)
 
     def start(self, simulation: SimSettings, seed: int) -> BeamEpisode:
+        """A run; one that observes by camera is first checked for cameras that see every beam and peg
+        where it starts and ends, each camera some of them (``ConfigError`` naming the task file and
+        key ``cameras``, before any world is built; planning alone never needs the cameras)."""
+        if self.camera_problems:
+            raise ConfigError(self.source, [f"key cameras: {p}" for p in self.camera_problems])
         return BeamEpisode(self, SimWorld(self.task, simulation, seed), seed)
+
+    @cached_property
+    def camera_problems(self) -> list[str]:
+        """What the cameras do not cover (``CellCameras.coverage_problems``; none for a run by the truth)."""
+        if self.observation != "camera":
+            return []
+        from joinery.domains.beams.perception.camera import (
+            CellCameras,  # open3d: loaded only by runs that observe by camera
+        )
+
+        return CellCameras(self.task, self.cameras).coverage_problems()
 
     def write_pddl(self, directory: Path) -> list[Path]:
         return write_pddl(self.task, directory)

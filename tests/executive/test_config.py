@@ -211,19 +211,19 @@ def test_camera_placements_are_read_and_checked(tmp_path):
         "key cameras: expected a list of {eye: [x, y, z], target: [x, y, z]}, found []"]
 
 
-def test_cameras_that_miss_the_beams_are_refused_when_the_task_loads(tmp_path):
+def test_cameras_that_miss_the_beams_are_refused_when_a_run_starts(tmp_path):
     """Before any world is built: a camera looking away sees nothing; beams outside every view."""
     away = ("cameras:\n  - {eye: [0.75, -1.05, 0.7], target: [0.15, -0.5, 0]}\n"
             "  - {eye: [0.95, 0.85, 0.7], target: [0.45, 0.3, 0]}\n  - {eye: [0, 0, 2], target: [0, 0, 3]}\n")
     with pytest.raises(ConfigError) as caught:
-        load_task(write_task(tmp_path, away)).load()
+        load_task(write_task(tmp_path, away)).load().start(SimSettings(), 0)
     assert caught.value.problems == [
         "key cameras: camera 3 (eye [0.0, 0.0, 2.0], target [0.0, 0.0, 3.0]) sees none of the beams and pegs where "
         "they start or end"]
     assert caught.value.path == str(tmp_path / "task.yaml")
     narrow = "cameras:\n  - {eye: [0.15, -0.5, 0.6], target: [0.15, -0.5, 0]}\n"
     with pytest.raises(ConfigError) as caught:
-        load_task(write_task(tmp_path, narrow, "narrow.yaml")).load()
+        load_task(write_task(tmp_path, narrow, "narrow.yaml")).load().start(SimSettings(), 0)
     assert any(p.startswith("key cameras: b5 at in_b5 is outside every camera's view")
                for p in caught.value.problems), \
         caught.value.problems
