@@ -9,8 +9,12 @@ back as a ``CallFailure`` with its error and traceback. Ctrl-C cancels what is r
 then its worker is killed) and the ``KeyboardInterrupt`` goes on to the caller. SIGTERM
 does the same and raises ``signals.Terminated``: Ray's own handler, which made SIGTERM
 ``sys.exit`` out of the driver with the calls still running (and the driver abort in Ray's
-shut-down), is replaced as soon as Ray is up, and the handler from before Ray is put back
-when it is shut down. A local Ray gets at most one worker per core of this machine.
+shut-down), is replaced as soon as Ray is up, and the handler from before is put back at the end.
+A local Ray gets at most one worker per core of this machine.
+
+A Ray already up in this process (a test module's, an application's) is used as it is and
+left running at the end: it must have at least ``workers`` CPUs, and an ``address`` other than
+its own (``auto`` included) is refused, since a process is connected to one Ray at a time.
 
 ``run_calls`` is the benchmarks' form: every result in call order (a failure raises), in this
 process one after another when no ``ClusterOptions`` are given.
@@ -93,7 +97,8 @@ class CallFailure:
 
 
 class Cluster:
-    """A context manager: Ray started (or joined) on entry and shut down on exit."""
+    """A context manager: Ray started (or joined at an address) on entry and shut down on exit, or
+    the Ray already up in this process used and left running."""
 
     def __init__(self, options: ClusterOptions = ClusterOptions()) -> None:
         problems = options.problems()
@@ -103,9 +108,11 @@ class Cluster:
         self.slots = 0
         """How many calls run at once."""
         self.start_seconds = 0.0
-        """Wall seconds ``ray.init`` took."""
+        """Wall seconds starting (or joining) Ray took."""
         self._sigterm: Any = None
         """The SIGTERM handler from before Ray, put back at the end."""
+        self._owns_ray = False
+        """Ray was started (or joined) here, not found running: it is shut down at the end."""
         self._terminations = terminations()
 
     def __enter__(self) -> Cluster:
@@ -114,11 +121,28 @@ class Cluster:
         if self.options.address is not None:
             _check_reachable(self.options.address)
         started = time.monotonic()
+        self._sigterm = signal.getsignal(signal.SIGTERM)
+        if ray.is_initialized():
+            _check_joinable(self.options)
+            where = "already running in this process"
+        else:
+            self._start_ray()
+            where = "joined at " + self.options.address if self.options.address else "started here"
+        self._terminations = terminations()
+        stop_on_sigterm()
+        self.start_seconds = time.monotonic() - started
+        cpus = _cpus()
+        self.slots = min(cpus, self.options.workers) if self.options.workers else cpus
+        log.info("Ray %s: %d CPUs, %d calls at once (ready in %.1f s)", where, cpus, self.slots, self.start_seconds)
+        return self
+
+    def _start_ray(self) -> None:
+        import ray
+
         settings: dict[str, Any] = {"include_dashboard": False, "log_to_driver": self.options.log_to_driver,
                                     "logging_level": logging.INFO if self.options.log_to_driver else logging.ERROR}
         if self.options.address is None:
             settings["num_cpus"] = self.options.workers or local_cores()
-        self._sigterm = signal.getsignal(signal.SIGTERM)
         try:
             ray.init(address=self.options.address, **settings)
         except ConnectionError as exc:
@@ -130,22 +154,15 @@ class Cluster:
             if exc.code == signal.SIGTERM:
                 raise Terminated(f"signal {signal.SIGTERM.name}") from None
             raise
-        self._terminations = terminations()
-        stop_on_sigterm()
-        self.start_seconds = time.monotonic() - started
-        cpus = int(ray.cluster_resources().get("CPU", 1))  # type: ignore[no-untyped-call]
-        self.slots = min(cpus, self.options.workers) if self.options.workers else cpus
-        log.info("Ray %s: %d CPUs, %d calls at once (started in %.1f s)",
-                 "joined at " + self.options.address if self.options.address else "started here", cpus, self.slots,
-                 self.start_seconds)
-        return self
+        self._owns_ray = True
 
     def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
                  tb: TracebackType | None) -> None:
         import ray
 
         try:
-            ray.shutdown()
+            if self._owns_ray:
+                ray.shutdown()
         finally:
             self._restore()
 
@@ -194,6 +211,27 @@ def _check_reachable(address: str) -> None:
         raise ConfigError("command line", [f"--address {address}: nothing answers there within "
                                            f"{CONNECT_TIMEOUT:g} s ({exc.strerror or exc}); is the head started "
                                            "(ray start --head)?"]) from exc
+
+
+def _check_joinable(options: ClusterOptions) -> None:
+    """Refuse options the Ray already up in this process cannot serve: too few CPUs, another address."""
+    import ray
+
+    running = ray.get_runtime_context().gcs_address
+    if options.address is not None and options.address != running:
+        raise ConfigError("command line", [f"--address {options.address}: this process is connected to the Ray at "
+                                           f"{running} already, and to one Ray at a time"])
+    cpus = _cpus()
+    if options.workers is not None and options.workers > cpus:
+        raise ConfigError("command line", [f"--workers {options.workers}: the Ray already running in this process "
+                                           f"has {cpus} CPUs"])
+
+
+def _cpus() -> int:
+    """The CPUs of the Ray this process is connected to."""
+    import ray
+
+    return int(ray.cluster_resources().get("CPU", 1))  # type: ignore[no-untyped-call]
 
 
 def _result(ref: Any) -> Any:

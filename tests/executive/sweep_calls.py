@@ -57,3 +57,8 @@ def wait_for_stop(directory: str, seconds: float) -> str:
         Path(directory, "stopped").touch()
         raise
     return "slept"
+
+
+def environment(name: str) -> str | None:
+    """The worker's ``$name``."""
+    return os.environ.get(name)

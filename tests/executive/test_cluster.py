@@ -1,19 +1,21 @@
-"""Calls on a real local Ray (two CPUs): results, a call that raises, a worker that dies and is retried,
-SIGTERM taken as Ctrl-C, no more workers than cores."""
+"""Calls on a real local Ray (two CPUs, the module's): results, a call that raises, a worker that dies and is
+retried, no more workers than cores, the environment the workers see, the Ray up in this process used and left
+running (test_cluster_start: a Cluster that starts Ray itself)."""
 
 from __future__ import annotations
 
 import os
 import signal
-import threading
-import time
+import socket
 
 import pytest
 
 from joinery.errors import ClusterError, ConfigError
+from joinery.executive import cluster as cluster_module
 from joinery.executive.cluster import CallFailure, Cluster, ClusterOptions, local_cores, run_calls
-from joinery.executive.signals import Terminated
 from tests.executive import sweep_calls
+
+pytestmark = pytest.mark.usefixtures("module_ray")
 
 TWO = ClusterOptions(workers=2)
 
@@ -76,27 +78,42 @@ def test_more_local_workers_than_cores_are_refused_and_a_cluster_caps_calls_in_f
     assert ClusterOptions(workers=1000, address="head:6379").problems() == []
 
 
-def test_sigterm_stops_the_calls_as_ctrl_c_does_and_the_handler_from_before_ray_is_put_back(tmp_path):
-    before = signal.getsignal(signal.SIGTERM)
-
-    def terminate_once_started() -> None:
-        while not (tmp_path / "started").exists():
-            time.sleep(0.1)
-        os.kill(os.getpid(), signal.SIGTERM)
-
-    with pytest.raises(Terminated), Cluster(TWO) as cluster:  # noqa: PT012 (the signal comes while calls run)
-        threading.Thread(target=terminate_once_started, daemon=True).start()
-        for _ in cluster.map_unordered(sweep_calls.wait_for_stop, [(str(tmp_path), 120.0)]):
-            pass
-    assert (tmp_path / "stopped").exists()  # the call got its KeyboardInterrupt and finished
-    assert signal.getsignal(signal.SIGTERM) is before
-
-
 def test_an_address_where_nothing_answers_is_refused_at_once():
-    import socket
-
     with socket.socket() as free:  # a port nothing listens on
         free.bind(("127.0.0.1", 0))
         port = free.getsockname()[1]
     with pytest.raises(ConfigError, match=f"--address 127.0.0.1:{port}: nothing answers there"):
         Cluster(ClusterOptions(address=f"127.0.0.1:{port}")).__enter__()
+
+
+def test_the_workers_see_the_sessions_hermetic_caches():
+    for name in ("JOINERY_MODELS", "JOINERY_CACHE"):
+        assert run_calls(sweep_calls.environment, [(name,)], TWO) == [os.environ[name]]
+
+
+def test_a_cluster_uses_the_ray_up_in_this_process_and_leaves_it_running():
+    import ray
+
+    context = ray.get_runtime_context()
+    job, address, handler = context.get_job_id(), context.gcs_address, signal.getsignal(signal.SIGTERM)
+    for options in (ClusterOptions(workers=1), ClusterOptions(), ClusterOptions(address=address)):
+        with Cluster(options) as cluster:
+            assert cluster.slots == (1 if options.workers else 2)
+            assert dict(cluster.map_unordered(sweep_calls.square, [(3,)])) == {0: 9}
+        assert ray.is_initialized() and ray.get_runtime_context().get_job_id() == job
+        assert signal.getsignal(signal.SIGTERM) is handler
+
+
+def test_a_ray_up_in_this_process_with_too_few_cpus_or_at_another_address_is_refused(monkeypatch):
+    import ray
+
+    monkeypatch.setattr(cluster_module, "local_cores", lambda: 64)  # a machine with cores to spare
+    with pytest.raises(ConfigError, match="--workers 3: the Ray already running in this process has 2 CPUs"):
+        Cluster(ClusterOptions(workers=3)).__enter__()
+    with socket.socket() as other:  # something that answers, not this process's Ray
+        other.bind(("127.0.0.1", 0))
+        other.listen()
+        address = f"127.0.0.1:{other.getsockname()[1]}"
+        with pytest.raises(ConfigError, match=f"--address {address}: this process is connected to the Ray at "):
+            Cluster(ClusterOptions(address=address)).__enter__()
+    assert ray.is_initialized()

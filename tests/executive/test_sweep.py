@@ -1,6 +1,6 @@
 """The sweep's driver on a real local Ray with scripted episodes: what it records of episodes that end,
 raise or lose their worker, what a resume runs again (records checked), one sweep at a time per
-directory, and the input it refuses before Ray starts."""
+directory, and the input it refuses before Ray starts (before a Cluster is entered: the module's Ray is up)."""
 
 from __future__ import annotations
 
@@ -23,6 +23,8 @@ from joinery.executive.manifest import Manifest, SweepSpec
 from joinery.executive.sweep import SweepRequest, run_sweep
 from tests.conftest import DATA
 from tests.executive.sweep_calls import scripted_episode
+
+pytestmark = pytest.mark.usefixtures("module_ray")
 
 D1 = DATA / "tasks" / "d1.yaml"
 
@@ -61,9 +63,7 @@ def test_episodes_that_raise_or_lose_their_worker_are_recorded_and_a_resume_reru
     assert _manifest(out)["seeds"]["0"]["attempts"] == 1
 
 
-def test_a_bad_task_file_is_refused_before_ray_starts_and_nothing_is_written(tmp_path, capsys):
-    import ray
-
+def test_a_bad_task_file_is_refused_before_ray_starts_and_nothing_is_written(tmp_path, capsys, entered):
     bad = tmp_path / "bad.yaml"
     bad.write_text(D1.read_text().replace("../d1.xml", str(DATA / "d1.xml")).replace(
         "../ramp_beams.xml", str(DATA / "ramp_beams.xml")) + "max_replanz: 3\n")
@@ -71,7 +71,7 @@ def test_a_bad_task_file_is_refused_before_ray_starts_and_nothing_is_written(tmp
     assert main(["sweep", str(bad), "--seeds", "0-3", "--out", str(out)]) == 2
     error = capsys.readouterr().err
     assert f"{bad}: 1 problem" in error and "unknown key max_replanz (did you mean max_replans?)" in error
-    assert not out.exists() and not ray.is_initialized()
+    assert not out.exists() and not entered
 
 
 def test_a_cluster_that_cannot_be_reached_leaves_no_sweep_behind(tmp_path, capsys):
@@ -143,9 +143,7 @@ def test_a_sweep_whose_directory_another_sweep_holds_is_refused_naming_it(tmp_pa
     assert not (tmp_path / ".sweep.lock").exists()
 
 
-def test_more_workers_than_cores_or_more_seeds_than_a_sweep_holds_are_refused_at_once(tmp_path, capsys):
-    import ray
-
+def test_more_workers_than_cores_or_more_seeds_than_a_sweep_holds_are_refused_at_once(tmp_path, capsys, entered):
     out = tmp_path / "sweep"
     memory = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     assert main(["sweep", str(D1), "--seeds", "0-10000000", "--out", str(out)]) == 2
@@ -154,4 +152,4 @@ def test_more_workers_than_cores_or_more_seeds_than_a_sweep_holds_are_refused_at
     assert resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - memory < 100 * 1024  # KiB: no seed was made
     assert main(["sweep", str(D1), "--seeds", "0-3", "--workers", "1000", "--out", str(out)]) == 2
     assert "--workers 1000: this machine has" in capsys.readouterr().err
-    assert not out.exists() and not ray.is_initialized()
+    assert not out.exists() and not entered

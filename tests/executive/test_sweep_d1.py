@@ -1,5 +1,6 @@
 """Sweeps of D1 end to end on a real local Ray: the per-seed results of serial runs, Ctrl-C and resume,
-SIGTERM to the driver (a concurrent sweep of its directory refused meanwhile, no process left after)."""
+SIGTERM to the driver (a concurrent sweep of its directory refused meanwhile, no process left after). The
+in-process sweeps use the module's Ray; the drivers started as commands start their own."""
 
 from __future__ import annotations
 
@@ -22,7 +23,7 @@ from joinery.executive.record import read_events
 from joinery.executive.run import run_task
 from tests.conftest import DATA, REPO
 
-pytestmark = pytest.mark.slow
+pytestmark = [pytest.mark.slow, pytest.mark.usefixtures("module_ray")]
 
 D1 = DATA / "tasks" / "d1.yaml"
 FAULTS = {"fasten": 0.3}
