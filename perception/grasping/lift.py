@@ -132,14 +132,11 @@ class LiftWorld:
         h, spec, bullet = self.hand, self.spec, self.physics.bullet
         self.open = np.clip(spec.open, h.limits[:, 0], h.limits[:, 1])
         self.set_hand(pose)
-        in_com, at = h.frame_in_com.to_pybullet(), pose.to_pybullet()
-        self._constraint = bullet.createConstraint(h.uid, -1, -1, -1, bullet.JOINT_FIXED, [0, 0, 0], in_com[0], at[0],
-                                                   in_com[1], at[1])
-        bullet.changeConstraint(self._constraint, maxForce=self.settings.hand_force)
+        at = pose.to_pybullet()
+        self._constraint = self.physics.hold(HAND, at[0], at[1], self.settings.hand_force,
+                                             frame=h.frame_in_com.to_pybullet())
         for child, parent, multiplier in h.mimics:
-            gear = bullet.createConstraint(h.uid, parent, h.uid, child, bullet.JOINT_GEAR, [1, 0, 0], [0, 0, 0],
-                                           [0, 0, 0])
-            bullet.changeConstraint(gear, gearRatio=-multiplier, erp=0.2, maxForce=4 * spec.grip_force)
+            self.physics.couple(HAND, parent, child, ratio=multiplier, erp=0.2, max_force=4 * spec.grip_force)
         self._motor = bullet.setJointMotorControl2
         self._position_control = bullet.POSITION_CONTROL
         self.grip_forces = [self.joint_forces(e) for e in range(len(spec.eigengrasps))]
@@ -252,7 +249,7 @@ class LiftWorld:
     def drive_hand(self, pose: Pose) -> None:
         """Move the target of the hand's constraint to ``pose`` (its base link's world pose)."""
         position, orientation = pose.to_pybullet()
-        self.physics.bullet.changeConstraint(self._constraint, position, orientation, maxForce=self.settings.hand_force)
+        self.physics.move_hold(self._constraint, position, orientation, self.settings.hand_force)
 
     def grip(self, eigengrasp: int, q: np.ndarray) -> None:
         """Close towards joints ``q`` with the force limits of ``eigengrasp``."""

@@ -70,14 +70,7 @@ class Gripper:
             raise SimulationError(f"cannot grasp {name}: already holding {self._grasp[0]}")
         if self.finger_distance(name) > tolerance:
             return False
-        bullet, uid = self.physics.bullet, self.physics.uid(name)
-        ee = bullet.getLinkState(self.panda.uid, EE_LINK, computeForwardKinematics=True)
-        com = bullet.getBasePositionAndOrientation(uid)
-        inv_p, inv_q = bullet.invertTransform(ee[4], ee[5])
-        rel_p, rel_q = bullet.multiplyTransforms(inv_p, inv_q, com[0], com[1])
-        cid = bullet.createConstraint(self.panda.uid, EE_LINK, uid, -1, bullet.JOINT_FIXED, [0, 0, 0], rel_p,
-                                      [0, 0, 0], parentFrameOrientation=rel_q)
-        bullet.changeConstraint(cid, maxForce=GRASP_FORCE)
+        cid = self.physics.fix(name, self.robot, GRASP_FORCE, parent_link=EE_LINK)
         self._set_robot_collision(name, False)
         self._released.discard(name)
         self.panda.command_fingers(self.panda.finger_width())
@@ -89,7 +82,7 @@ class Gripper:
         if self._grasp is None:
             return None
         name, cid, grasped_at = self._grasp
-        self.physics.bullet.removeConstraint(cid)
+        self.physics.unfix(cid)
         self.handled.append(Handling(name, grasped_at, self.panda.ee_pose()))
         self._grasp = None
         self._released.add(name)

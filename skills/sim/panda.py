@@ -109,9 +109,7 @@ class Panda:
         self.home = np.asarray(home, float)
         physics.reset_joints(name, ARM, self.home)
         physics.reset_joints(name, FINGERS, [finger_gap / 2] * len(FINGERS))
-        gear = bullet.createConstraint(self.uid, FINGERS[0], self.uid, FINGERS[1], bullet.JOINT_GEAR, [1, 0, 0],
-                                       [0, 0, 0], [0, 0, 0])
-        bullet.changeConstraint(gear, gearRatio=-1, erp=0.1, maxForce=50)
+        physics.couple(name, FINGERS[0], FINGERS[1], ratio=1, erp=0.1, max_force=50)
         bullet.setJointMotorControl2(self.uid, FINGERS[1], bullet.VELOCITY_CONTROL, force=0)
         self._motors = bullet.setJointMotorControlArray
         self._motor = bullet.setJointMotorControl2

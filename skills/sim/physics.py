@@ -13,9 +13,10 @@ that address another frame of a body (a beam's own frame, an object's mesh frame
 keep the fixed transform between the two themselves. Quaternions are ``(x, y, z, w)``.
 
 The common queries (poses, velocities, link poses, joint states, contacts, closest
-points) are methods here; anything more specialised (shapes, constraints, motors,
-the camera) goes through :attr:`Physics.bullet`, the client itself, which binds the
-client id to every pybullet function.
+points) and the constraints every cell makes (a body fixed to another where it is, a
+body held at a world pose, coupled joints) are methods here; anything more specialised
+(shapes, motors, the camera) goes through :attr:`Physics.bullet`, the client itself,
+which binds the client id to every pybullet function.
 """
 
 from __future__ import annotations
@@ -285,6 +286,51 @@ class Physics:
     def set_collision(self, a: str, b: str, enabled: bool, link_a: int = -1, link_b: int = -1) -> None:
         """Enable or disable collisions between link ``link_a`` of ``a`` and ``link_b`` of ``b``."""
         self.bullet.setCollisionFilterPair(self.uid(a), self.uid(b), link_a, link_b, int(enabled))
+
+    # -- constraints ----------------------------------------------------------
+    def fix(self, child: str, parent: str, max_force: float, parent_link: int = -1,
+            at: tuple[Sequence[float], Sequence[float]] | None = None) -> int:
+        """Fix ``child``'s base frame to ``parent`` (its link ``parent_link``: the URDF link frame) with at
+        most ``max_force``: where it is now, or at ``at`` (position, quaternion in the parent's frame)."""
+        bullet, parent_uid, child_uid = self.bullet, self.uid(parent), self.uid(child)
+        if at is None:
+            frame = (bullet.getLinkState(parent_uid, parent_link, computeForwardKinematics=True)[4:6]
+                     if parent_link >= 0 else self._base(parent_uid))
+            inverse = bullet.invertTransform(frame[0], frame[1])
+            at = bullet.multiplyTransforms(inverse[0], inverse[1], *self._base(child_uid))
+        constraint = bullet.createConstraint(parent_uid, parent_link, child_uid, -1, bullet.JOINT_FIXED, [0, 0, 0],
+                                             list(at[0]), [0, 0, 0], parentFrameOrientation=list(at[1]))
+        bullet.changeConstraint(constraint, maxForce=max_force)
+        return constraint
+
+    def hold(self, name: str, position: Sequence[float], orientation: Sequence[float], max_force: float,
+             frame: tuple[Sequence[float], Sequence[float]] = ((0, 0, 0), (0, 0, 0, 1))) -> int:
+        """Hold ``name`` at a world pose with at most ``max_force``: its ``frame`` (position, quaternion in
+        its base frame; the base frame itself by default) at ``position`` and ``orientation``."""
+        bullet = self.bullet
+        constraint = bullet.createConstraint(self.uid(name), -1, -1, -1, bullet.JOINT_FIXED, [0, 0, 0],
+                                             list(frame[0]), list(position), list(frame[1]), list(orientation))
+        bullet.changeConstraint(constraint, maxForce=max_force)
+        return constraint
+
+    def move_hold(self, constraint: int, position: Sequence[float], orientation: Sequence[float],
+                  max_force: float) -> None:
+        """Move the world pose a ``hold`` constraint holds its body at."""
+        self.bullet.changeConstraint(constraint, jointChildPivot=list(position),
+                                     jointChildFrameOrientation=list(orientation), maxForce=max_force)
+
+    def couple(self, name: str, link_a: int, link_b: int, ratio: float, erp: float, max_force: float) -> int:
+        """Couple joints ``link_a`` and ``link_b`` of ``name`` by a gear (pybullet's ``gearRatio`` is
+        ``-ratio``: ratio 1 drives both alike, as a Panda's fingers)."""
+        bullet, uid = self.bullet, self.uid(name)
+        constraint = bullet.createConstraint(uid, link_a, uid, link_b, bullet.JOINT_GEAR, [1, 0, 0], [0, 0, 0],
+                                             [0, 0, 0])
+        bullet.changeConstraint(constraint, gearRatio=-ratio, erp=erp, maxForce=max_force)
+        return constraint
+
+    def unfix(self, constraint: int) -> None:
+        """Remove a constraint made by ``fix``, ``hold`` or ``couple``."""
+        self.bullet.removeConstraint(constraint)
 
     # -- time and lifetime ----------------------------------------------------
     def overview(self, settings: SimSettings, width: int = 320, height: int = 240) -> np.ndarray:

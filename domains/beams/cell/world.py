@@ -31,7 +31,6 @@ from __future__ import annotations
 import logging
 import math
 import time as _time
-from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -243,29 +242,6 @@ class SimWorld(PandaCell):
     def _is_fixed(self, name: str) -> bool:
         return name == self.task.assembly.base
 
-    def _hold_in_world(self, uid: int, position: Sequence[float], orientation: Sequence[float], force: float) -> int:
-        """A fixed constraint holding body ``uid``'s centre of mass at a world pose with at most ``force``."""
-        bullet = self.physics.bullet
-        cid = bullet.createConstraint(uid, -1, -1, -1, bullet.JOINT_FIXED, [0, 0, 0], [0, 0, 0], list(position),
-                                      childFrameOrientation=list(orientation))
-        bullet.changeConstraint(cid, maxForce=force)
-        return cid
-
-    def _move_hold(self, cid: int, position: Sequence[float], orientation: Sequence[float], force: float) -> None:
-        self.physics.bullet.changeConstraint(cid, jointChildPivot=list(position),
-                                             jointChildFrameOrientation=list(orientation), maxForce=force)
-
-    def _fix_together(self, parent: int, child: int) -> int:
-        bullet = self.physics.bullet
-        a = bullet.getBasePositionAndOrientation(parent)
-        b = bullet.getBasePositionAndOrientation(child)
-        inv_p, inv_q = bullet.invertTransform(a[0], a[1])
-        rel_p, rel_q = bullet.multiplyTransforms(inv_p, inv_q, b[0], b[1])
-        cid = bullet.createConstraint(parent, -1, child, -1, bullet.JOINT_FIXED, [0, 0, 0], rel_p, [0, 0, 0],
-                                      parentFrameOrientation=rel_q)
-        bullet.changeConstraint(cid, maxForce=PIN_FORCE)
-        return cid
-
     def seat(self, beam: str, at: Pose | None = None) -> None:
         """Hold ``beam`` with its joints engaged (up to ``SEAT_HOLD``); idempotent.
 
@@ -279,13 +255,13 @@ class SimWorld(PandaCell):
             return
         anchor = self.physics.pose(beam) if at is None else at @ body.frame_in_com.inverse()
         (x, y, z), (qx, qy, qz, qw) = anchor.to_pybullet()
-        cid = self._hold_in_world(body.uid, (x, y, z), (qx, qy, qz, qw), SEAT_HOLD)
+        cid = self.physics.hold(beam, (x, y, z), (qx, qy, qz, qw), SEAT_HOLD)
         self._seats[beam] = Seat(body.uid, cid, (x, y, z), (qx, qy, qz, qw))
 
     def unseat(self, beam: str) -> None:
         seat = self._seats.pop(beam, None)
         if seat is not None:
-            self.physics.bullet.removeConstraint(seat.constraint)
+            self.physics.unfix(seat.constraint)
 
     def step(self) -> None:
         """Advance one control period; seats whose beams were moved slip (``SLIP``)."""
@@ -296,7 +272,7 @@ class SimWorld(PandaCell):
             (x, y, z), (a, b, c) = position, seat.position
             turn = abs(sum(p * q for p, q in zip(orientation, seat.orientation, strict=True)))
             if (x - a) ** 2 + (y - b) ** 2 + (z - c) ** 2 > SLIP**2 or turn < _SLIP_COS:
-                self._move_hold(seat.constraint, position, orientation, SEAT_HOLD)
+                self.physics.move_hold(seat.constraint, position, orientation, SEAT_HOLD)
                 seat.position, seat.orientation = position, orientation
 
     def knock(self, beam: str, offset: np.ndarray) -> float:
@@ -309,15 +285,15 @@ class SimWorld(PandaCell):
         start = self.physics.pose(beam)
         self.physics.wake(beam)
         position, orientation = start.to_pybullet()
-        cid = self._hold_in_world(body.uid, position, orientation, KNOCK_FORCE)
+        cid = self.physics.hold(beam, position, orientation, KNOCK_FORCE)
         periods = max(1, round(KNOCK_TIME / self.dt))
         try:
             for period in range(1, periods + 1):
-                self._move_hold(cid, start.position + np.asarray(offset, dtype=float) * period / periods, orientation,
-                                KNOCK_FORCE)
+                self.physics.move_hold(cid, start.position + np.asarray(offset, dtype=float) * period / periods,
+                                       orientation, KNOCK_FORCE)
                 self.step()
         finally:
-            self.physics.bullet.removeConstraint(cid)
+            self.physics.unfix(cid)
         for _ in range(round(0.2 / self.dt)):
             self.step()
         return float(np.linalg.norm(self.physics.position(beam) - start.position))
@@ -341,13 +317,13 @@ class SimWorld(PandaCell):
         if self.held() == peg:
             raise SimulationError(f"release {peg} before pinning it")
         c = self.connection_of(peg)
-        female, male, uid = (self.bodies[n].uid for n in (c.female_beam, c.male_beam, peg))
-        self._pins[peg] = (self._fix_together(female, uid), self._fix_together(female, male))
+        self._pins[peg] = (self.physics.fix(peg, c.female_beam, PIN_FORCE),
+                           self.physics.fix(c.male_beam, c.female_beam, PIN_FORCE))
 
     def unpin(self, peg: str) -> None:
         """Undo ``pin`` (the peg and the beams keep their seats, if any)."""
         for cid in self._pins.pop(peg, ()):
-            self.physics.bullet.removeConstraint(cid)
+            self.physics.unfix(cid)
 
     @property
     def pinned(self) -> frozenset[str]:

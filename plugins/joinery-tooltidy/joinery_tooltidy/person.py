@@ -128,7 +128,7 @@ class PersonHand:
         self._closing = False
         released = self._hold.tool if self._hold else None
         if self._constraint is not None:
-            self.physics.bullet.removeConstraint(self._constraint)
+            self.physics.unfix(self._constraint)
         self._constraint, self._hold = None, None
         self._drive(0.0)
         return released
@@ -147,18 +147,14 @@ class PersonHand:
 
     def _attach(self, name: str, vertices: np.ndarray, frame_in_com: Pose) -> None:
         physics, bullet = self.physics, self.physics.bullet
-        hand, com = physics.pose(self.name), physics.pose(name)
-        relative = hand.inverse() @ com
-        position, orientation = relative.to_pybullet()
-        cid = bullet.createConstraint(self.uid, -1, physics.uid(name), -1, bullet.JOINT_FIXED, [0, 0, 0], position,
-                                      [0, 0, 0], parentFrameOrientation=orientation)
-        bullet.changeConstraint(cid, maxForce=HOLD_FORCE)
+        relative = physics.pose(self.name).inverse() @ physics.pose(name)
+        cid = physics.fix(name, self.name, HOLD_FORCE, at=relative.to_pybullet())
         travel = physics.joint_positions(self.name, self.pads)
         for joint, at in zip(self.pads, travel, strict=True):
             bullet.setJointMotorControl2(self.uid, joint, bullet.POSITION_CONTROL, targetPosition=float(at),
                                          force=PAD_FORCE, maxVelocity=PAD_SPEED)
         self._constraint = cid
-        self._hold = Hold(name, self._between(vertices, hand.inverse() @ com @ frame_in_com))
+        self._hold = Hold(name, self._between(vertices, relative @ frame_in_com))
 
     def _between(self, vertices: np.ndarray, object_in_hand: Pose) -> np.ndarray:
         """The vertices (object frame) that lie between the pads' inner faces, inside their footprint."""
