@@ -169,6 +169,8 @@ class Episode(Protocol):
         """Free the world."""
 
 
+DOMAIN_MEMBERS = ("name", "keys", "tree", "simulation", "read", "load")
+"""What a registered ``Domain`` must have (``missing``)."""
 TASK_MEMBERS = ("name", "planning", "skills", "start")
 """What a loaded ``Task`` must have (``missing``)."""
 EPISODE_MEMBERS = ("world", "skill_context", "planning", "observe", "mismatches", "needless", "progress", "describe",

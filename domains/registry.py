@@ -13,7 +13,7 @@ from joinery.errors import DomainError
 from joinery.hookspecs import hookspec
 from joinery.plugins import PluginHost
 
-from .api import Domain
+from .api import DOMAIN_MEMBERS, Domain, missing
 
 GROUP = "joinery.domains"
 DEFAULT = "beams"
@@ -49,7 +49,7 @@ class DomainRegistry(PluginHost[Domain]):
         keys = getattr(item, "keys", None)
         if not isinstance(keys, tuple) or not all(isinstance(k, str) for k in keys):
             return "its keys must be a tuple of task-file key names"
-        missing = [m for m in ("read", "load") if not callable(getattr(item, m, None))]
-        if missing:
-            return f"it lacks {', '.join(missing)}"
+        absent = missing(item, DOMAIN_MEMBERS)
+        if absent:
+            return f"it lacks {', '.join(absent)} (domains.api.Domain)"
         return None

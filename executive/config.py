@@ -89,12 +89,12 @@ class TaskConfig:
     domain: str
     task: TaskSettings
     output: Path
-    planner: PlanOptions = TASK_PLANNER
+    planner: PlanOptions = _Generic.planner
     tree: Path = field(default_factory=_default_tree)
-    seed: int = 0
-    simulation: SimSettings = SimSettings()
+    seed: int = _Generic.seed
+    simulation: SimSettings = _Generic.simulation
     faults: Mapping[str, float] = field(default_factory=dict)
-    max_replans: int = 10
+    max_replans: int = _Generic.max_replans
 
     @property
     def name(self) -> str:

@@ -391,6 +391,11 @@ def _written_keys(cls: Any) -> dict[str, str]:
     return keys
 
 
+def written_keys(cls: type) -> tuple[str, ...]:
+    """The keys a settings file may write for the dataclass ``cls`` (its fields' aliases, else names)."""
+    return tuple(_written_keys(cls))
+
+
 def _unwrap(tp: Any) -> Any:
     while get_origin(tp) is Annotated:
         tp = get_args(tp)[0]

@@ -249,7 +249,8 @@ def test_a_run_whose_audit_denies_the_goal_it_believes_reached_is_not_complete(b
 
 def test_a_plugin_registering_no_domain_is_refused_and_nothing_of_it_stays(blocks):
     registry = DomainRegistry()
-    with pytest.raises(DomainError, match="plugin odd registered .* which is not a domain .it lacks read, load."):
+    with pytest.raises(DomainError, match=r"plugin odd registered .* which is not a domain .it lacks tree, simulation, "
+                                          r"read, load \(domains.api.Domain\)"):
         registry.add(Registers(blocks.plugin.BlocksDomain(), type("Nameless", (), {"name": "odd", "keys": ()})()),
                      "odd")
     assert registry.entries == {} and registry.plugins == {}

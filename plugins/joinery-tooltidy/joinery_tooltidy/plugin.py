@@ -23,7 +23,7 @@ from joinery.errors import ConfigError, GeometryError
 from joinery.hookspecs import hookimpl
 from joinery.planners.pipeline import Start
 from joinery.planners.result import Action, State
-from joinery.settings import parse
+from joinery.settings import parse, written_keys
 from joinery.skills.api import SkillCall
 from joinery.skills.sim.settings import SimSettings
 
@@ -53,8 +53,7 @@ class TidyDomain:
     """Tools on a workbench put back on a shadow board or handed to a person."""
 
     name = "tooltidy"
-    keys: tuple[str, ...] = ("tools", "stow", "handover", "workbench", "board", "handover_zone", "clearance",
-                             "instance_set", "grasping")
+    keys = written_keys(_Section)
     tree: Path | None = TREE
     nodes = NODES
     simulation = TIDY_SIMULATION
