@@ -1,8 +1,10 @@
-"""What every simulated cell with a Panda shares: its physics, the Panda, the Panda's
-grasp, the control clock, the overview picture for the run's GIF, and closing.
+"""What every simulated cell shares: its physics, the control clock, the overview picture
+and the snapshots of the run's GIF, and closing (``Cell``); with a Panda, the Panda and its
+grasp too (``PandaCell``).
 
-A cell (the beam cell ``SimWorld``, Tool Tidy's) builds ``physics``, ``panda`` and
-``gripper`` and keeps its ``sim`` settings; what it holds and where is its own.
+A cell (the beam cell ``SimWorld``, Tool Tidy's, a test's block cell) builds ``physics``
+(and ``panda`` and ``gripper``), keeps its ``sim`` settings and calls ``_start_clock`` once
+built; what it holds and where is its own.
 """
 
 from __future__ import annotations
@@ -20,12 +22,10 @@ from .physics import BodyState, Physics
 from .settings import SimSettings
 
 
-class PandaCell:
-    """The Panda's side of a cell (attributes set by the cell while it builds)."""
+class Cell:
+    """The executive's ``World`` on a ``Physics`` (attributes set by the cell while it builds)."""
 
     physics: Physics
-    panda: Panda
-    gripper: Gripper
     sim: SimSettings
     _steps: int
     """Physics steps since time 0 (``_start_clock``)."""
@@ -40,7 +40,6 @@ class PandaCell:
         """Advance one control period (the executive's ``World``)."""
         self.physics.step(self._substeps)
         self._steps += self._substeps
-        self.gripper.restore_collisions()
 
     @property
     def time(self) -> float:
@@ -57,18 +56,6 @@ class PandaCell:
         """One control period (s)."""
         return self._period
 
-    def gripper_pose(self) -> Pose:
-        """World pose of the Panda's grasp target (z out of the hand, fingers along y)."""
-        return self.panda.ee_pose()
-
-    def held(self) -> str | None:
-        """What the Panda holds, None when its hand is empty."""
-        return self.gripper.held
-
-    def release(self) -> str | None:
-        """Let go of what the hand holds (it rests where it is); returns its name."""
-        return self.gripper.release()
-
     def capture(self, width: int = 320, height: int = 240) -> np.ndarray:
         """RGB image (height × width × 3, uint8) of the cell from the settings' fixed camera."""
         return self.physics.overview(self.sim, width, height)
@@ -82,10 +69,7 @@ class PandaCell:
         self.physics.show(states)
 
     def close(self) -> None:
-        """Close the cell (and the Panda's kinematic copy); idempotent."""
-        panda = getattr(self, "panda", None)
-        if panda is not None:
-            panda.close()
+        """Close the cell; idempotent."""
         self.physics.close()
 
     def __enter__(self) -> Self:
@@ -93,3 +77,34 @@ class PandaCell:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+class PandaCell(Cell):
+    """A cell with a Panda: its side of the cell (attributes set by the cell while it builds)."""
+
+    panda: Panda
+    gripper: Gripper
+
+    def step(self) -> None:
+        """Advance one control period; released bodies clear of the hand collide with it again."""
+        super().step()
+        self.gripper.restore_collisions()
+
+    def gripper_pose(self) -> Pose:
+        """World pose of the Panda's grasp target (z out of the hand, fingers along y)."""
+        return self.panda.ee_pose()
+
+    def held(self) -> str | None:
+        """What the Panda holds, None when its hand is empty."""
+        return self.gripper.held
+
+    def release(self) -> str | None:
+        """Let go of what the hand holds (it rests where it is); returns its name."""
+        return self.gripper.release()
+
+    def close(self) -> None:
+        """Close the cell (and the Panda's kinematic copy); idempotent."""
+        panda = getattr(self, "panda", None)
+        if panda is not None:
+            panda.close()
+        super().close()
