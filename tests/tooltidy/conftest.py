@@ -21,8 +21,21 @@ from tests.plugins import imported, install
 
 SOURCE = Path(__file__).resolve().parents[2] / "plugins" / "joinery-tooltidy"
 TASKS = SOURCE / "tasks"
-MODULES = tuple(sorted(p.stem for p in (SOURCE / "joinery_tooltidy").glob("*.py") if p.stem != "__init__"))
-"""Every module of the package, imported for each test (``tooltidy.world``, ``tooltidy.skills``, ...)."""
+
+
+def _modules(package: Path) -> tuple[str, ...]:
+    """The dotted names of ``package``'s modules and sub-packages, relative to it."""
+    names = []
+    for path in package.rglob("*.py"):
+        parts = path.relative_to(package).with_suffix("").parts
+        parts = parts[:-1] if parts[-1] == "__init__" else parts
+        if parts:
+            names.append(".".join(parts))
+    return tuple(sorted(names))
+
+
+MODULES = _modules(SOURCE / "joinery_tooltidy")
+"""Every module of the package, imported for each test (``tooltidy.cell.world``, ``tooltidy.skills``, ...)."""
 
 
 def _installed() -> bool:
@@ -54,4 +67,4 @@ def tooltidy(tooltidy_site, monkeypatch):
 def default_models(tooltidy):
     """The default identifier, prepared as a run prepares it before its tree starts (loaded from the
     models directory, trained there first when missing): what the skills' own looks perceive with."""
-    tooltidy.looking.prepare_models(())
+    tooltidy.skills.looking.prepare_models(())

@@ -75,7 +75,7 @@ class ScriptedCell:
         self.slips = slips
         self.seen_as: dict[str, str] = {}
         """Belief name → true name (what the scripted perception matched)."""
-        self.gripper = Pose.translation_only(*tt.model.HOME_POSE)
+        self.gripper = Pose.translation_only(*tt.planning.model.HOME_POSE)
         self.holding: str | None = None
 
     # -- the executive's World ---------------------------------------------------------
@@ -130,8 +130,9 @@ def _look(tt: ModuleType, context: Any, call: SkillCall) -> SkillOutcome:
         name = belief.next_name(object_class, taken)
         taken.add(name)
         cell.seen_as[name] = tool.name
-        seen.append(tt.belief.PerceivedTool(name, object_class, probability, probability < 0.8, tool.placement,
-                                            None, 0.0, _nothing_perceived(object_class), np.zeros((0, 3))))
+        seen.append(tt.perception.belief.PerceivedTool(name, object_class, probability, probability < 0.8,
+                                                       tool.placement, None, 0.0, _nothing_perceived(object_class),
+                                                       np.zeros((0, 3))))
     belief.perceived(seen)
     return SkillOutcome(True, f"seen on the workbench: {', '.join(t.name for t in seen)}",
                         {"tools": [t.name for t in seen]})
@@ -161,7 +162,8 @@ def _pick_up(tt: ModuleType, context: Any, call: SkillCall) -> SkillOutcome:
     cell, belief = context.world, context.belief
     _robot, name, purpose = call.args
     truth = cell.tools[cell.seen_as[name]]
-    belief.held = tt.belief.HeldGrasp(name, purpose, context.grasp_task(purpose), Pose.translation_only(0, 0, 0))
+    belief.held = tt.perception.belief.HeldGrasp(name, purpose, context.grasp_task(purpose),
+                                                 Pose.translation_only(0, 0, 0))
     if cell.slips > 0:
         cell.slips -= 1
         p = truth.placement
@@ -182,7 +184,7 @@ def _finish(tt: ModuleType, context: Any, call: SkillCall, how: str) -> SkillOut
 
 def _stow(tt: ModuleType, context: Any, call: SkillCall) -> SkillOutcome:
     """The tool into its pocket; the hand ends above the pocket (``fine.lp``)."""
-    outcome = _finish(tt, context, call, tt.belief.STOWED)
+    outcome = _finish(tt, context, call, tt.perception.belief.STOWED)
     above = context.model().above(call.args[2])
     context.world.gripper = context.location_pose(above)
     context.belief.at = above
@@ -190,7 +192,7 @@ def _stow(tt: ModuleType, context: Any, call: SkillCall) -> SkillOutcome:
 
 
 def _hand_over(tt: ModuleType, context: Any, call: SkillCall) -> SkillOutcome:
-    return _finish(tt, context, call, tt.belief.HANDED)
+    return _finish(tt, context, call, tt.perception.belief.HANDED)
 
 
 EFFECTS = {"move_f": _move, "look_f": _look, "identify_f": _identify, "pick_up_for_f": _pick_up,

@@ -14,7 +14,7 @@ from joinery.perception.scan import PerceivedObject
 
 
 def _tool(tooltidy, name: str, x: float, y: float, yaw: float):
-    belief, scene = tooltidy.belief, tooltidy.scene
+    belief, scene = tooltidy.perception.belief, tooltidy.scene
     points = np.array([[x + 0.05, y, 0.01], [x - 0.05, y, 0.01], [x, y + 0.01, 0.02]])
     frame = np.eye(4)
     frame[:3, 3] = points[0]
@@ -27,10 +27,10 @@ def _tool(tooltidy, name: str, x: float, y: float, yaw: float):
 
 
 def test_the_planner_sees_perceived_and_done_tools_and_nothing_before_a_look(tooltidy):
-    b = tooltidy.belief.Belief()
+    b = tooltidy.perception.belief.Belief()
     assert b.observation() is None
     b.perceived([_tool(tooltidy, "hammer_1", 0.4, -0.3, 0.0), _tool(tooltidy, "cup_1", 0.5, -0.2, 1.0)])
-    b.finish("cup_1", tooltidy.belief.STOWED)
+    b.finish("cup_1", tooltidy.perception.belief.STOWED)
     seen = {t.name: t.done for t in b.observation().tools}
     assert seen == {"hammer_1": None, "cup_1": "stowed"}
     assert b.next_name("cup", set()) == "cup_2" and b.next_name("hammer", {"hammer_1"}) == "hammer_2"
@@ -42,8 +42,8 @@ def test_the_planner_sees_perceived_and_done_tools_and_nothing_before_a_look(too
 
 def test_a_tool_seen_again_is_moved_rigidly_with_its_surface_keypoints_and_frames(tooltidy):
     tool = _tool(tooltidy, "hammer_1", 0.4, -0.3, 0.2)
-    moved = tooltidy.belief.relocated(tool, tooltidy.scene.Placement(0.45, 0.25, 0.2 + math.pi / 2), 0.01)
-    world = tooltidy.world
+    moved = tooltidy.perception.belief.relocated(tool, tooltidy.scene.Placement(0.45, 0.25, 0.2 + math.pi / 2), 0.01)
+    world = tooltidy.cell.world
     move = world.planar(moved.placement, 0.01) @ world.planar(tool.placement).inverse()
     assert np.allclose(moved.perceived.cloud.points, move.transform(tool.perceived.cloud.points))
     assert np.allclose(moved.perceived.keypoints, move.transform(tool.perceived.keypoints))
@@ -54,12 +54,12 @@ def test_a_tool_seen_again_is_moved_rigidly_with_its_surface_keypoints_and_frame
 
 
 def test_each_pocket_keeps_the_lowest_top_its_tool_was_perceived_with(tooltidy):
-    b = tooltidy.belief.Belief()
+    b = tooltidy.perception.belief.Belief()
     flat = replace(_tool(tooltidy, "brush_1", 0.4, -0.3, 0.0), pocket="pocket_brush_1")
     b.perceived([flat])
-    assert b.lying == {"pocket_brush_1": tooltidy.belief.top(flat.points)}
+    assert b.lying == {"pocket_brush_1": tooltidy.perception.belief.top(flat.points)}
     assert 0.01 < b.lying["pocket_brush_1"] < 0.02
     on_its_side = replace(flat, points=flat.points + np.array([0.0, 0.0, 0.03]))
     b.forget_workbench("dropped")
     b.perceived([on_its_side])
-    assert b.lying["pocket_brush_1"] == tooltidy.belief.top(flat.points)  # still its height lying flat
+    assert b.lying["pocket_brush_1"] == tooltidy.perception.belief.top(flat.points)  # still its height lying flat

@@ -67,9 +67,9 @@ def perceived_tool(tooltidy, world, name: str, directory: Path, seed: int = 0):
     tool, pose = world.tools[name], world.pose(name)
     perceived = _perceived(tool.object_class, tool.instance, tuple(pose.matrix().round(9).ravel()), directory, seed)
     placement = tooltidy.scene.Placement(float(pose.position[0]), float(pose.position[1]),
-                                         tooltidy.world.yaw_of(pose))
-    return tooltidy.belief.PerceivedTool(name, tool.object_class, 1.0, False, placement, f"pocket_{name}", 0.0,
-                                         perceived, perceived.cloud.points)
+                                         tooltidy.cell.world.yaw_of(pose))
+    return tooltidy.perception.belief.PerceivedTool(name, tool.object_class, 1.0, False, placement, f"pocket_{name}",
+                                                    0.0, perceived, perceived.cloud.points)
 
 
 def models_directory(tmp_path_factory) -> Path:
@@ -81,20 +81,20 @@ def models_directory(tmp_path_factory) -> Path:
 
 def tidy_context(tooltidy, world, directory: Path, names=None, seed: int = 0):
     """A ``TidyContext`` whose belief holds the world's tools (or ``names``) as perceived now."""
-    belief = tooltidy.belief.Belief()
+    belief = tooltidy.perception.belief.Belief()
     belief.perceived([perceived_tool(tooltidy, world, n, directory) for n in (names or world.tools)])
-    return tooltidy.context.TidyContext(world, belief, world.scene.pockets, np.random.default_rng(seed))
+    return tooltidy.skills.context.TidyContext(world, belief, world.scene.pockets, np.random.default_rng(seed))
 
 
 @pytest.fixture
 def cell(tooltidy):
-    world = tooltidy.world.TidyWorld(_read(tooltidy, _section("handover_2")), seed=0)
+    world = tooltidy.cell.world.TidyWorld(_read(tooltidy, _section("handover_2")), seed=0)
     yield world
     world.close()
 
 
 def test_candidates_come_from_above_best_first_with_their_pregrasp(tooltidy, cell, tmp_path_factory):
-    grasps = tooltidy.grasps
+    grasps = tooltidy.skills.grasps
     perceived = perceived_tool(tooltidy, cell, "hammer_1", models_directory(tmp_path_factory))
     choice = grasps.panda_grasps(perceived.perceived, "stability", seed=0)
     assert choice.task == "stability" and len(choice.grasps) >= 3 and choice.found >= len(choice.grasps) - 1
@@ -118,7 +118,7 @@ def test_candidates_come_from_above_best_first_with_their_pregrasp(tooltidy, cel
 def test_the_panda_fingers_close_on_the_tool_at_a_planned_grasp(tooltidy, cell, tmp_path_factory, name):
     """The frame conversion checked in the cell: the arm put at the grasp target (kinematically),
     the fingers at the approach gap, closing them grasps the tool where synthesis said."""
-    grasps = tooltidy.grasps
+    grasps = tooltidy.skills.grasps
     perceived = perceived_tool(tooltidy, cell, name, models_directory(tmp_path_factory))
     choice = grasps.panda_grasps(perceived.perceived, "stability", seed=1)
     panda = cell.panda
@@ -146,7 +146,7 @@ def test_the_panda_fingers_close_on_the_tool_at_a_planned_grasp(tooltidy, cell, 
 
 
 def test_a_tool_out_of_reach_has_no_reachable_grasp(tooltidy, cell, tmp_path_factory):
-    grasps = tooltidy.grasps
+    grasps = tooltidy.skills.grasps
     far = cell.pose("hammer_1").shifted(np.array([0.55, 0.0, 0.0]))  # 1.1 m from the base
     cell.set_pose("hammer_1", far)
     perceived = perceived_tool(tooltidy, cell, "hammer_1", models_directory(tmp_path_factory))
@@ -157,7 +157,7 @@ def test_a_tool_out_of_reach_has_no_reachable_grasp(tooltidy, cell, tmp_path_fac
 
 def test_a_grasp_is_reachable_only_when_the_poses_it_must_carry_the_tool_to_are(tooltidy, cell, tmp_path_factory):
     """The look-ahead past the pick-up: ``then`` names where the held tool goes next."""
-    grasps = tooltidy.grasps
+    grasps = tooltidy.skills.grasps
     perceived = perceived_tool(tooltidy, cell, "hammer_1", models_directory(tmp_path_factory))
     choice = grasps.panda_grasps(perceived.perceived, "stability", seed=0)
     grasp = next(g for g in choice.grasps if grasps.reachable(cell.panda, g, 0.1) is not None)
@@ -172,7 +172,7 @@ def test_a_grasp_is_reachable_only_when_the_poses_it_must_carry_the_tool_to_are(
 def test_the_handover_grasp_lies_in_the_handover_region_more_often_than_the_baseline(tooltidy, cell,
                                                                                     tmp_path_factory):
     """The look-ahead: the first reachable grasp's planned contacts, judged on the true instance."""
-    grasps = tooltidy.grasps
+    grasps = tooltidy.skills.grasps
     directory = models_directory(tmp_path_factory)
     inside = {"handover": 0, "baseline": 0}
     for name in ("screwdriver_1", "hammer_1"):

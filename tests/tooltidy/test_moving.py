@@ -19,13 +19,13 @@ from .test_settings import _read, _section
 
 @pytest.fixture
 def cell(tooltidy):
-    world = tooltidy.world.TidyWorld(_read(tooltidy, _section("handover_2")), seed=0)
+    world = tooltidy.cell.world.TidyWorld(_read(tooltidy, _section("handover_2")), seed=0)
     yield world
     world.close()
 
 
 def _move(tooltidy, context, location: str):
-    return drive(tooltidy.moving.MoveF(), context, SkillCall("move_f", ("rob", location)), context.world, 20.0)
+    return drive(tooltidy.skills.moving.MoveF(), context, SkillCall("move_f", ("rob", location)), context.world, 20.0)
 
 
 def _tilt(pose) -> float:
@@ -50,13 +50,13 @@ def test_the_empty_hand_reaches_home_the_views_and_above_every_tool(tooltidy, ce
 def test_a_held_tool_is_carried_level_to_its_pocket(tooltidy, cell, tmp_path_factory):
     context = tidy_context(tooltidy, cell, models_directory(tmp_path_factory), ["hammer_1"])
     assert _move(tooltidy, context, "at_hammer_1").success
-    picked = drive(tooltidy.picking.PickUpForF(), context, SkillCall("pick_up_for_f", ("rob", "hammer_1", "stow")),
-                   cell, 60.0)
+    picked = drive(tooltidy.skills.picking.PickUpForF(), context,
+                   SkillCall("pick_up_for_f", ("rob", "hammer_1", "stow")), cell, 60.0)
     assert picked.success, picked.message
     tilt = _tilt(cell.pose("hammer_1"))
     pocket = context.pocket("pocket_hammer_1")
     tilts: list[float] = []
-    watched = _Watch(tooltidy.moving.MoveF(), lambda: tilts.append(_tilt(cell.pose("hammer_1"))))
+    watched = _Watch(tooltidy.skills.moving.MoveF(), lambda: tilts.append(_tilt(cell.pose("hammer_1"))))
     for location in ("above_hammer_1", "above_board", "above_pocket_hammer_1", "approach_pocket_hammer_1",
                      "in_pocket_hammer_1"):
         start = cell.gripper_pose().position
@@ -69,8 +69,8 @@ def test_a_held_tool_is_carried_level_to_its_pocket(tooltidy, cell, tmp_path_fac
             np.testing.assert_allclose(cell.gripper_pose().position[:2], start[:2], atol=1e-3)
     target = context.tool_target(pocket, 0.0)
     assert np.hypot(*(cell.pose("hammer_1").position - target.position)[:2]) < 0.005
-    assert abs(tooltidy.context.yaw_difference(tooltidy.world.yaw_of(cell.pose("hammer_1")),
-                                               tooltidy.world.yaw_of(target))) < math.radians(2)
+    assert abs(tooltidy.skills.context.yaw_difference(tooltidy.cell.world.yaw_of(cell.pose("hammer_1")),
+                                                      tooltidy.cell.world.yaw_of(target))) < math.radians(2)
 
 
 def test_an_unknown_location_or_a_malformed_call_raises(tooltidy, cell, tmp_path_factory):
@@ -78,7 +78,7 @@ def test_an_unknown_location_or_a_malformed_call_raises(tooltidy, cell, tmp_path
     with pytest.raises(SkillError, match="no fine location nowhere"):
         _move(tooltidy, context, "nowhere")
     with pytest.raises(SkillError, match="expected arguments"):
-        drive(tooltidy.moving.MoveF(), context, SkillCall("move_f", ("rob",)), cell, 1.0)
+        drive(tooltidy.skills.moving.MoveF(), context, SkillCall("move_f", ("rob",)), cell, 1.0)
 
 
 class _Watch:

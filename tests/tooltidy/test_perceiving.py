@@ -41,20 +41,20 @@ def models(tmp_path_factory):
 
 def _perceiver(tooltidy, models, world, context):
     identifier, keypoints = models
-    return tooltidy.perceiving.Perceiver(world.settings, context.pockets, identifier, keypoints)
+    return tooltidy.perception.perceiving.Perceiver(world.settings, context.pockets, identifier, keypoints)
 
 
 def _views(tooltidy, world, context, rng):
     views = []
     for location in context.model().views:
         put_arm(world, context.location_pose(location))
-        views.append(tooltidy.sensing.capture(world, world.wrist_camera(), rng))
+        views.append(tooltidy.perception.sensing.capture(world, world.wrist_camera(), rng))
     return views
 
 
 def _errors(tooltidy, world, name, placement) -> tuple[float, float]:
     truth = world.pose(name)
-    yaw = abs(math.remainder(tooltidy.world.yaw_of(truth) - placement.yaw, 2 * math.pi))
+    yaw = abs(math.remainder(tooltidy.cell.world.yaw_of(truth) - placement.yaw, 2 * math.pi))
     return math.hypot(truth.position[0] - placement.x, truth.position[1] - placement.y), yaw
 
 
@@ -118,26 +118,26 @@ def test_a_look_into_a_pocket_tells_stowed_from_not(tooltidy, models):
             vertices = make_instance(world.tools[name].object_class, world.tools[name].instance).mesh.vertices
             height = float(world.pose(name).transform(vertices)[:, 2].max())
             put_arm(world, context.location_pose(f"above_{pocket.name}"))
-            empty = perceiver.in_pocket([tooltidy.sensing.capture(world, world.wrist_camera(), rng)], pocket)
+            empty = perceiver.in_pocket([tooltidy.perception.sensing.capture(world, world.wrist_camera(), rng)], pocket)
             assert empty.placement is None
             world.set_pose(name, world.pocket_pose(name))
             for _ in range(30):
                 world.step()
             assert world.stowed(name)
-            look = tooltidy.looking.look_into_pocket(context, pocket, height, lambda _: perceiver)
+            look = tooltidy.skills.looking.look_into_pocket(context, pocket, height, lambda _: perceiver)
             assert look.horizontal < 0.004 and look.yaw < math.radians(2) and look.standing < 0.004, look
             world.set_pose(name, world.pocket_pose(name).shifted(np.array([0.02, 0.0, 0.008])))
             for _ in range(60):
                 world.step()
             assert not world.stowed(name)
-            off = tooltidy.looking.look_into_pocket(context, pocket, height, lambda _: perceiver)
+            off = tooltidy.skills.looking.look_into_pocket(context, pocket, height, lambda _: perceiver)
             assert off.horizontal > 0.015, off
             # propped: one end lifted 25 degrees (held there, as a wall would)
             c, s = math.cos(0.44), math.sin(0.44)
             propped = world.pocket_pose(name).shifted(np.array([0.0, 0.0, 0.02])) @ Pose.from_rotation(
                 np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]]))
             world.set_pose(name, propped)
-            up = tooltidy.looking.look_into_pocket(context, pocket, height, lambda _: perceiver)
+            up = tooltidy.skills.looking.look_into_pocket(context, pocket, height, lambda _: perceiver)
             assert up.standing > 0.010, up
             world.set_pose(name, world.pocket_pose(name))
     finally:
@@ -159,16 +159,16 @@ def test_a_look_over_the_board_finds_a_tool_out_of_its_pocket_and_not_the_stowed
         world.set_pose("hammer_1", world.pocket_pose("hammer_1"))
         _knock_out(world, "spoon_1")
         views = []
-        for position in tooltidy.model.view_positions(world.settings.board):
-            put_arm(world, tooltidy.context.looking_down(position.position))
-            views.append(tooltidy.sensing.capture(world, world.wrist_camera(), np.random.default_rng(3)))
+        for position in tooltidy.planning.model.view_positions(world.settings.board):
+            put_arm(world, tooltidy.skills.context.looking_down(position.position))
+            views.append(tooltidy.perception.sensing.capture(world, world.wrist_camera(), np.random.default_rng(3)))
         hammer_pocket = world.pockets["hammer_1"].name
         away = ["hammer", "screwdriver", "brush"]  # stowed, and the two on the workbench
         [found] = perceiver.on_board(views, [hammer_pocket], context.belief.next_name, set(), away)
         assert found.object_class == "spoon" and found.pocket == world.pockets["spoon_1"].name
         d, yaw = _errors(tooltidy, world, "spoon_1", found.placement)
         assert d < 0.01 and yaw < math.radians(8), (d, math.degrees(yaw))
-        board = tooltidy.board
+        board = tooltidy.cell.board
         assert board.FLOOR <= found.base <= board.FLOOR + board.DEPTH
         # the stowed hammer's pocket not left out: it is seen too, where it rests in its pocket
         both = perceiver.on_board(views, [], context.belief.next_name, set(), ["screwdriver", "brush"])
@@ -187,11 +187,11 @@ def test_no_view_or_nothing_to_see_is_refused(tooltidy, models):
         with pytest.raises(PerceptionError, match="no view"):
             perceiver.workbench([], context.belief.next_name)
         put_arm(world, context.location_pose("view_1"))
-        view = tooltidy.sensing.capture(world, world.wrist_camera(), np.random.default_rng(0))
+        view = tooltidy.perception.sensing.capture(world, world.wrist_camera(), np.random.default_rng(0))
         with pytest.raises(PerceptionError, match="no depth"):
             perceiver.workbench([replace(view, depth=np.zeros_like(view.depth))], context.belief.next_name)
         put_arm(world, context.location_pose("above_board"))
-        board = tooltidy.sensing.capture(world, world.wrist_camera(), np.random.default_rng(0))
+        board = tooltidy.perception.sensing.capture(world, world.wrist_camera(), np.random.default_rng(0))
         with pytest.raises(PerceptionError, match="over the workbench"):
             perceiver.workbench([board], context.belief.next_name)
         with pytest.raises(PerceptionError, match="no view"):
@@ -202,7 +202,7 @@ def test_no_view_or_nothing_to_see_is_refused(tooltidy, models):
 
 def test_look_f_perceives_the_workbench_and_identify_f_renames_a_misidentified_tool(tooltidy, models):
     world, context = cell(tooltidy)
-    looking = tooltidy.looking
+    looking = tooltidy.skills.looking
     try:
         perceiver = _perceiver(tooltidy, models, world, context)
         look = looking.LookF(perceiver=lambda _: perceiver)
@@ -227,7 +227,7 @@ def test_look_f_perceives_the_workbench_and_identify_f_renames_a_misidentified_t
         # a tool out of its pocket, the others stowed as the belief has them: the look over the board finds it
         for name in world.tools:
             world.set_pose(name, world.pocket_pose(name))
-            belief.finish(name, tooltidy.belief.STOWED)
+            belief.finish(name, tooltidy.perception.belief.STOWED)
         _knock_out(world, "screwdriver_1")
         belief.reopen("screwdriver_1")
         belief.forget_workbench("test")

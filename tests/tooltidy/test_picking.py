@@ -19,15 +19,16 @@ from .test_settings import _read, _section
 
 @pytest.fixture
 def cell(tooltidy, default_models):  # a pick-up at a tool's pocket looks into it with the default identifier
-    world = tooltidy.world.TidyWorld(_read(tooltidy, _section("handover_2")), seed=0)
+    world = tooltidy.cell.world.TidyWorld(_read(tooltidy, _section("handover_2")), seed=0)
     yield world
     world.close()
 
 
 def _pick(tooltidy, context, name: str, purpose: str):
-    moved = drive(tooltidy.moving.MoveF(), context, SkillCall("move_f", ("rob", f"at_{name}")), context.world, 20.0)
+    moved = drive(tooltidy.skills.moving.MoveF(), context, SkillCall("move_f", ("rob", f"at_{name}")), context.world,
+                  20.0)
     assert moved.success, moved.message
-    return drive(tooltidy.picking.PickUpForF(), context, SkillCall("pick_up_for_f", ("rob", name, purpose)),
+    return drive(tooltidy.skills.picking.PickUpForF(), context, SkillCall("pick_up_for_f", ("rob", name, purpose)),
                  context.world, 60.0)
 
 
@@ -38,7 +39,7 @@ def test_a_tool_is_picked_up_for_either_purpose(tooltidy, cell, tmp_path_factory
     before = cell.pose(name)
     outcome = _pick(tooltidy, context, name, purpose)
     assert outcome.success, outcome.message
-    assert cell.held() == name and cell.panda.finger_width() > tooltidy.picking.SHUT
+    assert cell.held() == name and cell.panda.finger_width() > tooltidy.skills.picking.SHUT
     assert cell.pose(name).position[2] - before.position[2] > 0.8 * context.tidy.lift
     held = context.belief.held
     task = context.grasp_task(purpose)
@@ -73,9 +74,9 @@ def test_a_pick_up_for_a_handover_avoids_a_grasp_rejected_for_covering_the_handl
     # COVERING of it), the farthest (test_candidates_near_a_rejected_grasp_come_last_farthest_first)
     planned = np.linalg.norm(np.array(again.data["planned_in_tool"]) - covered.position)
     if again.data["near_rejected"] < again.data["candidates"]:
-        assert planned > tooltidy.picking.COVERING, (planned, again.data)
+        assert planned > tooltidy.skills.picking.COVERING, (planned, again.data)
     moved = np.linalg.norm(context.belief.held.gripper_in_tool.position - covered.position)
-    assert moved > tooltidy.picking.COVERING / 2, (moved, again.data)  # another grasp: not the one rejected
+    assert moved > tooltidy.skills.picking.COVERING / 2, (moved, again.data)  # another grasp: not the one rejected
 
 
 def test_a_pick_up_for_a_stow_takes_a_grasp_that_reaches_the_pocket(tooltidy, cell, tmp_path_factory):
@@ -108,7 +109,7 @@ def test_a_pick_up_for_a_stow_into_a_pocket_out_of_reach_tries_no_grasp(tooltidy
 
 
 def test_candidates_near_a_rejected_grasp_come_last_farthest_first(tooltidy):
-    picking, grasps = tooltidy.picking, tooltidy.grasps
+    picking, grasps = tooltidy.skills.picking, tooltidy.skills.grasps
     frame = Pose.translation_only(0.4, -0.2, 0.0)
 
     def candidate(x: float, rank: int):
@@ -125,8 +126,8 @@ def test_a_tool_out_of_reach_fails_cleanly(tooltidy, cell, tmp_path_factory):
     cell.set_pose("hammer_1", cell.pose("hammer_1").shifted(np.array([0.55, 0.0, 0.0])))
     context = tidy_context(tooltidy, cell, models_directory(tmp_path_factory), ["hammer_1"])
     start = cell.time
-    outcome = drive(tooltidy.picking.PickUpForF(), context, SkillCall("pick_up_for_f", ("rob", "hammer_1", "stow")),
-                    cell, 30.0)
+    outcome = drive(tooltidy.skills.picking.PickUpForF(), context,
+                    SkillCall("pick_up_for_f", ("rob", "hammer_1", "stow")), cell, 30.0)
     assert not outcome.success and "out of reach, 0 tried" in outcome.message, outcome.message
     assert cell.held() is None and context.belief.held is None
     assert cell.time - start < 0.5  # nothing moved: no candidate was reachable
@@ -155,16 +156,16 @@ def test_a_failed_pick_up_at_its_pocket_looks_into_the_pocket_instead_of_forgett
     assert cell.stowed(name)
     belief, rest = context.belief, cell.pockets[name].rest
     beside = tooltidy.scene.Placement(rest.x, rest.y + 0.04, rest.yaw)
-    belief.tools[name] = tooltidy.belief.relocated(belief.tools[name], beside, tooltidy.board.FLOOR)
-    moved = drive(tooltidy.moving.MoveF(), context, SkillCall("move_f", ("rob", "above_board")), cell, 20.0)
+    belief.tools[name] = tooltidy.perception.belief.relocated(belief.tools[name], beside, tooltidy.cell.board.FLOOR)
+    moved = drive(tooltidy.skills.moving.MoveF(), context, SkillCall("move_f", ("rob", "above_board")), cell, 20.0)
     assert moved.success, moved.message
-    outcome = drive(tooltidy.picking.PickUpForF(), context, SkillCall("pick_up_for_f", ("rob", name, "stow")), cell,
-                    60.0)
+    outcome = drive(tooltidy.skills.picking.PickUpForF(), context, SkillCall("pick_up_for_f", ("rob", name, "stow")),
+                    cell, 60.0)
     assert not outcome.success and cell.held() is None
     assert belief.explored and belief.at == f"above_pocket_{name}"  # looked into the pocket, the workbench kept
     if belief.done:
         settled = cell.settled_stow_errors()[name]  # a round handle's contact chatter is no motion
-        assert belief.done == {name: tooltidy.belief.STOWED} and settled.stowed, (outcome.message, settled)
+        assert belief.done == {name: tooltidy.perception.belief.STOWED} and settled.stowed, (outcome.message, settled)
     else:  # the tries nudged it out: the belief has it where the look saw it
         seen, truth = belief.tools[name].placement, cell.pose(name).position
         assert np.hypot(seen.x - truth[0], seen.y - truth[1]) < 0.03, (seen, truth)  # propped on a wall: 2 cm
@@ -172,7 +173,7 @@ def test_a_failed_pick_up_at_its_pocket_looks_into_the_pocket_instead_of_forgett
 
 def test_a_tool_not_perceived_is_refused_a_malformed_call_raises(tooltidy, cell, tmp_path_factory):
     context = tidy_context(tooltidy, cell, models_directory(tmp_path_factory), ["hammer_1"])
-    skill = tooltidy.picking.PickUpForF()
+    skill = tooltidy.skills.picking.PickUpForF()
     outcome = drive(skill, context, SkillCall("pick_up_for_f", ("rob", "cup_1", "stow")), cell, 5.0)
     assert not outcome.success and "cup_1 is not a perceived tool" in outcome.message
     with pytest.raises(SkillError):

@@ -21,16 +21,16 @@ from .test_settings import _read, _section
 def _planning(tooltidy, name: str, seed: int = 0, uncertain: int = 0, drop: str | None = None):
     settings = _read(tooltidy, _section(name))
     scene = tooltidy.scene.layout(settings, seed)
-    model = tooltidy.model
+    model = tooltidy.planning.model
     seen = tuple(model.ObservedTool(t.name, t.object_class, p, i < uncertain)
                  for i, (t, p) in enumerate(zip(scene.tools, scene.poses, strict=True)) if t.object_class != drop)
-    return tooltidy.planning.TidyPlanning(model.TidyModel(settings, scene.pockets, model.Observation(seen)))
+    return tooltidy.planning.task.TidyPlanning(model.TidyModel(settings, scene.pockets, model.Observation(seen)))
 
 
 def test_unexplored_workbench_plans_perceive(tooltidy):
     settings = _read(tooltidy, _section("tidy_4"))
     scene = tooltidy.scene.layout(settings, 0)
-    planning = tooltidy.planning.TidyPlanning(tooltidy.model.TidyModel(settings, scene.pockets, None))
+    planning = tooltidy.planning.task.TidyPlanning(tooltidy.planning.model.TidyModel(settings, scene.pockets, None))
     result = plan_task(planning)
     assert result.status is PlanStatus.SOLVED
     assert [str(a) for a in result.abstract] == ["perceive(workbench)"]
@@ -44,7 +44,7 @@ def test_a_robot_over_a_pocket_whose_tool_is_forgotten_finds_its_way_out(tooltid
     from joinery.planners.pipeline import Start
     settings = _read(tooltidy, _section("tidy_4"))
     scene = tooltidy.scene.layout(settings, 0)
-    planning = tooltidy.planning.TidyPlanning(tooltidy.model.TidyModel(settings, scene.pockets, None))
+    planning = tooltidy.planning.task.TidyPlanning(tooltidy.planning.model.TidyModel(settings, scene.pockets, None))
     fine = frozenset({loc_f("rob", f"in_{scene.pockets[0].name}")})
     result = plan_task(planning, PlanOptions(prune=True), Start(planning.fine_system.project(fine), fine))
     assert result.status is PlanStatus.SOLVED, result.reason
@@ -106,9 +106,9 @@ def test_a_robot_holding_a_tool_where_another_tool_is_stowed_is_not_observed_in_
         belief.perceived([replace(_tool(tooltidy, name, p.x, p.y, p.yaw), pocket=world.pockets[name].name)
                           for name, p in zip(world.tools, world.scene.poses, strict=True)])
         held, stowed = list(world.tools)[:2]
-        belief.finish(stowed, tooltidy.belief.STOWED)
+        belief.finish(stowed, tooltidy.perception.belief.STOWED)
         grasp = Pose.from_axes(np.array([1.0, 0.0, 0.0]), np.array([0.0, 0.0, -1.0]), np.array([0.0, 0.0, 0.02]))
-        belief.held = tooltidy.belief.HeldGrasp(held, "stow", "stability", grasp)
+        belief.held = tooltidy.perception.belief.HeldGrasp(held, "stow", "stability", grasp)
         model = context.model()
         occupied = model.target(world.pockets[stowed].name)
         put_arm(world, context.location_pose(occupied, model))

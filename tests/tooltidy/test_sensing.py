@@ -22,9 +22,9 @@ def cell(tooltidy, name: str = "tidy_4", seed: int = 0, scene=None, **changes):
     """The Tool Tidy cell of task ``name`` (keys changed by ``changes``; ``scene``: another layout) and
     its skills' context."""
     settings = _read(tooltidy, {**_section(name), **changes}, f"{name}.yaml")
-    world = tooltidy.world.TidyWorld(settings, seed=seed, scene=scene)
-    context = tooltidy.context.TidyContext(world, tooltidy.belief.Belief(), world.scene.pockets,
-                                           np.random.default_rng(seed))
+    world = tooltidy.cell.world.TidyWorld(settings, seed=seed, scene=scene)
+    context = tooltidy.skills.context.TidyContext(world, tooltidy.perception.belief.Belief(), world.scene.pockets,
+                                                  np.random.default_rng(seed))
     return world, context
 
 
@@ -39,7 +39,7 @@ def test_a_view_shows_the_tools_where_the_simulation_has_them(tooltidy, tidy):
     world, context = tidy
     put_arm(world, context.location_pose("view_2"))
     camera = world.wrist_camera()
-    view = tooltidy.sensing.capture(world, camera, np.random.default_rng(0))
+    view = tooltidy.perception.sensing.capture(world, camera, np.random.default_rng(0))
     assert view.depth.shape == (360, 640) and view.rgb.shape == (360, 640, 3)
     assert view.camera.intrinsics.width == 640 and np.allclose(view.camera.pose, camera.pose)
     assert (view.depth > 0).mean() > 0.99
@@ -59,7 +59,7 @@ def test_a_view_shows_the_tools_where_the_simulation_has_them(tooltidy, tidy):
 def test_views_are_noisy_and_seeded(tooltidy, tidy):
     world, context = tidy
     put_arm(world, context.location_pose("view_1"))
-    capture = tooltidy.sensing.capture
+    capture = tooltidy.perception.sensing.capture
     first, again = (capture(world, world.wrist_camera(), np.random.default_rng(4)) for _ in range(2))
     other = capture(world, world.wrist_camera(), np.random.default_rng(5))
     assert np.array_equal(first.depth, again.depth)
@@ -76,13 +76,13 @@ def test_a_tool_moved_into_its_pocket_is_seen_on_the_board(tooltidy, tidy):
     number = list(world.tools).index(name)
     world.set_pose(name, world.pocket_pose(name))
     put_arm(world, context.location_pose("above_board"))
-    view = tooltidy.sensing.capture(world, world.wrist_camera(), np.random.default_rng(0))
+    view = tooltidy.perception.sensing.capture(world, world.wrist_camera(), np.random.default_rng(0))
     seen = (view.part == number) & (view.depth > 0)
     assert seen.sum() > 1000
     points = view.camera.back_project(view.depth)
     floor = (view.part == -1) & (view.depth > 0)
     heights = points[floor][:, 2]
-    board = tooltidy.board
+    board = tooltidy.cell.board
     assert np.mean(np.abs(heights - board.FLOOR) < 0.001) > 0.15  # the tray's floor (the table round it too)
     assert np.mean(np.abs(heights - board.FLOOR - board.DEPTH) < 0.001) > 0.03  # its walls' tops
     assert float(np.median(points[seen][:, 2])) > board.FLOOR + 0.005  # it lies on the floor, not the table

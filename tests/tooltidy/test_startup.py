@@ -42,7 +42,7 @@ def models(tooltidy, tmp_path, monkeypatch):
     """Tiny default models (real training, seconds), trained afresh into a temporary models directory."""
     monkeypatch.setenv("JOINERY_MODELS", str(tmp_path / "models"))
     monkeypatch.setenv("JOINERY_CACHE", str(tmp_path / "cache"))
-    looking = tooltidy.looking
+    looking = tooltidy.skills.looking
     monkeypatch.setattr(looking, "IDENTIFIER_SETTINGS", replace(looking.IDENTIFIER_SETTINGS, instances=0,
                                                                 placements=1, steps=20))
     monkeypatch.setattr(looking, "KEYPOINT_SETTINGS", TINY)
@@ -68,10 +68,10 @@ def test_the_look_into_the_issues_cup_pocket_is_taken_from_the_side_the_arm_reac
     physics = Physics()
     panda = Panda(physics, visuals="hulls")
     try:
-        near, far = tooltidy.reach.look_poses(cup, tooltidy.reach.camera_in_gripper(panda), 0.5)
+        near, far = tooltidy.cell.reach.look_poses(cup, tooltidy.cell.reach.camera_in_gripper(panda), 0.5)
         assert np.allclose(near.position, [0.197, 0.125, 0.185], atol=5e-4)  # the issue's waypoint
-        assert not tooltidy.reach.reaches(panda, near)  # IK stops 16 mm away, as the issue's runs found
-        assert tooltidy.reach.reached(panda, (near, far)) is far  # the camera turned half round: reached
+        assert not tooltidy.cell.reach.reaches(panda, near)  # IK stops 16 mm away, as the issue's runs found
+        assert tooltidy.cell.reach.reached(panda, (near, far)) is far  # the camera turned half round: reached
     finally:
         panda.close()
         physics.close()
@@ -83,12 +83,12 @@ def test_a_pocket_out_of_reach_is_refused_naming_it(tooltidy):
     far = pockets[0]
     shift = np.array([0.9 - far.rest.x, -far.rest.y])  # the pocket moved 0.9 m out along x
     moved = replace(far, rest=replace(far.rest, x=0.9, y=0.0), outline=far.outline + shift)
-    problems = tooltidy.reach.unreachable(settings, (moved, *pockets[1:]), 0.5)
+    problems = tooltidy.cell.reach.unreachable(settings, (moved, *pockets[1:]), 0.5)
     assert problems and all(p.startswith("key board: ") for p in problems)
     assert any(f"the look into {far.name}" in p for p in problems)
     assert any(p.startswith(f"key board: above_{far.name} [0.9, 0.0,") for p in problems)
     assert not any(other.name in p for other in pockets[1:] for p in problems)
-    assert tooltidy.reach.unreachable(settings, pockets, 0.5) == []
+    assert tooltidy.cell.reach.unreachable(settings, pockets, 0.5) == []
 
 
 def test_a_run_makes_its_models_first_saying_so_and_a_small_workbench_names_the_task_file(tooltidy, models,
@@ -116,8 +116,8 @@ def test_a_run_makes_its_models_first_saying_so_and_a_small_workbench_names_the_
 def test_no_skill_trains_a_model_inside_a_tick(tooltidy, models):
     settings = _read(tooltidy, {"tools": ["screwdriver", "hammer", "cup"], "handover": ["screwdriver"]})
     pockets = tooltidy.scene.board(settings, tooltidy.scene.tools(settings))
-    context = tooltidy.context.TidyContext(ScriptedCell(tooltidy, settings), tooltidy.belief.Belief(), pockets,
-                                           np.random.default_rng(0))
+    context = tooltidy.skills.context.TidyContext(ScriptedCell(tooltidy, settings), tooltidy.perception.belief.Belief(),
+                                                  pockets, np.random.default_rng(0))
     with pytest.raises(SkillError, match="the tool identifier is not prepared: the task's prepare"):
-        tooltidy.looking.default_perceiver(context)  # what look_f and identify_f perceive with
+        tooltidy.skills.looking.default_perceiver(context)  # what look_f and identify_f perceive with
     assert models._MODELS == {} and not (Path(os.environ["JOINERY_MODELS"])).exists()  # nothing was trained

@@ -17,7 +17,7 @@ from .test_settings import _read, _section
 @pytest.fixture(params=[("tidy_4", 0), ("tidy_4", 7), ("mixed_5", 0), ("mixed_5", 3)], ids=lambda p: f"{p[0]}-{p[1]}")
 def cell(request, tooltidy):
     name, seed = request.param
-    world = tooltidy.world.TidyWorld(_read(tooltidy, _section(name), f"{name}.yaml"), seed=seed)
+    world = tooltidy.cell.world.TidyWorld(_read(tooltidy, _section(name), f"{name}.yaml"), seed=seed)
     yield world
     world.close()
 
@@ -27,7 +27,7 @@ def _yaw_error(world_module, a: Pose, b: Pose) -> float:
 
 
 def test_tools_rest_where_the_layout_put_them_and_do_not_drift(tooltidy, cell):
-    w = tooltidy.world
+    w = tooltidy.cell.world
     assert set(cell.tools) == {t.name for t in cell.scene.tools}
     settled = cell.poses()
     for name, pose in settled.items():
@@ -64,7 +64,7 @@ def test_a_tool_in_its_pocket_is_stowed_one_beside_it_is_not(tooltidy, cell):
 
 
 def test_the_stowed_rule_is_position_yaw_and_rest_not_tilt(tooltidy):
-    error = tooltidy.world.StowError
+    error = tooltidy.cell.world.StowError
     assert error(0.009, math.radians(9), 0.001, 0.01).stowed
     assert not error(0.011, 0.0, 0.0, 0.0).stowed  # propped on a wall or beside the pocket
     assert not error(0.0, math.radians(11), 0.0, 0.0).stowed
@@ -98,13 +98,13 @@ def test_a_brush_on_its_side_stands_higher_and_propped_up_more_is_not_stowed(too
     side = cell.stow_error(name)
     higher = float(np.ptp(vertices[:, 1]) - np.ptp(vertices[:, 2])) / 2  # its width stands where its height did
     assert side.standing == pytest.approx(higher, abs=1e-6) and side.offset < 1e-6, side
-    cell.set_pose(name, on_its_side.shifted(np.array([0.0, 0.0, tooltidy.stowing.STOW_STANDING - higher + 0.002])))
+    cell.set_pose(name, on_its_side.shifted(np.array([0.0, 0.0, tooltidy.cell.stowing.STOW_STANDING - higher + 0.002])))
     assert not cell.stowed(name)  # propped up: its top stands too high
     cell.set_pose(name, cell.workbench_pose(name).shifted(np.array([0.0, 0.0, 0.002])))
 
 
 def test_a_rolled_handle_that_chatters_in_its_pocket_has_settled_a_sliding_tool_has_not(tooltidy):
-    with tooltidy.world.TidyWorld(_read(tooltidy, _section("tidy_4"), "tidy_4.yaml"), seed=0) as world:
+    with tooltidy.cell.world.TidyWorld(_read(tooltidy, _section("tidy_4"), "tidy_4.yaml"), seed=0) as world:
         name = "screwdriver_1"
         c, s = math.cos(0.6), math.sin(0.6)  # this roll leaves its contacts chattering (spin ~0.1 rad/s)
         world.set_pose(name, world.pocket_pose(name).shifted(np.array([0.0, 0.0, 0.005])) @ Pose.from_rotation(
@@ -121,7 +121,7 @@ def test_same_seed_twice_same_poses_after_stepping(tooltidy):
     settings = _read(tooltidy, _section("mixed_5"))
     runs = []
     for _ in range(2):
-        with tooltidy.world.TidyWorld(settings, seed=5) as world:
+        with tooltidy.cell.world.TidyWorld(settings, seed=5) as world:
             name = sorted(world.tools)[0]
             world.set_pose(name, world.pocket_pose(name).shifted(np.array([0.004, -0.003, 0.03])))
             for _ in range(240):
@@ -133,8 +133,8 @@ def test_same_seed_twice_same_poses_after_stepping(tooltidy):
 
 
 def test_the_person_closes_on_a_presented_tool_and_holds_it(tooltidy):
-    person = tooltidy.person
-    with tooltidy.world.TidyWorld(_read(tooltidy, _section("tidy_4")), seed=0) as world:
+    person = tooltidy.cell.person
+    with tooltidy.cell.world.TidyWorld(_read(tooltidy, _section("tidy_4")), seed=0) as world:
         name = "screwdriver_1"
         hand = world.person.pose()
         extent = world.tools[name].extent
@@ -170,11 +170,11 @@ def test_the_person_closes_on_a_presented_tool_and_holds_it(tooltidy):
 
 
 def test_the_panda_reaches_above_a_tool_without_touching_the_board(tooltidy):
-    with tooltidy.world.TidyWorld(_read(tooltidy, _section("mixed_5")), seed=0) as world:
+    with tooltidy.cell.world.TidyWorld(_read(tooltidy, _section("mixed_5")), seed=0) as world:
         panda = world.panda
         for name in ("hammer_1", "cup_1"):
             tool = world.pose(name)
-            yaw = tooltidy.world.yaw_of(tool)
+            yaw = tooltidy.cell.world.yaw_of(tool)
             above = Pose.from_axes(np.array([math.cos(yaw), math.sin(yaw), 0.0]), np.array([0.0, 0.0, -1.0]),
                                    tool.position + np.array([0.0, 0.0, 0.15]))
             start, goal = panda.q(), panda.ik_checked(above)
@@ -194,7 +194,7 @@ def test_the_panda_reaches_above_a_tool_without_touching_the_board(tooltidy):
 
 
 def test_the_panda_grasps_a_tool_between_its_fingers(tooltidy):
-    with tooltidy.world.TidyWorld(_read(tooltidy, _section("tidy_4")), seed=0) as world:
+    with tooltidy.cell.world.TidyWorld(_read(tooltidy, _section("tidy_4")), seed=0) as world:
         name = "screwdriver_1"
         assert not world.grasp(name)  # fingers nowhere near it
         ee = world.gripper_pose()

@@ -22,11 +22,11 @@ from joinery.domains.robot.fluents import in_hand_f, loc_f
 from joinery.planners.pipeline import Start
 from joinery.planners.result import Fluent, State
 
-from .belief import HANDED, STOWED
-from .context import TidyContext
-from .fluents import grasped_for, handed, seen, stowed, uncertain
-from .model import HOME, ROBOT, TidyModel
-from .planning import TidyPlanning
+from .perception.belief import HANDED, STOWED
+from .planning.fluents import grasped_for, handed, seen, stowed, uncertain
+from .planning.model import HOME, ROBOT, TidyModel
+from .planning.task import TidyPlanning
+from .skills.context import TidyContext
 
 log = logging.getLogger(__name__)
 

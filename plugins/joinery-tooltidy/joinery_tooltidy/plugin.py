@@ -27,20 +27,20 @@ from joinery.settings import parse
 from joinery.skills.api import SkillCall
 from joinery.skills.sim.settings import SimSettings
 
-from . import faults
-from .belief import HANDED, STOWED, Belief
-from .context import TidyContext, TidySkillSettings
-from .looking import prepare_models
-from .model import TidyModel
+from .cell import faults
+from .cell.reach import unreachable
+from .cell.stowing import why_not
+from .cell.world import TIDY_SIMULATION, TidyWorld
 from .observing import mismatches, observe
-from .placing import HANDLE_SHARE
-from .planning import TidyPlanning
-from .reach import unreachable
+from .perception.belief import HANDED, STOWED, Belief
+from .planning.model import TidyModel
+from .planning.task import TidyPlanning
 from .rounds import NODES
 from .scene import Pocket, board, tools
 from .settings import TidySettings, _Section, problems, resolved
-from .stowing import why_not
-from .world import TIDY_SIMULATION, TidyWorld
+from .skills.context import TidyContext, TidySkillSettings
+from .skills.looking import prepare_models
+from .skills.placing import HANDLE_SHARE
 
 SKILLS = frozenset({"move_f", "look_f", "identify_f", "pick_up_for_f", "stow_f", "hand_over_f"})
 """The fine actions of the domain (each needs a skill)."""

@@ -2,7 +2,9 @@
 
 Each serves the ``tooltidy`` domain only and runs in a ``context.TidyContext``: ``move_f``
 (``moving``), ``look_f`` and ``identify_f`` (``looking``), ``pick_up_for_f`` (``picking``),
-``stow_f`` and ``hand_over_f`` (``placing``).
+``stow_f`` and ``hand_over_f`` (``placing``). Beside them: ``context`` (``TidyContext``,
+``TidySkillSettings``), ``grasps`` (the Panda's task-oriented grasps), ``handling`` (one
+grasp's motions) and ``turning`` (a tool on its side turned over before a stow).
 """
 
 from __future__ import annotations

@@ -45,14 +45,14 @@ from joinery.se3 import Pose
 from joinery.skills.api import SkillCall, SkillOutcome, SkillRun
 from joinery.skills.sim.panda import FINGERS
 
+from ..cell.world import ROBOT
+from ..perception.belief import STOWED, HeldGrasp
+from ..planning.model import APPROACH, HOVER
 from . import looking, turning
-from .belief import STOWED, HeldGrasp
 from .context import TidyContext
 from .grasps import PandaGrasp, panda_grasps, reachable
 from .handling import attempt, lift
-from .model import APPROACH, HOVER
 from .moving import DOMAINS
-from .world import ROBOT
 
 log = logging.getLogger(__name__)
 

@@ -25,12 +25,12 @@ from joinery.errors import SkillError
 from joinery.se3 import Pose
 from joinery.skills.arm import ArmSettings
 
-from . import board as _board
-from .belief import Belief
-from .model import TidyModel
-from .reach import look_poses, looking_down, reached
-from .scene import Pocket
-from .world import TidyWorld, planar
+from ..cell import board as _board
+from ..cell.reach import look_poses, looking_down, reached
+from ..cell.world import TidyWorld, planar
+from ..perception.belief import Belief
+from ..planning.model import TidyModel
+from ..scene import Pocket
 
 PREGRASP = 0.20
 """Height (m) of ``at_T`` above the table: where a pick-up starts its approach."""

@@ -25,8 +25,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .scene import POCKET_GAP, Pocket
-from .settings import Area
+from ..scene import POCKET_GAP, Pocket
+from ..settings import Area
 
 FLOOR = 0.010
 """Thickness (m) of the tray's floor slab: a tool in its pocket rests at this height."""

@@ -31,14 +31,14 @@ from joinery.skills.api import SkillCall, SkillOutcome, SkillRun
 from joinery.skills.arm import Gen, commanded_pose, free_limits, line_move, open_fingers, wait
 from joinery.skills.sim.panda import FINGERS
 
-from . import belief as _belief
+from ..cell import person as _person
+from ..cell.world import BOARD, ROBOT, tilt_of
+from ..perception import belief as _belief
+from ..planning.model import APPROACH
+from ..scene import Pocket
 from . import looking
-from . import person as _person
 from .context import TidyContext
-from .model import APPROACH
 from .moving import carry
-from .scene import Pocket
-from .world import BOARD, ROBOT, tilt_of
 
 log = logging.getLogger(__name__)
 

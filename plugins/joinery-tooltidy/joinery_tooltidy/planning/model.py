@@ -25,8 +25,8 @@ from functools import cached_property
 
 from joinery.se3 import Pose
 
-from .scene import Placement, Pocket
-from .settings import Area, TidySettings
+from ..scene import Placement, Pocket
+from ..settings import Area, TidySettings
 
 ROBOT = "rob"
 HOME, WORKBENCH, BOARD, PERSON = "home", "workbench", "board", "person"

@@ -26,8 +26,8 @@ from joinery.perception.objects import ObjectInstance, make_instance
 from joinery.perception.primitives import box
 from joinery.perception.render import Scene, View, render
 
-from . import board as _board
-from .world import TidyWorld
+from ..cell import board as _board
+from ..cell.world import TidyWorld
 
 log = logging.getLogger(__name__)
 

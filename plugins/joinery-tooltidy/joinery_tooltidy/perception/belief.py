@@ -26,10 +26,10 @@ from joinery.perception.render import View
 from joinery.perception.scan import PerceivedObject
 from joinery.se3 import Pose
 
-from . import board as _board
-from .model import Observation, ObservedTool
-from .scene import Placement
-from .world import planar
+from ..cell import board as _board
+from ..cell.world import planar
+from ..planning.model import Observation, ObservedTool
+from ..scene import Placement
 
 log = logging.getLogger(__name__)
 

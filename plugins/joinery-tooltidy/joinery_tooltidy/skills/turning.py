@@ -28,7 +28,7 @@ from joinery.se3 import Pose
 from joinery.skills.arm import Gen, commanded_pose, free_limits, joint_move, line_move, open_fingers, wait
 from joinery.skills.sim.panda import Panda
 
-from .belief import Belief, PerceivedTool
+from ..perception.belief import Belief, PerceivedTool
 from .context import TidyContext
 from .grasps import PandaGrasp, panda_grasps, reachable
 from .handling import attempt, lift

@@ -58,11 +58,11 @@ from joinery.perception.render import View
 from joinery.perception.scan import PerceivedObject, locate_keypoints
 from joinery.perception.segmentation import Segment, Segmentation, TablePlane, segment_of, segment_table_top
 
-from . import board as _board
+from ..cell import board as _board
+from ..geometry import convex_hull, principal_axis
+from ..scene import Placement, Pocket
+from ..settings import Area, TidySettings
 from .belief import PerceivedTool, top
-from .geometry import convex_hull, principal_axis
-from .scene import Placement, Pocket
-from .settings import Area, TidySettings
 
 log = logging.getLogger(__name__)
 

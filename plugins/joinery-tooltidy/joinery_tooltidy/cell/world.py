@@ -42,11 +42,11 @@ from joinery.skills.sim.panda import HAND_LINK, Panda
 from joinery.skills.sim.physics import Physics
 from joinery.skills.sim.settings import SimSettings
 
+from ..scene import Placement, Pocket, Scene, Tool, layout
+from ..settings import TidySettings
 from . import board as _board
 from .person import WAITING, Hold, PersonHand
 from .reach import CAMERA_ON_HAND
-from .scene import Placement, Pocket, Scene, Tool, layout
-from .settings import TidySettings
 from .stowing import stowed
 
 log = logging.getLogger(__name__)

@@ -27,9 +27,9 @@ from joinery.se3 import Pose, pose_error
 from joinery.skills.api import SkillCall, SkillOutcome, SkillRun
 from joinery.skills.arm import Gen, PathResult, free_limits, joint_move, line_move, move_to
 
-from .belief import HeldGrasp
+from ..cell.world import yaw_of
+from ..perception.belief import HeldGrasp
 from .context import TidyContext
-from .world import yaw_of
 
 log = logging.getLogger(__name__)
 

@@ -27,13 +27,13 @@ from joinery.perception.render import View
 from joinery.skills.api import SkillCall, SkillOutcome, SkillRun
 from joinery.skills.arm import Gen, move_to, settle, wait
 
-from .belief import STOWED, PerceivedTool
+from ..cell.stowing import stowed
+from ..perception.belief import STOWED, PerceivedTool
+from ..perception.perceiving import Perceiver, PocketLook
+from ..perception.sensing import capture
+from ..planning.model import view_positions
+from ..scene import Pocket
 from .context import TidyContext, looking_down
-from .model import view_positions
-from .perceiving import Perceiver, PocketLook
-from .scene import Pocket
-from .sensing import capture
-from .stowing import stowed
 
 log = logging.getLogger(__name__)
 

@@ -30,11 +30,11 @@ from joinery.se3 import Pose
 from joinery.skills.sim.panda import HAND_LINK, Panda
 from joinery.skills.sim.physics import Physics
 
+from ..geometry import principal_axis
+from ..planning.model import APPROACH, HOVER, VIEW_HEIGHT, view_positions
+from ..scene import Pocket
+from ..settings import TidySettings
 from . import board as _board
-from .geometry import principal_axis
-from .model import APPROACH, HOVER, VIEW_HEIGHT, view_positions
-from .scene import Pocket
-from .settings import TidySettings
 
 DOWN = np.array([0.0, 0.0, -1.0])
 LOOK_MARGIN = 0.02
