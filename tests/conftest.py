@@ -1,8 +1,9 @@
-"""Shared fixtures: where the reference inputs and the shipped data live."""
+"""Shared fixtures of ``tests/``: where the reference inputs and the shipped data live.
+
+The repository-wide ones (``hermetic_caches``) are in the root ``conftest.py``."""
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import pytest
@@ -27,18 +28,3 @@ def ramp() -> Path:
 @pytest.fixture(scope="session")
 def data() -> Path:
     return DATA
-
-
-@pytest.fixture(scope="session", autouse=True)
-def hermetic_caches(tmp_path_factory):
-    """Models and caches of the whole session (and of the commands it starts) in a temporary
-    directory, never the user's home: ``$JOINERY_MODELS`` and ``$JOINERY_CACHE``."""
-    root = tmp_path_factory.mktemp("home")
-    saved = {name: os.environ.get(name) for name in ("JOINERY_MODELS", "JOINERY_CACHE")}
-    os.environ["JOINERY_MODELS"], os.environ["JOINERY_CACHE"] = str(root / "models"), str(root / "cache")
-    yield root
-    for name, value in saved.items():
-        if value is None:
-            os.environ.pop(name, None)
-        else:
-            os.environ[name] = value

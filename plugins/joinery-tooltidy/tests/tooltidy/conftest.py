@@ -5,7 +5,9 @@ points are found like any third party's. Where it is not installed (a bare envir
 it is pip-installed (``--no-deps --no-build-isolation --target``) into a temporary
 directory that each test puts on ``sys.path`` (as ``tests/executive/test_domain_plugin.py``
 does for the blocks fixture). Either way the package's modules are imported for each test
-and forgotten after it.
+and forgotten after it. Run from the repository root: the root ``conftest.py`` keeps models
+and caches in a temporary directory (``hermetic_caches``), and ``tests.plugins`` and
+``tests.perception.helpers`` are the repository's test helpers.
 """
 
 from __future__ import annotations
@@ -19,7 +21,8 @@ import pytest
 
 from tests.plugins import imported, install
 
-SOURCE = Path(__file__).resolve().parents[2] / "plugins" / "joinery-tooltidy"
+SOURCE = Path(__file__).resolve().parents[2]
+"""The distribution: ``plugins/joinery-tooltidy``."""
 TASKS = SOURCE / "tasks"
 
 
