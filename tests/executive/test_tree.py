@@ -15,6 +15,7 @@ from joinery.domains.registry import DomainRegistry
 from joinery.errors import ConfigError, DomainError
 from joinery.executive.tree import build_tree
 from joinery.hookspecs import hookimpl
+from joinery.skills.sim.settings import SimSettings
 
 DEFAULT_TREE = Path(trees.__file__).parent / "assembly.yaml"
 ONE_KEY = ("expected a mapping with exactly one key, the node type (one of sequence, selector, parallel, "
@@ -37,6 +38,8 @@ class _Domain:
     """A domain as far as trees go: its name and, when given, its own node types."""
 
     keys = ()
+    tree = None
+    simulation = SimSettings()
 
     def __init__(self, name: str, nodes: dict[str, object] | None = None) -> None:
         self.name = name
