@@ -1,8 +1,9 @@
 """What is planned about: the task domains and the ASP programs they share.
 
-Public surface: ``api`` (what a domain hands the executive), ``nodes`` (tree node types a
-domain adds), ``registry`` (domains by name, from the ``joinery.domains`` entry points),
-``robot`` (the general robot domain's fluents), ``beams`` (the beam assembly), and the
+Public surface: ``api`` (what a domain hands the executive), ``base`` and ``episode`` (the
+defaults of a ``Domain`` and an ``Episode``), ``nodes`` (tree node types a domain adds),
+``registry`` (domains by name, from the ``joinery.domains`` entry points), ``robot`` (the
+general robot domain's fluents and transitions), ``beams`` (the beam assembly), and the
 shared programs below, which a task domain extends with its own ``.lp`` files:
 ``COARSE = (*ROBOT_COARSE, HERE / "coarse.lp")``.
 """
