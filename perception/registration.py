@@ -23,16 +23,25 @@ over +-4 mm.
 (a peg: its turn about its axis is unobservable, and a tilt is too little to measure
 from its hundred points): point-to-plane least squares over the translation, with
 the same Tukey kernel.
+
+:func:`register_planar` is the case on the table: 2D ICP of an object's top-down footprint
+(its convex hull, boundary sampled every ``BOUNDARY_STEP``) onto a known outline, from
+seeds of yaw, its nearest points within three median distances (at least 2 mm) matched
+and aligned by SVD each round; the start of lowest mean residual wins.
 """
 
 from __future__ import annotations
 
+import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
 import open3d as o3d
 from scipy.spatial import cKDTree
+
+from joinery.errors import PerceptionError
 
 from .evaluation import exposed_samples
 from .mesh import Mesh
@@ -50,6 +59,12 @@ face's edge pull alike, which the point-to-plane covariance, taking every point'
 own, does not know. Measured on D4, a beam whose end face showed 10 to 12 points was placed 2.2 to
 2.9 mm off along its axis, view after view (a 0.4 mm sigma claimed); with 15 to 40 points, within
 0.9 mm."""
+BOUNDARY_STEP = 0.001
+"""Spacing (m) of the samples along a footprint's or an outline's boundary in the planar registration."""
+PLANAR_ITERATIONS = 40
+"""Most rounds of the planar ICP from each start."""
+ROUND = 2.0
+"""A footprint or outline whose principal extents differ by less than this ratio is tried across its axis too."""
 
 
 @dataclass(frozen=True)
@@ -204,3 +219,85 @@ def register_upright(model: ModelCloud, observed: np.ndarray, initial: np.ndarra
     covariance[3:, 3:] = rotation @ (rmse**2 * np.linalg.pinv(normal_matrix)) @ rotation.T
     return PoseEstimate(pose, float(inliers.mean()), rmse, covariance, len(observed),
                         rotation @ normal_matrix @ rotation.T)
+
+
+# -- the planar case: a footprint on the table laid onto an outline -------------------------------
+@dataclass(frozen=True)
+class PlanarFit:
+    """The placement of the frame an outline is drawn in, on the table: (x, y) in m, yaw in rad
+    (in [-π, π]); ``residual``: the mean distance (m) of the footprint's boundary from the outline's."""
+
+    x: float
+    y: float
+    yaw: float
+    residual: float
+
+
+def principal_axis(xy: np.ndarray) -> tuple[float, float]:
+    """Angle (rad) of the principal axis of points (N, 2) and the ratio of their extents along and across it."""
+    centred = xy - xy.mean(axis=0)
+    values, vectors = np.linalg.eigh(centred.T @ centred / len(xy))
+    axis = vectors[:, 1]
+    return math.atan2(float(axis[1]), float(axis[0])), math.sqrt(values[1] / max(values[0], 1e-12))
+
+
+def _rotation(yaw: float) -> np.ndarray:
+    c, s = math.cos(yaw), math.sin(yaw)
+    return np.array([[c, -s], [s, c]])
+
+
+def _boundary(polygon: np.ndarray, step: float = BOUNDARY_STEP) -> np.ndarray:
+    """Points every ``step`` (m) along the closed polygon's edges."""
+    out = []
+    for a, b in zip(polygon, np.roll(polygon, -1, axis=0), strict=True):
+        n = max(1, int(math.ceil(np.linalg.norm(b - a) / step)))
+        out.append(a + (b - a) * (np.arange(n) / n)[:, None])
+    return np.concatenate(out)
+
+
+def _icp_planar(data: np.ndarray, model: np.ndarray, tree: cKDTree, yaw: float, shift: np.ndarray,
+                ) -> tuple[float, np.ndarray, float]:
+    """2D ICP of the data boundary (N, 2, world) onto the model boundary (own frame) from
+    own = R(yaw)ᵀ (world - shift); the own frame's yaw, position and mean residual (m)."""
+    rotation = _rotation(yaw)
+    for _ in range(PLANAR_ITERATIONS):
+        local = (data - shift) @ rotation
+        distance, nearest = tree.query(local)
+        keep = distance <= max(3 * float(np.median(distance)), 0.002)
+        source, target = data[keep], model[nearest[keep]]
+        cs, ct = source.mean(axis=0), target.mean(axis=0)
+        u, _, vt = np.linalg.svd((target - ct).T @ (source - cs))
+        new = vt.T @ np.diag([1.0, np.linalg.det(vt.T @ u.T)]) @ u.T  # world = new · own + shift
+        new_shift = cs - ct @ new.T
+        done = np.abs(new - rotation).max() < 1e-7 and np.abs(new_shift - shift).max() < 1e-7
+        rotation, shift = new, new_shift
+        if done:
+            break
+    distance, _ = tree.query((data - shift) @ rotation)
+    return math.atan2(float(rotation[1, 0]), float(rotation[0, 0])), shift, float(np.mean(distance))
+
+
+def register_planar(footprint: np.ndarray, outline: np.ndarray, yaws: Sequence[float] = (), axes: bool = True
+                    ) -> PlanarFit:
+    """The placement of the frame ``outline`` (a closed polygon (M, 2), own frame) is drawn in that lays
+    it best onto the closed polygon ``footprint`` (N, 2, world; an object's convex top-down footprint),
+    from each of ``yaws`` and, with ``axes``, from their principal axes matched both ways (and across
+    when either is nearly round, ``ROUND``); without, from ``yaws`` only (a prior that rules out a
+    half-turned fit of a near-symmetric outline). The lowest residual wins."""
+    data, model = _boundary(footprint), _boundary(outline)
+    tree = cKDTree(model)
+    starts = list(yaws)
+    if axes:
+        data_axis, data_ratio = principal_axis(data)
+        model_axis, model_ratio = principal_axis(model)
+        turns = (0.0, math.pi, math.pi / 2, -math.pi / 2) if min(data_ratio, model_ratio) < ROUND else (0.0, math.pi)
+        starts += [data_axis - model_axis + t for t in turns]
+    best: PlanarFit | None = None
+    for start in starts:
+        shift = data.mean(axis=0) - model.mean(axis=0) @ _rotation(start).T
+        yaw, position, residual = _icp_planar(data, model, tree, start, shift)
+        if best is None or residual < best.residual:
+            best = PlanarFit(float(position[0]), float(position[1]), math.remainder(yaw, 2 * math.pi), residual)
+    if best is None:
+        raise PerceptionError("a planar registration needs a start: no yaw given and axes=False")
+    return best

@@ -55,14 +55,6 @@ def area(polygon: np.ndarray) -> float:
     return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
 
 
-def principal_axis(xy: np.ndarray) -> tuple[float, float]:
-    """Angle (rad) of the principal axis of points (N, 2) and the ratio of their extents along and across it."""
-    centred = xy - xy.mean(axis=0)
-    values, vectors = np.linalg.eigh(centred.T @ centred / len(xy))
-    axis = vectors[:, 1]
-    return math.atan2(float(axis[1]), float(axis[0])), math.sqrt(values[1] / max(values[0], 1e-12))
-
-
 def _axes(polygon: np.ndarray) -> np.ndarray:
     edges = np.roll(polygon, -1, axis=0) - polygon
     normals = np.stack([edges[:, 1], -edges[:, 0]], axis=1)

@@ -26,11 +26,11 @@ import numpy as np
 
 from joinery.errors import SimulationError
 from joinery.perception.camera import D415
+from joinery.perception.registration import principal_axis
 from joinery.se3 import Pose
 from joinery.skills.sim.panda import HAND_LINK, Panda
 from joinery.skills.sim.physics import Physics
 
-from ..geometry import principal_axis
 from ..planning.model import APPROACH, HOVER, VIEW_HEIGHT, view_positions
 from ..scene import Pocket
 from ..settings import TidySettings

@@ -18,12 +18,12 @@ simulation's poses). World frame, metres, radians. ``Perceiver.workbench`` runs,
    ``MIN_PIXELS`` of the segment (the view's mask set to the segment's pixels, so the
    detector crops there); they are triangulated over the views and give the keypoint
    frames (``perception.frames.link_frames``): a ``perception.scan.PerceivedObject``.
-7. **Pose**: the segment's top-down footprint (its convex hull) is registered by 2D ICP
-   against the outline of every pocket of its class brought into the pocket's rest frame
-   (the tool's outline grown by the clearance), from the footprint's principal axis in both
-   directions (and across it when the footprint is nearly round); the lowest residual
-   gives the placement of the object frame, the pocket and the fit. No pocket of its
-   class: the placement is the footprint's principal axis and centre (yaw up to a half turn).
+7. **Pose**: the segment's top-down footprint (its convex hull) is registered
+   (``perception.registration.register_planar``, 2D ICP) against the outline of every pocket of its
+   class brought into the pocket's rest frame (the tool's outline grown by the clearance), from the
+   footprint's principal axis in both directions (and across it when the footprint is nearly round);
+   the lowest residual gives the placement of the object frame, the pocket and the fit. No pocket of
+   its class: the placement is the footprint's principal axis and centre (yaw up to a half turn).
 
 ``second_look`` identifies a tool again from new views (the segment over its footprint), among
 the classes the inventory leaves for it;
@@ -45,7 +45,6 @@ from dataclasses import dataclass, replace
 import numpy as np
 import open3d as o3d
 from scipy.optimize import linear_sum_assignment
-from scipy.spatial import cKDTree
 
 from joinery.errors import PerceptionError
 from joinery.perception.frames import KeypointFrame, link_frames
@@ -54,12 +53,13 @@ from joinery.perception.keypoints.model import TrainedModel
 from joinery.perception.measurement import Measurement, measure
 from joinery.perception.objects import make_instance
 from joinery.perception.psdf import PsdfVolume
+from joinery.perception.registration import principal_axis, register_planar
 from joinery.perception.render import View
 from joinery.perception.scan import PerceivedObject, locate_keypoints
 from joinery.perception.segmentation import Segment, Segmentation, TablePlane, segment_of, segment_table_top
 
 from ..cell import board as _board
-from ..geometry import convex_hull, principal_axis
+from ..geometry import convex_hull
 from ..scene import Placement, Pocket
 from ..settings import Area, TidySettings
 from .belief import PerceivedTool, top
@@ -70,11 +70,6 @@ WORKBENCH_MARGIN = 0.05
 """Points this far (m) outside the workbench (or the board) still count (a tool at its edge, the table round it)."""
 MIN_PIXELS = 60
 """A view shows a tool when at least this many of its pixels are the tool's segment."""
-BOUNDARY_STEP = 0.001
-"""Spacing (m) of the samples along a footprint's or an outline's boundary in the registration."""
-ICP_ITERATIONS = 40
-ROUND = 2.0
-"""A footprint whose principal extents differ by less than this ratio is tried across its axis too."""
 NEAR = 0.03
 """A second look takes the points within this distance (m) of the tool's footprint."""
 POCKET_MARGIN = 0.025
@@ -187,15 +182,6 @@ def _rotation(yaw: float) -> np.ndarray:
     return np.array([[c, -s], [s, c]])
 
 
-def _boundary(polygon: np.ndarray, step: float = BOUNDARY_STEP) -> np.ndarray:
-    """Points every ``step`` along the closed polygon's edges."""
-    out = []
-    for a, b in zip(polygon, np.roll(polygon, -1, axis=0), strict=True):
-        n = max(1, int(math.ceil(np.linalg.norm(b - a) / step)))
-        out.append(a + (b - a) * (np.arange(n) / n)[:, None])
-    return np.concatenate(out)
-
-
 def _outside(polygon: np.ndarray, xy: np.ndarray) -> np.ndarray:
     """Distance (N,) of points outside the convex counter-clockwise polygon along its edge normals
     (negative inside: the depth below the nearest edge)."""
@@ -210,50 +196,14 @@ def _in_frame(outline: np.ndarray, place: Placement) -> np.ndarray:
     return (outline - np.array([place.x, place.y])) @ _rotation(place.yaw)
 
 
-def _icp(data: np.ndarray, model: np.ndarray, tree: cKDTree, yaw: float, shift: np.ndarray,
-         ) -> tuple[float, np.ndarray, float]:
-    """2D ICP of the data boundary (N, 2, world) onto the model boundary (object frame) from
-    object = R(yaw)ᵀ (world - shift); the object frame's yaw, position and mean residual (m)."""
-    rotation = _rotation(yaw)
-    for _ in range(ICP_ITERATIONS):
-        local = (data - shift) @ rotation
-        distance, nearest = tree.query(local)
-        keep = distance <= max(3 * float(np.median(distance)), 0.002)
-        source, target = data[keep], model[nearest[keep]]
-        cs, ct = source.mean(axis=0), target.mean(axis=0)
-        u, _, vt = np.linalg.svd((target - ct).T @ (source - cs))
-        new = vt.T @ np.diag([1.0, np.linalg.det(vt.T @ u.T)]) @ u.T  # world = new · object + shift
-        new_shift = cs - ct @ new.T
-        done = np.abs(new - rotation).max() < 1e-7 and np.abs(new_shift - shift).max() < 1e-7
-        rotation, shift = new, new_shift
-        if done:
-            break
-    distance, _ = tree.query((data - shift) @ rotation)
-    return math.atan2(float(rotation[1, 0]), float(rotation[0, 0])), shift, float(np.mean(distance))
-
-
-def register(footprint: np.ndarray, outline: np.ndarray, yaws: Sequence[float] = (), axes: bool = True
+def _register(footprint: np.ndarray, outline: np.ndarray, yaws: Sequence[float] = (), axes: bool = True
              ) -> tuple[Placement, float]:
     """The placement of the frame an outline (object frame, (M, 2)) is drawn in that best fits the
-    top-down footprint points (N, 2, world), and the fit's mean residual (m). ICP starts from
-    ``yaws`` and, with ``axes``, from the principal axes matched both ways (and across when round);
-    without, only from ``yaws`` (a prior that rules out a half-turned fit of a near-symmetric outline)."""
-    data, model = _boundary(convex_hull(footprint)), _boundary(outline)
-    tree = cKDTree(model)
-    starts = list(yaws)
-    if axes:
-        data_axis, data_ratio = principal_axis(data)
-        model_axis, model_ratio = principal_axis(model)
-        turns = (0.0, math.pi, math.pi / 2, -math.pi / 2) if min(data_ratio, model_ratio) < ROUND else (0.0, math.pi)
-        starts += [data_axis - model_axis + t for t in turns]
-    best: tuple[Placement, float] | None = None
-    for start in starts:
-        shift = data.mean(axis=0) - model.mean(axis=0) @ _rotation(start).T
-        yaw, position, residual = _icp(data, model, tree, start, shift)
-        if best is None or residual < best[1]:
-            best = Placement(float(position[0]), float(position[1]), math.remainder(yaw, 2 * math.pi)), residual
-    assert best is not None
-    return best
+    top-down footprint points (N, 2, world), and the fit's mean residual (m): their convex hull laid
+    onto it (``perception.registration.register_planar``, from ``yaws`` and, with ``axes``, the
+    principal axes)."""
+    fit = register_planar(convex_hull(footprint), outline, yaws, axes)
+    return Placement(fit.x, fit.y, fit.yaw), fit.residual
 
 
 def _yaw_error(a: float, b: float) -> float:
@@ -400,7 +350,7 @@ class Perceiver:
         best: Fit | None = None
         for pocket in self.pockets:
             if pocket.object_class == object_class:
-                placement, residual = register(footprint, _in_frame(pocket.outline, pocket.rest))
+                placement, residual = _register(footprint, _in_frame(pocket.outline, pocket.rest))
                 if best is None or residual < best.residual:
                     best = Fit(placement, pocket.name, residual)
         if best is not None:
@@ -453,7 +403,7 @@ class Perceiver:
             log.info("look into %s: empty (%d point(s) above the board)", pocket.name, len(points))
             return PocketLook(None, math.inf, math.inf, len(cluster))
         # a released tool drops in turned a little, never half a turn: ICP starts from the pocket's yaw only
-        local, residual = register(cluster[:, :2], _in_frame(pocket.outline, pocket.rest), (pocket.rest.yaw,),
+        local, residual = _register(cluster[:, :2], _in_frame(pocket.outline, pocket.rest), (pocket.rest.yaw,),
                                    axes=False)
         rest = pocket.rest
         outside = max(0.0, float(np.percentile(_outside(pocket.outline, cluster[:, :2]), OUT_PERCENTILE)))
