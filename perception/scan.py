@@ -3,7 +3,9 @@
 Its product is the thesis's three-level object representation
 (:class:`PerceivedObject`): the class, the surface cloud with normals and per-point
 σ, and the triangulated keypoints with the skeleton and its keypoint frames.
-:func:`scan` runs it on a synthetic scene of an instance with noisy D415 views.
+:func:`scan` runs it on a synthetic scene of an instance with noisy D415 views;
+:func:`perceive_segment` runs it on one segment of views of a scene (its pixels in each view),
+given only the segment's class.
 """
 
 from __future__ import annotations
@@ -12,7 +14,8 @@ import logging
 import math
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
+from functools import cache
 
 import numpy as np
 
@@ -22,14 +25,17 @@ from .camera import D415, Camera, orbit
 from .frames import KeypointFrame, link_frames
 from .keypoints.detection import detect_all
 from .keypoints.model import TrainedModel
-from .measurement import MeasurementSettings, measure
+from .measurement import Measurement, MeasurementSettings, measure
 from .noise import add_noise
-from .objects import ObjectInstance
+from .objects import ObjectInstance, make_instance
 from .psdf import FusionSettings, PsdfVolume, SurfaceCloud
 from .render import Scene, View, render
 from .triangulate import triangulate
 
 log = logging.getLogger(__name__)
+
+MIN_PIXELS = 60
+"""A view shows a segment when at least this many of its pixels are the segment's."""
 
 
 @dataclass(frozen=True)
@@ -128,6 +134,47 @@ def perceive(instance: ObjectInstance, views: Sequence[View], cloud: SurfaceClou
     frames = link_frames(keypoints, instance.links, cloud.points)
     return PerceivedObject(instance.object_class, cloud, model.keypoint_names, keypoints, instance.links,
                            instance.link_parts, frames, used, detected)
+
+
+@cache
+def _skeleton(object_class: str) -> ObjectInstance:
+    """The class's canonical exemplar, for its keypoint names and skeleton (every instance of a class has the same)."""
+    return make_instance(object_class, 0)
+
+
+def perceive_segment(object_class: str, views: Sequence[View], measured: Sequence[Measurement],
+                     masks: Sequence[np.ndarray], model: TrainedModel | None,
+                     min_pixels: int = MIN_PIXELS) -> PerceivedObject:
+    """The three-level representation of an object of ``object_class`` whose pixels (H, W) in each
+    of ``views`` are ``masks``: its surface fused (pSDF) from the masked depth of each view's
+    measurement (``measured``) among the views showing ``min_pixels`` of it; where two or more do
+    and ``model`` is given (None: the surface only), its keypoints triangulated over them (their
+    views' masks set to the segment: the detector crops there) and the keypoint frames (none, with a
+    warning, when the skeleton gives none). PerceptionError when no view shows ``min_pixels``."""
+    seen = [i for i, mask in enumerate(masks) if mask.sum() >= min_pixels]
+    if not seen:
+        raise PerceptionError(f"a {object_class} segment covers fewer than {min_pixels} pixels of every "
+                              f"one of {len(masks)} view(s)")
+    volume = PsdfVolume()
+    for i in seen:
+        volume.integrate(np.where(masks[i], measured[i].depth, 0.0), measured[i].sigma, measured[i].camera)
+    surface = volume.extract()
+    skeleton = _skeleton(object_class)
+    keypoints = np.zeros((0, 3))
+    used: tuple[tuple[int, ...], ...] = ()
+    detections: tuple[np.ndarray, ...] = ()
+    frames: tuple[KeypointFrame, ...] = ()
+    if len(seen) >= 2 and model is not None:
+        keypoints, kept, detections = locate_keypoints(model, [replace(views[i], mask=masks[i]) for i in seen])
+        used = tuple(tuple(seen[j] for j in inliers) for inliers in kept)
+        try:
+            frames = link_frames(keypoints, skeleton.links, surface.points)
+        except PerceptionError as error:
+            log.warning("%s segment: no keypoint frames (%s)", object_class, error)
+    elif model is not None:
+        log.warning("%s segment: seen in %d view(s), no keypoints triangulated", object_class, len(seen))
+    return PerceivedObject(object_class, surface, skeleton.keypoint_names, keypoints, skeleton.links,
+                           skeleton.link_parts, frames, used, detections)
 
 
 @dataclass(frozen=True)

@@ -87,3 +87,21 @@ def test_a_scan_with_one_view_cannot_triangulate(cup_model):
     # (joinery scan refuses --views 1 before scanning: tests/executive/test_perception_cli.py)
     with pytest.raises(PerceptionError, match="two views"):
         scan(make_instance("cup", 1000), cup_model[0], ScanSettings(views=1), seed=1)
+
+
+def test_a_segment_of_views_is_perceived_without_an_instance(cup_model, cup_scan):
+    from joinery.perception.measurement import measure
+    from joinery.perception.scan import perceive_segment
+
+    views = cup_scan.views
+    measured = [measure(view) for view in views]
+    masks = [view.mask & (view.depth > 0) for view in views]
+    perceived = perceive_segment("cup", views, measured, masks, cup_model[0])
+    assert perceived.object_class == "cup" and len(perceived.cloud) > 1000
+    assert perceived.keypoint_names == make_instance("cup", 0).keypoint_names and perceived.keypoints.shape == (5, 3)
+    assert all(len(used) >= 2 for used in perceived.views_used) and len(perceived.detections) == len(views)
+    surface = perceive_segment("cup", views, measured, masks, None)
+    assert len(surface.keypoints) == 0 and not surface.frames and np.array_equal(surface.cloud.points,
+                                                                                 perceived.cloud.points)
+    with pytest.raises(PerceptionError, match="fewer than 60 pixels"):
+        perceive_segment("cup", views, measured, [np.zeros_like(m) for m in masks], None)

@@ -12,12 +12,11 @@ simulation's poses). World frame, metres, radians. ``Perceiver.workbench`` runs,
    inventory: the segments are matched to the classes of the pockets still to be filled
    (``assign_classes``), so a workbench never holds more tools of a class than the board has
    pockets for; below the threshold the tool is ``uncertain``.
-5. **Fuse** its surface: a pSDF volume (``perception.psdf``) integrating each view's
-   measured depth on the pixels of the segment only, then extracted as a ``SurfaceCloud``.
-6. **Keypoints**: its class's network detects them in every view that sees at least
-   ``MIN_PIXELS`` of the segment (the view's mask set to the segment's pixels, so the
-   detector crops there); they are triangulated over the views and give the keypoint
-   frames (``perception.frames.link_frames``): a ``perception.scan.PerceivedObject``.
+5. **Fuse** its surface (``perception.scan.perceive_segment`` on the segment's pixels of every
+   view): a pSDF volume integrating each view's measured depth on the segment only.
+6. **Keypoints** (the same function): its class's network detects them in every view that shows
+   enough of the segment; triangulated over the views, they give the keypoint frames: a
+   ``perception.scan.PerceivedObject``.
 7. **Pose**: the segment's top-down footprint (its convex hull) is registered
    (``perception.registration.register_planar``, 2D ICP) against the outline of every pocket of its
    class brought into the pocket's rest frame (the tool's outline grown by the clearance), from the
@@ -47,15 +46,12 @@ import open3d as o3d
 from scipy.optimize import linear_sum_assignment
 
 from joinery.errors import PerceptionError
-from joinery.perception.frames import KeypointFrame, link_frames
 from joinery.perception.identification import Identifier
 from joinery.perception.keypoints.model import TrainedModel
 from joinery.perception.measurement import Measurement, measure
-from joinery.perception.objects import make_instance
-from joinery.perception.psdf import PsdfVolume
 from joinery.perception.registration import principal_axis, register_planar
 from joinery.perception.render import View
-from joinery.perception.scan import PerceivedObject, locate_keypoints
+from joinery.perception.scan import perceive_segment
 from joinery.perception.segmentation import Segment, Segmentation, TablePlane, segment_of, segment_table_top
 
 from ..cell import board as _board
@@ -68,8 +64,6 @@ log = logging.getLogger(__name__)
 
 WORKBENCH_MARGIN = 0.05
 """Points this far (m) outside the workbench (or the board) still count (a tool at its edge, the table round it)."""
-MIN_PIXELS = 60
-"""A view shows a tool when at least this many of its pixels are the tool's segment."""
 NEAR = 0.03
 """A second look takes the points within this distance (m) of the tool's footprint."""
 POCKET_MARGIN = 0.025
@@ -302,44 +296,12 @@ class Perceiver:
               measured: Sequence[Measurement], names: Callable[[str, set[str]], str], taken: set[str]
               ) -> PerceivedTool:
         """One segment identified as ``object_class`` as a perceived tool (steps 5 to 7 of the module docstring)."""
-        masks = _masks(cloud.subset(segment.indices), views)
-        perceived = self._perceive(object_class, segment, views, measured, masks)
+        wanted = self.keypoint_classes is None or object_class in self.keypoint_classes
+        perceived = perceive_segment(object_class, views, measured, _masks(cloud.subset(segment.indices), views),
+                                     self.keypoints(object_class) if wanted else None)
         fit = self.fit(object_class, segment.points[:, :2])
         return PerceivedTool(names(object_class, taken), object_class, probability, probability < self.threshold,
                              fit.placement, fit.pocket, fit.residual, perceived, segment.points)
-
-    def _perceive(self, object_class: str, segment: Segment, views: Sequence[View],
-                  measured: Sequence[Measurement], masks: list[np.ndarray]) -> PerceivedObject:
-        """The three-level representation of a segment: pSDF surface, keypoints, frames."""
-        seen = [i for i, mask in enumerate(masks) if mask.sum() >= MIN_PIXELS]
-        if not seen:
-            raise PerceptionError(f"a {object_class} segment of {len(segment)} points covers fewer than "
-                                  f"{MIN_PIXELS} pixels of every view")
-        volume = PsdfVolume()
-        for i in seen:
-            volume.integrate(np.where(masks[i], measured[i].depth, 0.0), measured[i].sigma, measured[i].camera)
-        surface = volume.extract()
-        instance = make_instance(object_class, 0)
-        names = instance.keypoint_names
-        keypoints = np.zeros((0, 3))
-        used: tuple[tuple[int, ...], ...] = ()
-        detections: tuple[np.ndarray, ...] = ()
-        frames: tuple[KeypointFrame, ...] = ()
-        wanted = self.keypoint_classes is None or object_class in self.keypoint_classes
-        if len(seen) >= 2 and wanted:
-            keypoints, kept, detections = locate_keypoints(self.keypoints(object_class),
-                                                           [replace(views[i], mask=masks[i]) for i in seen])
-            used = tuple(tuple(seen[j] for j in inliers) for inliers in kept)
-            try:
-                frames = link_frames(keypoints, instance.links, surface.points)
-            except PerceptionError as error:
-                log.warning("%s at %s: no keypoint frames (%s)", object_class,
-                            np.round(segment.centroid, 3).tolist(), error)
-        elif wanted:
-            log.warning("%s at %s: seen in %d view(s), no keypoints triangulated", object_class,
-                        np.round(segment.centroid, 3).tolist(), len(seen))
-        return PerceivedObject(object_class, surface, names, keypoints, instance.links, instance.link_parts, frames,
-                               used, detections)
 
     def fit(self, object_class: str, footprint: np.ndarray) -> Fit:
         """The placement of a tool of ``object_class`` whose top-down footprint is ``footprint``
