@@ -58,7 +58,14 @@ def area(polygon: np.ndarray) -> float:
 def _axes(polygon: np.ndarray) -> np.ndarray:
     edges = np.roll(polygon, -1, axis=0) - polygon
     normals = np.stack([edges[:, 1], -edges[:, 0]], axis=1)
-    return normals / np.linalg.norm(normals, axis=1, keepdims=True)
+    return normals / np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-12)
+
+
+def outside(polygon: np.ndarray, xy: np.ndarray) -> np.ndarray:
+    """Distance (N,) of points (N, 2) outside the convex counter-clockwise ``polygon`` along its edge
+    normals (negative inside: the depth below the nearest edge)."""
+    normals = _axes(polygon)
+    return np.max(xy @ normals.T - np.einsum("ij,ij->i", normals, polygon)[None, :], axis=1)
 
 
 def gap(a: np.ndarray, b: np.ndarray) -> float:
@@ -75,11 +82,7 @@ def gap(a: np.ndarray, b: np.ndarray) -> float:
 def clearance_inside(inner: np.ndarray, outer: np.ndarray) -> float:
     """The smallest distance (m) from a vertex of ``inner`` to the boundary of the convex
     ``outer``, negative when a vertex lies outside it."""
-    normals = _axes(outer)
-    offsets = np.einsum("ij,ij->i", normals, outer)
-    # signed distance of every inner vertex to every edge line; inside means all negative
-    distances = inner @ normals.T - offsets[None, :]
-    return float(-distances.max())
+    return -float(outside(outer, inner).max())
 
 
 def inside_rectangle(polygon: np.ndarray, centre: tuple[float, float], size: tuple[float, float],

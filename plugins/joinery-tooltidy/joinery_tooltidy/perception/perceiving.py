@@ -55,7 +55,7 @@ from joinery.perception.scan import perceive_segment
 from joinery.perception.segmentation import Segment, Segmentation, TablePlane, segment_of, segment_table_top
 
 from ..cell import board as _board
-from ..geometry import convex_hull
+from ..geometry import convex_hull, outside
 from ..scene import Placement, Pocket
 from ..settings import Area, TidySettings
 from .belief import PerceivedTool, top
@@ -174,15 +174,6 @@ def _over(area: Area, xy: np.ndarray, margin: float = WORKBENCH_MARGIN) -> np.nd
 def _rotation(yaw: float) -> np.ndarray:
     c, s = math.cos(yaw), math.sin(yaw)
     return np.array([[c, -s], [s, c]])
-
-
-def _outside(polygon: np.ndarray, xy: np.ndarray) -> np.ndarray:
-    """Distance (N,) of points outside the convex counter-clockwise polygon along its edge normals
-    (negative inside: the depth below the nearest edge)."""
-    edges = np.roll(polygon, -1, axis=0) - polygon
-    normals = np.stack([edges[:, 1], -edges[:, 0]], axis=1)
-    normals /= np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-12)
-    return np.max(xy @ normals.T - np.einsum("ij,ij->i", normals, polygon)[None, :], axis=1)
 
 
 def _in_frame(outline: np.ndarray, place: Placement) -> np.ndarray:
@@ -329,12 +320,12 @@ class Perceiver:
         new probability, or, when the class changed, perceived anew as that class."""
         measured, cloud = _measure(views, f"second look at {tool.name}")
         footprint = convex_hull(tool.points[:, :2])
-        cloud = cloud.subset(_outside(footprint, cloud.points[:, :2]) <= NEAR)
+        cloud = cloud.subset(outside(footprint, cloud.points[:, :2]) <= NEAR)
         if len(cloud.points) < MIN_POINTS:
             raise PerceptionError(f"second look at {tool.name}: the views show only {len(cloud.points)} points "
                                   f"near its footprint at ({tool.placement.x:.3f}, {tool.placement.y:.3f})")
         segmentation = segment_table_top(cloud.points, sigma=cloud.sigma)
-        inside = [int(np.sum(_outside(footprint, s.points[:, :2]) <= 0)) for s in segmentation.segments]
+        inside = [int(np.sum(outside(footprint, s.points[:, :2]) <= 0)) for s in segmentation.segments]
         if not inside or max(inside) == 0:
             raise PerceptionError(f"second look at {tool.name}: nothing stands where it was seen at "
                                   f"({tool.placement.x:.3f}, {tool.placement.y:.3f})")
@@ -357,7 +348,7 @@ class Perceiver:
         wall from one lying flat."""
         _, cloud = _measure(views, f"look into {pocket.name}")
         xy = cloud.points[:, :2]
-        near = (_outside(pocket.outline, xy) <= POCKET_MARGIN) & (cloud.sigma <= MAX_SIGMA)
+        near = (outside(pocket.outline, xy) <= POCKET_MARGIN) & (cloud.sigma <= MAX_SIGMA)
         points, sigma = cloud.points[near], cloud.sigma[near]
         points = points[points[:, 2] > self._board_top(points[:, :2]) + np.maximum(ABOVE, 3 * sigma)]
         cluster = _inside_clusters(points, pocket.outline)
@@ -368,15 +359,15 @@ class Perceiver:
         local, residual = _register(cluster[:, :2], _in_frame(pocket.outline, pocket.rest), (pocket.rest.yaw,),
                                    axes=False)
         rest = pocket.rest
-        outside = max(0.0, float(np.percentile(_outside(pocket.outline, cluster[:, :2]), OUT_PERCENTILE)))
+        overhang = max(0.0, float(np.percentile(outside(pocket.outline, cluster[:, :2]), OUT_PERCENTILE)))
         fitted = math.hypot(local.x - rest.x, local.y - rest.y)
-        horizontal, yaw = max(fitted, outside + self.settings.clearance if outside > 0 else 0.0), \
+        horizontal, yaw = max(fitted, overhang + self.settings.clearance if overhang > 0 else 0.0), \
             _yaw_error(local.yaw, rest.yaw)
         standing = 0.0 if height is None else max(0.0, top(cluster) - _board.FLOOR - height)
         log.info("look into %s: %d point(s), %.1f mm (registered %.1f mm, %.1f mm out of it) and %.1f° from rest "
                  "(fit %.1f mm), standing %.1f mm high", pocket.name, len(cluster), horizontal * 1000, fitted * 1000,
-                 outside * 1000, math.degrees(yaw), residual * 1000, standing * 1000)
-        return PocketLook(local, horizontal, yaw, len(cluster), outside, standing)
+                 overhang * 1000, math.degrees(yaw), residual * 1000, standing * 1000)
+        return PocketLook(local, horizontal, yaw, len(cluster), overhang, standing)
 
     # -- a look over the board -------------------------------------------------------------
     def on_board(self, views: Sequence[View], stowed: Sequence[str], names: Callable[[str, set[str]], str],
@@ -396,7 +387,7 @@ class Perceiver:
         xy = cloud.points[:, :2]
         keep = _over(self.settings.board, xy) & (cloud.sigma <= MAX_SIGMA)
         for name in stowed:
-            keep &= _outside(self._pocket(name).outline, xy) > STOWED_MARGIN
+            keep &= outside(self._pocket(name).outline, xy) > STOWED_MARGIN
         cloud = cloud.subset(keep)
         board, xy = self.settings.board, cloud.points[:, :2]
         surface = self._board_top(xy)
@@ -460,6 +451,6 @@ def _inside_clusters(points: np.ndarray, outline: np.ndarray) -> np.ndarray:
     may be a cluster of its own)."""
     keep = np.zeros(len(points), dtype=bool)
     for members in _clusters(points):
-        if bool(np.any(_outside(outline, points[members, :2]) <= 0)):
+        if bool(np.any(outside(outline, points[members, :2]) <= 0)):
             keep |= members
     return points[keep]
