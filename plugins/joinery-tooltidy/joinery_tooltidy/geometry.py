@@ -55,18 +55,17 @@ def area(polygon: np.ndarray) -> float:
     return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
 
 
-def principal_axis(xy: np.ndarray) -> tuple[float, float]:
-    """Angle (rad) of the principal axis of points (N, 2) and the ratio of their extents along and across it."""
-    centred = xy - xy.mean(axis=0)
-    values, vectors = np.linalg.eigh(centred.T @ centred / len(xy))
-    axis = vectors[:, 1]
-    return math.atan2(float(axis[1]), float(axis[0])), math.sqrt(values[1] / max(values[0], 1e-12))
-
-
 def _axes(polygon: np.ndarray) -> np.ndarray:
     edges = np.roll(polygon, -1, axis=0) - polygon
     normals = np.stack([edges[:, 1], -edges[:, 0]], axis=1)
-    return normals / np.linalg.norm(normals, axis=1, keepdims=True)
+    return normals / np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-12)
+
+
+def outside(polygon: np.ndarray, xy: np.ndarray) -> np.ndarray:
+    """Distance (N,) of points (N, 2) outside the convex counter-clockwise ``polygon`` along its edge
+    normals (negative inside: the depth below the nearest edge)."""
+    normals = _axes(polygon)
+    return np.max(xy @ normals.T - np.einsum("ij,ij->i", normals, polygon)[None, :], axis=1)
 
 
 def gap(a: np.ndarray, b: np.ndarray) -> float:
@@ -83,11 +82,7 @@ def gap(a: np.ndarray, b: np.ndarray) -> float:
 def clearance_inside(inner: np.ndarray, outer: np.ndarray) -> float:
     """The smallest distance (m) from a vertex of ``inner`` to the boundary of the convex
     ``outer``, negative when a vertex lies outside it."""
-    normals = _axes(outer)
-    offsets = np.einsum("ij,ij->i", normals, outer)
-    # signed distance of every inner vertex to every edge line; inside means all negative
-    distances = inner @ normals.T - offsets[None, :]
-    return float(-distances.max())
+    return -float(outside(outer, inner).max())
 
 
 def inside_rectangle(polygon: np.ndarray, centre: tuple[float, float], size: tuple[float, float],

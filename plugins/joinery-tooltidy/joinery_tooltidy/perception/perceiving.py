@@ -12,18 +12,17 @@ simulation's poses). World frame, metres, radians. ``Perceiver.workbench`` runs,
    inventory: the segments are matched to the classes of the pockets still to be filled
    (``assign_classes``), so a workbench never holds more tools of a class than the board has
    pockets for; below the threshold the tool is ``uncertain``.
-5. **Fuse** its surface: a pSDF volume (``perception.psdf``) integrating each view's
-   measured depth on the pixels of the segment only, then extracted as a ``SurfaceCloud``.
-6. **Keypoints**: its class's network detects them in every view that sees at least
-   ``MIN_PIXELS`` of the segment (the view's mask set to the segment's pixels, so the
-   detector crops there); they are triangulated over the views and give the keypoint
-   frames (``perception.frames.link_frames``): a ``perception.scan.PerceivedObject``.
-7. **Pose**: the segment's top-down footprint (its convex hull) is registered by 2D ICP
-   against the outline of every pocket of its class brought into the pocket's rest frame
-   (the tool's outline grown by the clearance), from the footprint's principal axis in both
-   directions (and across it when the footprint is nearly round); the lowest residual
-   gives the placement of the object frame, the pocket and the fit. No pocket of its
-   class: the placement is the footprint's principal axis and centre (yaw up to a half turn).
+5. **Fuse** its surface (``perception.scan.perceive_segment`` on the segment's pixels of every
+   view): a pSDF volume integrating each view's measured depth on the segment only.
+6. **Keypoints** (the same function): its class's network detects them in every view that shows
+   enough of the segment; triangulated over the views, they give the keypoint frames: a
+   ``perception.scan.PerceivedObject``.
+7. **Pose**: the segment's top-down footprint (its convex hull) is registered
+   (``perception.registration.register_planar``, 2D ICP) against the outline of every pocket of its
+   class brought into the pocket's rest frame (the tool's outline grown by the clearance), from the
+   footprint's principal axis in both directions (and across it when the footprint is nearly round);
+   the lowest residual gives the placement of the object frame, the pocket and the fit. No pocket of
+   its class: the placement is the footprint's principal axis and centre (yaw up to a half turn).
 
 ``second_look`` identifies a tool again from new views (the segment over its footprint), among
 the classes the inventory leaves for it;
@@ -45,21 +44,18 @@ from dataclasses import dataclass, replace
 import numpy as np
 import open3d as o3d
 from scipy.optimize import linear_sum_assignment
-from scipy.spatial import cKDTree
 
 from joinery.errors import PerceptionError
-from joinery.perception.frames import KeypointFrame, link_frames
 from joinery.perception.identification import Identifier
 from joinery.perception.keypoints.model import TrainedModel
 from joinery.perception.measurement import Measurement, measure
-from joinery.perception.objects import make_instance
-from joinery.perception.psdf import PsdfVolume
+from joinery.perception.registration import principal_axis, register_planar
 from joinery.perception.render import View
-from joinery.perception.scan import PerceivedObject, locate_keypoints
+from joinery.perception.scan import perceive_segment
 from joinery.perception.segmentation import Segment, Segmentation, TablePlane, segment_of, segment_table_top
 
 from ..cell import board as _board
-from ..geometry import convex_hull, principal_axis
+from ..geometry import convex_hull, outside
 from ..scene import Placement, Pocket
 from ..settings import Area, TidySettings
 from .belief import PerceivedTool, top
@@ -68,13 +64,6 @@ log = logging.getLogger(__name__)
 
 WORKBENCH_MARGIN = 0.05
 """Points this far (m) outside the workbench (or the board) still count (a tool at its edge, the table round it)."""
-MIN_PIXELS = 60
-"""A view shows a tool when at least this many of its pixels are the tool's segment."""
-BOUNDARY_STEP = 0.001
-"""Spacing (m) of the samples along a footprint's or an outline's boundary in the registration."""
-ICP_ITERATIONS = 40
-ROUND = 2.0
-"""A footprint whose principal extents differ by less than this ratio is tried across its axis too."""
 NEAR = 0.03
 """A second look takes the points within this distance (m) of the tool's footprint."""
 POCKET_MARGIN = 0.025
@@ -187,73 +176,19 @@ def _rotation(yaw: float) -> np.ndarray:
     return np.array([[c, -s], [s, c]])
 
 
-def _boundary(polygon: np.ndarray, step: float = BOUNDARY_STEP) -> np.ndarray:
-    """Points every ``step`` along the closed polygon's edges."""
-    out = []
-    for a, b in zip(polygon, np.roll(polygon, -1, axis=0), strict=True):
-        n = max(1, int(math.ceil(np.linalg.norm(b - a) / step)))
-        out.append(a + (b - a) * (np.arange(n) / n)[:, None])
-    return np.concatenate(out)
-
-
-def _outside(polygon: np.ndarray, xy: np.ndarray) -> np.ndarray:
-    """Distance (N,) of points outside the convex counter-clockwise polygon along its edge normals
-    (negative inside: the depth below the nearest edge)."""
-    edges = np.roll(polygon, -1, axis=0) - polygon
-    normals = np.stack([edges[:, 1], -edges[:, 0]], axis=1)
-    normals /= np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-12)
-    return np.max(xy @ normals.T - np.einsum("ij,ij->i", normals, polygon)[None, :], axis=1)
-
-
 def _in_frame(outline: np.ndarray, place: Placement) -> np.ndarray:
     """A world polygon brought into the frame of ``place``."""
     return (outline - np.array([place.x, place.y])) @ _rotation(place.yaw)
 
 
-def _icp(data: np.ndarray, model: np.ndarray, tree: cKDTree, yaw: float, shift: np.ndarray,
-         ) -> tuple[float, np.ndarray, float]:
-    """2D ICP of the data boundary (N, 2, world) onto the model boundary (object frame) from
-    object = R(yaw)ᵀ (world - shift); the object frame's yaw, position and mean residual (m)."""
-    rotation = _rotation(yaw)
-    for _ in range(ICP_ITERATIONS):
-        local = (data - shift) @ rotation
-        distance, nearest = tree.query(local)
-        keep = distance <= max(3 * float(np.median(distance)), 0.002)
-        source, target = data[keep], model[nearest[keep]]
-        cs, ct = source.mean(axis=0), target.mean(axis=0)
-        u, _, vt = np.linalg.svd((target - ct).T @ (source - cs))
-        new = vt.T @ np.diag([1.0, np.linalg.det(vt.T @ u.T)]) @ u.T  # world = new · object + shift
-        new_shift = cs - ct @ new.T
-        done = np.abs(new - rotation).max() < 1e-7 and np.abs(new_shift - shift).max() < 1e-7
-        rotation, shift = new, new_shift
-        if done:
-            break
-    distance, _ = tree.query((data - shift) @ rotation)
-    return math.atan2(float(rotation[1, 0]), float(rotation[0, 0])), shift, float(np.mean(distance))
-
-
-def register(footprint: np.ndarray, outline: np.ndarray, yaws: Sequence[float] = (), axes: bool = True
+def _register(footprint: np.ndarray, outline: np.ndarray, yaws: Sequence[float] = (), axes: bool = True
              ) -> tuple[Placement, float]:
     """The placement of the frame an outline (object frame, (M, 2)) is drawn in that best fits the
-    top-down footprint points (N, 2, world), and the fit's mean residual (m). ICP starts from
-    ``yaws`` and, with ``axes``, from the principal axes matched both ways (and across when round);
-    without, only from ``yaws`` (a prior that rules out a half-turned fit of a near-symmetric outline)."""
-    data, model = _boundary(convex_hull(footprint)), _boundary(outline)
-    tree = cKDTree(model)
-    starts = list(yaws)
-    if axes:
-        data_axis, data_ratio = principal_axis(data)
-        model_axis, model_ratio = principal_axis(model)
-        turns = (0.0, math.pi, math.pi / 2, -math.pi / 2) if min(data_ratio, model_ratio) < ROUND else (0.0, math.pi)
-        starts += [data_axis - model_axis + t for t in turns]
-    best: tuple[Placement, float] | None = None
-    for start in starts:
-        shift = data.mean(axis=0) - model.mean(axis=0) @ _rotation(start).T
-        yaw, position, residual = _icp(data, model, tree, start, shift)
-        if best is None or residual < best[1]:
-            best = Placement(float(position[0]), float(position[1]), math.remainder(yaw, 2 * math.pi)), residual
-    assert best is not None
-    return best
+    top-down footprint points (N, 2, world), and the fit's mean residual (m): their convex hull laid
+    onto it (``perception.registration.register_planar``, from ``yaws`` and, with ``axes``, the
+    principal axes)."""
+    fit = register_planar(convex_hull(footprint), outline, yaws, axes)
+    return Placement(fit.x, fit.y, fit.yaw), fit.residual
 
 
 def _yaw_error(a: float, b: float) -> float:
@@ -352,44 +287,12 @@ class Perceiver:
               measured: Sequence[Measurement], names: Callable[[str, set[str]], str], taken: set[str]
               ) -> PerceivedTool:
         """One segment identified as ``object_class`` as a perceived tool (steps 5 to 7 of the module docstring)."""
-        masks = _masks(cloud.subset(segment.indices), views)
-        perceived = self._perceive(object_class, segment, views, measured, masks)
+        wanted = self.keypoint_classes is None or object_class in self.keypoint_classes
+        perceived = perceive_segment(object_class, views, measured, _masks(cloud.subset(segment.indices), views),
+                                     self.keypoints(object_class) if wanted else None)
         fit = self.fit(object_class, segment.points[:, :2])
         return PerceivedTool(names(object_class, taken), object_class, probability, probability < self.threshold,
                              fit.placement, fit.pocket, fit.residual, perceived, segment.points)
-
-    def _perceive(self, object_class: str, segment: Segment, views: Sequence[View],
-                  measured: Sequence[Measurement], masks: list[np.ndarray]) -> PerceivedObject:
-        """The three-level representation of a segment: pSDF surface, keypoints, frames."""
-        seen = [i for i, mask in enumerate(masks) if mask.sum() >= MIN_PIXELS]
-        if not seen:
-            raise PerceptionError(f"a {object_class} segment of {len(segment)} points covers fewer than "
-                                  f"{MIN_PIXELS} pixels of every view")
-        volume = PsdfVolume()
-        for i in seen:
-            volume.integrate(np.where(masks[i], measured[i].depth, 0.0), measured[i].sigma, measured[i].camera)
-        surface = volume.extract()
-        instance = make_instance(object_class, 0)
-        names = instance.keypoint_names
-        keypoints = np.zeros((0, 3))
-        used: tuple[tuple[int, ...], ...] = ()
-        detections: tuple[np.ndarray, ...] = ()
-        frames: tuple[KeypointFrame, ...] = ()
-        wanted = self.keypoint_classes is None or object_class in self.keypoint_classes
-        if len(seen) >= 2 and wanted:
-            keypoints, kept, detections = locate_keypoints(self.keypoints(object_class),
-                                                           [replace(views[i], mask=masks[i]) for i in seen])
-            used = tuple(tuple(seen[j] for j in inliers) for inliers in kept)
-            try:
-                frames = link_frames(keypoints, instance.links, surface.points)
-            except PerceptionError as error:
-                log.warning("%s at %s: no keypoint frames (%s)", object_class,
-                            np.round(segment.centroid, 3).tolist(), error)
-        elif wanted:
-            log.warning("%s at %s: seen in %d view(s), no keypoints triangulated", object_class,
-                        np.round(segment.centroid, 3).tolist(), len(seen))
-        return PerceivedObject(object_class, surface, names, keypoints, instance.links, instance.link_parts, frames,
-                               used, detections)
 
     def fit(self, object_class: str, footprint: np.ndarray) -> Fit:
         """The placement of a tool of ``object_class`` whose top-down footprint is ``footprint``
@@ -400,7 +303,7 @@ class Perceiver:
         best: Fit | None = None
         for pocket in self.pockets:
             if pocket.object_class == object_class:
-                placement, residual = register(footprint, _in_frame(pocket.outline, pocket.rest))
+                placement, residual = _register(footprint, _in_frame(pocket.outline, pocket.rest))
                 if best is None or residual < best.residual:
                     best = Fit(placement, pocket.name, residual)
         if best is not None:
@@ -417,12 +320,12 @@ class Perceiver:
         new probability, or, when the class changed, perceived anew as that class."""
         measured, cloud = _measure(views, f"second look at {tool.name}")
         footprint = convex_hull(tool.points[:, :2])
-        cloud = cloud.subset(_outside(footprint, cloud.points[:, :2]) <= NEAR)
+        cloud = cloud.subset(outside(footprint, cloud.points[:, :2]) <= NEAR)
         if len(cloud.points) < MIN_POINTS:
             raise PerceptionError(f"second look at {tool.name}: the views show only {len(cloud.points)} points "
                                   f"near its footprint at ({tool.placement.x:.3f}, {tool.placement.y:.3f})")
         segmentation = segment_table_top(cloud.points, sigma=cloud.sigma)
-        inside = [int(np.sum(_outside(footprint, s.points[:, :2]) <= 0)) for s in segmentation.segments]
+        inside = [int(np.sum(outside(footprint, s.points[:, :2]) <= 0)) for s in segmentation.segments]
         if not inside or max(inside) == 0:
             raise PerceptionError(f"second look at {tool.name}: nothing stands where it was seen at "
                                   f"({tool.placement.x:.3f}, {tool.placement.y:.3f})")
@@ -445,7 +348,7 @@ class Perceiver:
         wall from one lying flat."""
         _, cloud = _measure(views, f"look into {pocket.name}")
         xy = cloud.points[:, :2]
-        near = (_outside(pocket.outline, xy) <= POCKET_MARGIN) & (cloud.sigma <= MAX_SIGMA)
+        near = (outside(pocket.outline, xy) <= POCKET_MARGIN) & (cloud.sigma <= MAX_SIGMA)
         points, sigma = cloud.points[near], cloud.sigma[near]
         points = points[points[:, 2] > self._board_top(points[:, :2]) + np.maximum(ABOVE, 3 * sigma)]
         cluster = _inside_clusters(points, pocket.outline)
@@ -453,18 +356,18 @@ class Perceiver:
             log.info("look into %s: empty (%d point(s) above the board)", pocket.name, len(points))
             return PocketLook(None, math.inf, math.inf, len(cluster))
         # a released tool drops in turned a little, never half a turn: ICP starts from the pocket's yaw only
-        local, residual = register(cluster[:, :2], _in_frame(pocket.outline, pocket.rest), (pocket.rest.yaw,),
+        local, residual = _register(cluster[:, :2], _in_frame(pocket.outline, pocket.rest), (pocket.rest.yaw,),
                                    axes=False)
         rest = pocket.rest
-        outside = max(0.0, float(np.percentile(_outside(pocket.outline, cluster[:, :2]), OUT_PERCENTILE)))
+        overhang = max(0.0, float(np.percentile(outside(pocket.outline, cluster[:, :2]), OUT_PERCENTILE)))
         fitted = math.hypot(local.x - rest.x, local.y - rest.y)
-        horizontal, yaw = max(fitted, outside + self.settings.clearance if outside > 0 else 0.0), \
+        horizontal, yaw = max(fitted, overhang + self.settings.clearance if overhang > 0 else 0.0), \
             _yaw_error(local.yaw, rest.yaw)
         standing = 0.0 if height is None else max(0.0, top(cluster) - _board.FLOOR - height)
         log.info("look into %s: %d point(s), %.1f mm (registered %.1f mm, %.1f mm out of it) and %.1f° from rest "
                  "(fit %.1f mm), standing %.1f mm high", pocket.name, len(cluster), horizontal * 1000, fitted * 1000,
-                 outside * 1000, math.degrees(yaw), residual * 1000, standing * 1000)
-        return PocketLook(local, horizontal, yaw, len(cluster), outside, standing)
+                 overhang * 1000, math.degrees(yaw), residual * 1000, standing * 1000)
+        return PocketLook(local, horizontal, yaw, len(cluster), overhang, standing)
 
     # -- a look over the board -------------------------------------------------------------
     def on_board(self, views: Sequence[View], stowed: Sequence[str], names: Callable[[str, set[str]], str],
@@ -484,7 +387,7 @@ class Perceiver:
         xy = cloud.points[:, :2]
         keep = _over(self.settings.board, xy) & (cloud.sigma <= MAX_SIGMA)
         for name in stowed:
-            keep &= _outside(self._pocket(name).outline, xy) > STOWED_MARGIN
+            keep &= outside(self._pocket(name).outline, xy) > STOWED_MARGIN
         cloud = cloud.subset(keep)
         board, xy = self.settings.board, cloud.points[:, :2]
         surface = self._board_top(xy)
@@ -548,6 +451,6 @@ def _inside_clusters(points: np.ndarray, outline: np.ndarray) -> np.ndarray:
     may be a cluster of its own)."""
     keep = np.zeros(len(points), dtype=bool)
     for members in _clusters(points):
-        if bool(np.any(_outside(outline, points[members, :2]) <= 0)):
+        if bool(np.any(outside(outline, points[members, :2]) <= 0)):
             keep |= members
     return points[keep]
