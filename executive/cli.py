@@ -294,8 +294,7 @@ def _plan(args: argparse.Namespace) -> int:
         if not os.access(existing, os.W_OK | os.X_OK):
             raise InputError(str(pddl), [f"--pddl {pddl}: cannot be written: no permission to write in {existing}"])
     if Path(args.task).suffix.lower() == ".xml" and args.beams:
-        # planning observes nothing: the assembly loads as for a run that reads the truth, without the cameras' check
-        section = {"assembly": args.task, "beams": args.beams, "observation": "ground_truth"}
+        section = {"assembly": args.task, "beams": args.beams}  # planning observes nothing: no camera is checked
         config, planner = task_for("beams", section, Path.cwd()), PlanOptions()
     else:  # a task file as a run reads it (or the refusal of a bad command line)
         config = _task_config(args)

@@ -120,7 +120,7 @@ def _render(task: Task, sim: SimSettings, seed: int, frames: Connection, results
         try:
             while (message := frames.recv()) is not None:
                 world.show(message)
-                images.append(Image.fromarray(copy.world.capture(*size)).quantize(colors=255))
+                images.append(Image.fromarray(world.capture(*size)).quantize(colors=255))
         finally:
             copy.close()
         path = frames.recv()
