@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import hashlib
+
 import numpy as np
 import pytest
 
@@ -63,21 +65,6 @@ def test_two_beams_within_a_millimetre_and_a_degree_and_a_half_and_a_peg_within_
                 assert 0 < estimate.position_sigma < 0.001 and 0 < estimate.angle_sigma < np.radians(1)
 
 
-def test_casting_only_the_rays_near_things_gives_the_view_every_ray_gives(d1):
-    """A beam at its target, the others at their inputs: each camera's view, cast
-    near the things only, holds the same points, bit for bit, as the view of every pixel's ray."""
-    with _b4_at_its_target(d1) as world:
-        cameras = CellCameras(d1)
-        near = cameras.capture(world, np.random.default_rng(3))
-        every = np.arange(len(cameras._depth_per_range.ravel()))
-        scene, owner, _ = cameras._scene(world)
-        rng = np.random.default_rng(3)
-        for view, camera, rays in zip(near, cameras.cameras, cameras._rays, strict=True):
-            whole = cameras._view(scene, owner, camera, rays, every, rng)
-            assert np.array_equal(view.labels, whole.labels) and np.array_equal(view.world_points, whole.world_points)
-            assert len(view.labels) > 0
-
-
 def test_too_few_points_give_no_estimate(d1):
     model = ModelCloud.of(CellCameras(d1).meshes["b4"], 0.003, np.random.default_rng(0))
     assert register(model, np.zeros((5, 3)), np.eye(4)) is None
@@ -117,3 +104,34 @@ def test_the_camera_task_observes_d1_as_the_truth_does(d1):
         assert camera.observe().fine == truth.observe().fine
         audit = camera.audit()["pose_estimates"]
         assert audit["estimates"] > 0 and audit["beam_position_mm_median"] < 1.0
+
+
+# Per view, recorded from the beam cell's own camera code before it moved to ``perception.cell_camera``
+# (seed 0): the points of each thing, their sum (m, full precision) and a hash of labels and points.
+B4_AT_ITS_TARGET = [
+    ([1262, 0, 0, 0, 0, 0, 0], (-157.12778472949705, -643.9940191477626, 18.305988938643264), 'f71f0d11916e120d'),
+    ([81, 1312, 2590, 41, 42, 45, 43], (1756.9726537780973, 1185.641510039011, 64.92958090397596), '79b4093144ea4bc4'),
+    ([1349, 0, 0, 0, 0, 0, 0], (-178.94391039449886, -653.4086900971746, 23.64821761400881), 'df3cd18fdf28799f'),
+]
+ARM_OVER_B5 = [
+    ([0, 0, 0, 0, 0, 0, 0], (0.0, 0.0, 0.0), 'e3b0c44298fc1c14'),
+    ([1008, 1045, 2525, 41, 42, 45, 43], (2085.561260902119, 1355.065783699111, 73.08079183072611), '239fc0f7a8e607dc'),
+    ([0, 0, 0, 0, 0, 0, 0], (0.0, 0.0, 0.0), 'e3b0c44298fc1c14'),
+]
+
+
+def _fingerprint(views) -> list:
+    return [(np.bincount(view.labels, minlength=7).tolist(), tuple(view.world_points.sum(axis=0).tolist()),
+             hashlib.sha256(view.labels.astype(np.int64).tobytes() + view.world_points.tobytes()).hexdigest()[:16])
+            for view in views]
+
+
+def test_the_views_are_the_ones_the_cell_cameras_gave_before_they_moved_to_perception(d1):
+    """The same points, bit for bit, as the beam cell's camera code gave before the shared module
+    took it over: b4 at its target (every camera sees a thing), and the arm over b5."""
+    with _b4_at_its_target(d1) as world:
+        assert _fingerprint(CellCameras(d1).capture(world, np.random.default_rng(0))) == B4_AT_ITS_TARGET
+    with _settled(d1) as world:
+        grasp = d1.graph.by_name[d1.graph.owned("b5", LocationKind.INPUT)].pose
+        world.physics.reset_joints(ROBOT, ARM, world.panda.ik_checked(grasp.shifted(np.array([0.0, 0.0, 0.02]))))
+        assert _fingerprint(CellCameras(d1).capture(world, np.random.default_rng(0))) == ARM_OVER_B5
